@@ -91,15 +91,15 @@ def main() -> None:
         P = modal_plant(n)
         res = {}
         if n in args.riccati:
-            t, (K, CL, g) = timed(h2syn, P, 2, 1, repeat=args.repeat)
+            t, (K, CL, g, _) = timed(h2syn, P, 2, 1, repeat=args.repeat)
             print(f"{n:>4} {'H2 riccati':>14} {t:>10.3f} {g:>12.6g}")
-            t, (K, CL, g) = timed(hinfsyn, P, 2, 1, repeat=args.repeat)
+            t, (K, CL, g, _) = timed(hinfsyn, P, 2, 1, repeat=args.repeat)
             res["riccati"] = (t, g)
             print(f"{n:>4} {'Hinf riccati':>14} {t:>10.3f} {g:>12.6g} {hinfnorm(CL)[0]:>12.6g}")
         if n in args.lmi:
-            t, (K, CL, g) = timed(h2syn, P, 2, 1, method="lmi")
+            t, (K, CL, g, _) = timed(h2syn, P, 2, 1, method="lmi")
             print(f"{n:>4} {'H2 lmi':>14} {t:>10.3f} {g:>12.6g}")
-            t, (K, CL, g) = timed(hinfsyn, P, 2, 1, method="lmi")
+            t, (K, CL, g, _) = timed(hinfsyn, P, 2, 1, method="lmi")
             print(f"{n:>4} {'Hinf lmi':>14} {t:>10.3f} {g:>12.6g} {hinfnorm(CL)[0]:>12.6g}")
         if n in args.slycot:
             try:

@@ -32,13 +32,13 @@ def _t(fn, *a, repeat=3, **k):
 
 def main():
     from flexgage.examples.gawronski_control import truss_hinf_plant
-    from synthesis.gawronski_control import hinf_rho_opt
-    from synthesis.identification import fit_frf
-    from synthesis.modal_forms import modal_ss
-    from synthesis.norms import hinfnorm, modal_norms, modal_norms_approx
-    from synthesis.ptos import PTOS, ptos_gains_from_poles
-    from synthesis.reduction import balanced_truncation
-    from synthesis.servo_sim import simulate, vcm_plant
+    from synthesis.textbook.gawronski_control import hinf_rho_opt
+    from synthesis.hdd.identification import fit_frf
+    from synthesis.textbook.modal_forms import modal_ss
+    from synthesis.textbook.norms import hinfnorm, modal_norms, modal_norms_approx
+    from synthesis.hdd.ptos import PTOS, ptos_gains_from_poles
+    from synthesis.textbook.reduction import balanced_truncation
+    from synthesis.hdd.servo_sim import simulate, vcm_plant
 
     rng = np.random.default_rng(0)
     n = 400

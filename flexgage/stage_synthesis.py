@@ -253,9 +253,9 @@ def compute_synthesis(design, modes, placement, prog) -> "SynthesisValue":
     nmeas, ncon = info.nmeas, info.ncon
     with prog.ticker(f"{method} synthesis ({P.nstates} plant states)"):
         if method == "h2":
-            K, CL, gamma = _lib("synthesis", "h2syn")(P, nmeas, ncon)
+            K, CL, gamma, _ = _lib("synthesis", "h2syn")(P, nmeas, ncon)
         elif method == "hinf":
-            K, CL, gamma = _lib("synthesis", "hinfsyn")(P, nmeas, ncon)
+            K, CL, gamma, _ = _lib("synthesis", "hinfsyn")(P, nmeas, ncon)
         elif method == "lqg":
             K = _lqg(P, info)
             from synthesis.h2 import closed_loop
@@ -303,9 +303,9 @@ def compute_synthesis(design, modes, placement, prog) -> "SynthesisValue":
         with prog.ticker("reference design without gage feedback"):
             P0, info0, _ = _plant(design, modes.modal, [])
             if method == "hinf":
-                _, CL0, _ = _lib("synthesis", "hinfsyn")(P0, info0.nmeas, info0.ncon)
+                _, CL0, _, _ = _lib("synthesis", "hinfsyn")(P0, info0.nmeas, info0.ncon)
             else:
-                _, CL0, _ = _lib("synthesis", "h2syn")(P0, info0.nmeas, info0.ncon)
+                _, CL0, _, _ = _lib("synthesis", "h2syn")(P0, info0.nmeas, info0.ncon)
             figures["pes_sigma_without_gages_nm"] = pes_sigma(CL0, "pes")[0] * 1e9
     # frequency data for the figures (computed here so the figure stage needs no control)
     f_max = 0.5 / dt if dt else 1e5

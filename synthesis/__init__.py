@@ -1,12 +1,27 @@
 """Controller synthesis and servo analysis for flexible structures.
 
-LTI core (python-control conventions, ``control.StateSpace`` in and out, continuous and
-discrete time, no slycot): :func:`h2syn`, :func:`hinfsyn` (Riccati or LMI), LQR/Kalman/LQG,
-Riccati helpers, closed-loop analysis, and the HDD generalized plant builder.
+The top level is the LTI core (python-control conventions, ``control.StateSpace`` in and out,
+continuous and discrete time, no slycot): the HDD generalized plant builder
+(:mod:`synthesis.plant`), :func:`h2syn` and :func:`hinfsyn` (Riccati or LMI; both return the
+named tuple ``(K, CL, gamma, info)``, :mod:`synthesis.result`), LQR/Kalman/LQG
+(:mod:`synthesis.lqg`), checked Riccati solvers (:mod:`synthesis.riccati`), closed-loop
+analysis (:mod:`synthesis.analysis`), bilinear transforms (:mod:`synthesis.bilinear`) and
+export (:mod:`synthesis.export`).
+
+Sub-packages (imported on demand):
+
+- :mod:`synthesis.hdd`: hard-disk-drive servo techniques of Chen, Lee & Venkataramanan —
+  PTOS, mode-switching control, CNF, RPT, notch filters, frequency-response identification,
+  the dual-stage scheme and the seek/settle simulator;
+- :mod:`synthesis.textbook`: Gawronski's modal forms, grammians, balancing, norms, reduction
+  and balanced LQG/H∞ controllers, his structural models, and Chen's piezo actuator example;
+- :mod:`synthesis.periodic`: periodic (multi-rate) H2 and guaranteed-cost synthesis (Conway &
+  Horowitz) and the track-following design from modal data.
 """
 
 from .errors import SynthesisError
-from .riccati import care, dare, care_residual, dare_residual
+from .riccati import solve_care, solve_dare, care_residual, dare_residual
+from .result import SynthesisInfo, SynthesisResult
 from .h2 import h2syn
 from .hinf import hinfsyn, hinf_feasible
 from .lmi import h2syn_lmi, hinfsyn_lmi
@@ -25,11 +40,14 @@ from .analysis import (
 from .lqg import lqr, dlqr, lqe, dlqe, lqg, lqg_cost, cheap_control_cost
 from .plant import Gage, VCM, Microactuator, PlantInfo, hdd_plant, vcm_plant, discretize
 from .export import save_mat, load_mat, save_json, load_json
+from .bilinear import c2d_bilinear, d2c_bilinear
 
 __all__ = [
     "SynthesisError",
-    "care",
-    "dare",
+    "solve_care",
+    "solve_dare",
+    "SynthesisInfo",
+    "SynthesisResult",
     "care_residual",
     "dare_residual",
     "h2syn",
@@ -65,43 +83,6 @@ __all__ = [
     "load_mat",
     "save_json",
     "load_json",
+    "c2d_bilinear",
+    "d2c_bilinear",
 ]
-
-# --- textbook tools (Gawronski; Chen, Lee, Venkataramanan) — synthesis-textbook engineer ---
-from .modal_forms import modal_parameters, nodal_ss, modal_ss, modal_from_nodal, modal1, modal2
-from .gramians import (gram, gram_time_limited, gram_freq_limited, gram_time_freq_limited,
-                       gram_finite_discrete, hsv)
-from .balance import (balreal, almost_balanced_modal, almost_balanced_second_order, hsv_approx,
-                      hsv_approx_discrete)
-from .norms import hankelnorm, modal_norms, modal_norms_approx
-from .reduction import balanced_truncation, modal_truncation
-from .gawronski_control import (lqg_modal, lqg_balance, lqg_reduction_index, hinf_riccati,
-                                hinf_rho_opt, hinf_balance, hinf_central, hinf_reduction_index)
-from .bilinear import c2d_bilinear, d2c_bilinear
-from .notch import notch
-from .ptos import ptos_gains_from_poles, PTOS
-from .msc import MSC
-from .cnf import rho_exp, CNFReducedVCM
-from .rpt import rpt_vcm
-from .identification import fit_frf
-
-__all__ += [
-    "modal_parameters", "nodal_ss", "modal_ss", "modal_from_nodal", "modal1", "modal2",
-    "gram", "gram_time_limited", "gram_freq_limited", "gram_time_freq_limited",
-    "gram_finite_discrete", "hsv", "balreal", "almost_balanced_modal",
-    "almost_balanced_second_order", "hsv_approx", "hsv_approx_discrete", "hankelnorm",
-    "modal_norms", "modal_norms_approx", "balanced_truncation", "modal_truncation",
-    "lqg_modal", "lqg_balance", "lqg_reduction_index", "hinf_riccati", "hinf_rho_opt",
-    "hinf_balance", "hinf_central", "hinf_reduction_index", "c2d_bilinear", "d2c_bilinear",
-    "notch", "ptos_gains_from_poles", "PTOS", "MSC", "rho_exp", "CNFReducedVCM", "rpt_vcm",
-    "fit_frf",
-]
-
-# --- periodic (multi-rate) guaranteed-cost synthesis, Conway & Horowitz — periodic engineer ---
-from .periodic import (PeriodicSS, UncertainPeriodicSS, sampling_operator, periodic_lft,
-                       periodic_h2syn, periodic_gcsyn, gc_analysis, monte_carlo)
-from .periodic.track_following import track_following_from_modal
-
-__all__ += ["PeriodicSS", "UncertainPeriodicSS", "sampling_operator", "periodic_lft",
-            "periodic_h2syn", "periodic_gcsyn", "gc_analysis", "monte_carlo",
-            "track_following_from_modal"]

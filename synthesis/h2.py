@@ -2,7 +2,8 @@
 
 ``h2syn(P, nmeas, ncon)`` follows python-control: ``P`` has inputs ``[w; u]`` and outputs
 ``[z; y]`` (controls and measurements last), the controller closes ``u = K y`` and the call
-returns ``(K, CL, gamma)`` with ``CL = F_l(P, K)`` and ``gamma = ||CL||_2``. Unlike
+returns the named tuple ``(K, CL, gamma, info)`` (:class:`synthesis.result.SynthesisResult`)
+with ``CL = F_l(P, K)`` and ``gamma = ||CL||_2``. Unlike
 python-control's ``h2syn`` it needs no slycot and also solves discrete-time plants.
 
 Regular case only (Chen's assumptions): ``D12`` full column rank (every control is penalized
@@ -32,7 +33,7 @@ Examples
 >>> import control as ct, numpy as np
 >>> P = ct.ss([[0.0, 1.0], [0.0, 0.0]], [[0, 0, 0], [1, 0, 1]],
 ...           [[1, 0], [0, 0], [1, 0]], [[0, 0, 0], [0, 0, 1], [0, 1, 0]])
->>> K, CL, gamma = h2syn(P, 1, 1)
+>>> K, CL, gamma, info = h2syn(P, 1, 1)
 >>> round(gamma, 6)  # equals python-control/slycot h2syn on this plant
 2.912951
 """
@@ -54,7 +55,8 @@ from ._lti import (
     timebase,
 )
 from .errors import SynthesisError
-from .riccati import care, dare
+from .result import SynthesisInfo, SynthesisResult
+from .riccati import solve_care, solve_dare
 
 __all__ = ["h2syn"]
 
@@ -87,6 +89,10 @@ def h2syn(P, nmeas: int, ncon: int, method: str = "riccati"):
         Closed loop ``w -> z``.
     gamma : float
         ``||CL||_2`` (Gramian based, :func:`synthesis.analysis.h2norm`).
+    info : SynthesisInfo
+        ``method``, ``norm = "h2"``, ``gamma_verified`` (= ``gamma``).
+
+    The four are returned as a :class:`~synthesis.result.SynthesisResult` named tuple.
     """
     if method == "lmi":
         from .lmi import h2syn_lmi
@@ -102,7 +108,8 @@ def h2syn(P, nmeas: int, ncon: int, method: str = "riccati"):
     CL = closed_loop(P, K, nmeas, ncon)
     from .analysis import h2norm
 
-    return K, CL, h2norm(CL)
+    gamma = h2norm(CL)
+    return SynthesisResult(K, CL, gamma, SynthesisInfo("riccati", "h2", gamma))
 
 
 def _named_controller(P, nmeas, ncon, Ak, Bk, Ck, Dk, name):
@@ -126,14 +133,14 @@ def _h2_matrices(A, B, C, D, part: Partition, dt: float):
     R = D12.T @ D12
     V = D21 @ D21.T
     if not dt:
-        X = care(As, B2, C1.T @ C1, R, C1.T @ D12, name="H2 control Riccati (Chen 4.26)")
-        Y = care(As.T, C2.T, B1 @ B1.T, V, B1 @ D21.T, name="H2 filter Riccati (Chen 4.27)")
+        X = solve_care(As, B2, C1.T @ C1, R, C1.T @ D12, name="H2 control Riccati (Chen 4.26)")
+        Y = solve_care(As.T, C2.T, B1 @ B1.T, V, B1 @ D21.T, name="H2 filter Riccati (Chen 4.27)")
         F = -np.linalg.solve(R, B2.T @ X + D12.T @ C1)
         L = -np.linalg.solve(V, C2 @ Y + D21 @ B1.T).T
         Ak, Bk, Ck, Dk = As + B2 @ F + L @ C2, -L, F, np.zeros((part.nu, part.ny))
     else:
-        X = dare(As, B2, C1.T @ C1, R, C1.T @ D12, name="discrete H2 control Riccati (Chen 4.85)")
-        Y = dare(As.T, C2.T, B1 @ B1.T, V, B1 @ D21.T, name="discrete H2 filter Riccati (Chen 4.86)")
+        X = solve_dare(As, B2, C1.T @ C1, R, C1.T @ D12, name="discrete H2 control Riccati (Chen 4.85)")
+        Y = solve_dare(As.T, C2.T, B1 @ B1.T, V, B1 @ D21.T, name="discrete H2 filter Riccati (Chen 4.86)")
         Rx = B2.T @ X @ B2 + R
         Vy = C2 @ Y @ C2.T + V
         F = -np.linalg.solve(Rx, B2.T @ X @ As + D12.T @ C1)

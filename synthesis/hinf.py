@@ -1,9 +1,11 @@
 """H-infinity output feedback by Riccati equations with gamma iteration (continuous and
 discrete time, general ``D11``/``D22``).
 
-``hinfsyn(P, nmeas, ncon)`` returns ``(K, CL, gamma)`` like python-control (without its
-``rcond``): the central controller at the smallest feasible ``gamma`` found by bisection,
-``CL = F_l(P, K)`` with ``||CL||_inf <= gamma``. No slycot needed.
+``hinfsyn(P, nmeas, ncon)`` returns the named tuple ``(K, CL, gamma, info)`` like
+python-control (whose fourth item is ``rcond``; here it is the
+:class:`~synthesis.result.SynthesisInfo` record): the central controller at the smallest
+feasible ``gamma`` found by bisection, ``CL = F_l(P, K)`` with ``||CL||_inf <= gamma``. No
+slycot needed.
 
 Continuous time (Glover & Doyle 1988; Zhou, Doyle & Glover 1996, Thm 17.1; Chen (4.119)-
 (4.126) is the special case ``D11 = 0``): after the loop shift removing ``D22`` and the
@@ -34,7 +36,7 @@ Examples
 >>> import control as ct
 >>> P = ct.ss([[0.0, 1.0], [0.0, 0.0]], [[0, 0, 0], [1, 0, 1]],
 ...           [[1, 0], [0, 0], [1, 0]], [[0, 0, 0], [0, 0, 1], [0, 1, 0]])
->>> K, CL, gamma = hinfsyn(P, 1, 1)
+>>> K, CL, gamma, info = hinfsyn(P, 1, 1)
 >>> from synthesis.analysis import hinfnorm
 >>> hinfnorm(CL)[0] <= gamma * (1 + 1e-9)
 True
@@ -44,6 +46,7 @@ from __future__ import annotations
 
 import logging
 import math
+from dataclasses import replace
 
 import control as ct
 import numpy as np
@@ -62,6 +65,7 @@ from ._lti import (
     timebase,
 )
 from .errors import SynthesisError
+from .result import SynthesisInfo, SynthesisResult
 from .riccati import ric
 
 __all__ = ["hinfsyn", "hinf_feasible"]
@@ -100,6 +104,7 @@ class _Normalized:
         n = A.shape[0]
         self.t = np.ones(n)
         self.fallback = False
+        self.calls = 0
         self.n = n
         self.B = np.hstack([self.B1, self.B2])
         self.C = np.vstack([self.C1, self.C2])
@@ -179,23 +184,24 @@ class _Normalized:
         return bool(ev[0] >= -psd_tol * max(1.0, abs(ev[-1])))
 
     def _care_x(self, R):
-        from .riccati import care
+        from .riccati import solve_care
 
         try:
-            return care(self.A, self.B, self.Q0, R, self.SC.T, rtol=1e-6, name="H-inf X Riccati (4.119)")
+            return solve_care(self.A, self.B, self.Q0, R, self.SC.T, rtol=1e-6, name="H-inf X Riccati (4.119)")
         except SynthesisError:
             return None
 
     def _care_y(self, Rt):
-        from .riccati import care
+        from .riccati import solve_care
 
         try:
-            return care(self.A.T, self.C.T, self.P0, Rt, self.SB.T, rtol=1e-6, name="H-inf Y Riccati (4.120)")
+            return solve_care(self.A.T, self.C.T, self.P0, Rt, self.SB.T, rtol=1e-6, name="H-inf Y Riccati (4.120)")
         except SynthesisError:
             return None
 
     def feasible(self, gamma: float, psd_tol: float = 1e-8):
         """(ok, reason, data) of the existence conditions at ``gamma``."""
+        self.calls += 1
         if gamma <= self.gamma_floor() * (1 + 1e-12):
             return False, "gamma below the D11 bound", None
         X, Y, R, Rt, why = self.riccatis(gamma)
@@ -270,14 +276,14 @@ def _rebalance(nz: _Normalized, gamma: float, data):
 def _prebalance(nz: _Normalized) -> None:
     """State scaling from the H2 (gamma = inf) Riccati solutions so that ``T X2 T`` and
     ``T^-1 Y2 T^-1`` have equal diagonals, before any H-infinity Riccati is solved."""
-    from .riccati import care
+    from .riccati import solve_care
 
     m1 = nz.sizes[1]
     D12 = nz.D1d[:, m1:]
     D21 = nz.Dd1[nz.sizes[0]:, :]
     try:
-        X2 = care(nz.A, nz.B2, nz.Q0, D12.T @ D12, nz.C1.T @ D12, rtol=1e-4)
-        Y2 = care(nz.A.T, nz.C2.T, nz.P0, D21 @ D21.T, nz.B1 @ D21.T, rtol=1e-4)
+        X2 = solve_care(nz.A, nz.B2, nz.Q0, D12.T @ D12, nz.C1.T @ D12, rtol=1e-4)
+        Y2 = solve_care(nz.A.T, nz.C2.T, nz.P0, D21 @ D21.T, nz.B1 @ D21.T, rtol=1e-4)
     except SynthesisError:
         return
     dx, dy = np.abs(np.diag(X2)), np.abs(np.diag(Y2))
@@ -339,6 +345,12 @@ def hinfsyn(P, nmeas: int, ncon: int, method: str = "riccati", gmin: float | Non
     gamma : float
         ``||CL||_inf <= gamma`` (checked when ``verify``), ``gamma <= (1 + tol) gamma_opt``
         unless the central controller falls short (then gamma is its verified norm).
+    info : SynthesisInfo
+        The bisection's level (``gamma_bound``), the independently recomputed closed-loop
+        norm (``gamma_verified``), the infeasible lower bracket, the number of existence
+        tests and the numerical strategy that succeeded (``notes``).
+
+    The four are returned as a :class:`~synthesis.result.SynthesisResult` named tuple.
 
     Notes
     -----
@@ -368,7 +380,12 @@ def hinfsyn(P, nmeas: int, ncon: int, method: str = "riccati", gmin: float | Non
     # with SciPy's pencil solver as a fallback for doubtful Riccati solutions
     for prebalance, fallback in ((False, False), (True, False), (True, True), (False, True)):
         try:
-            return _gamma_iteration(P, nmeas, ncon, gmin, gmax, tol, verify, prebalance, fallback)
+            res = _gamma_iteration(P, nmeas, ncon, gmin, gmax, tol, verify, prebalance, fallback)
+            if errors:
+                notes = (f"strategy prebalance={prebalance}, pencil fallback={fallback} after: "
+                         + "; ".join(errors),) + res.info.notes
+                res = res._replace(info=replace(res.info, notes=notes))
+            return res
         except SynthesisError as exc:
             if "gmax" in str(exc) and gmax is not None and (prebalance, fallback) == (False, True):
                 raise
@@ -380,6 +397,7 @@ def _gamma_iteration(P, nmeas, ncon, gmin, gmax, tol, verify, prebalance, fallba
     """One gamma iteration (see :func:`hinfsyn`) with the given numerical options."""
     part, dt, alpha, D22, nz, sc = _prepare(P, nmeas, ncon)
     nz.fallback = fallback
+    nz.calls = 0
     g0 = nz.gamma_floor()
     lo = max(g0, 0.0 if gmin is None else float(gmin) / sc.gain)
     # 0. pre-balance the states with the H2 Riccati solutions (gamma -> inf limits of X, Y)
@@ -459,15 +477,20 @@ def _gamma_iteration(P, nmeas, ncon, gmin, gmax, tol, verify, prebalance, fallba
         K = ct.ss(Ak, Bk, Ck, Dk, P.dt, inputs=y, outputs=u, name="K_hinf")
         CL = closed_loop(P, K, nmeas, ncon)
         if not verify:
-            best = (K, CL, g_k)
+            best = (K, CL, g_k, g_k, float("nan"))
             break
         gcl = hinfnorm(CL)[0] / sc.gain
         bound = max(g_k, gcl)  # what this controller guarantees
         if best is None or bound < best[2]:
-            best = (K, CL, bound)
+            best = (K, CL, bound, g_k, gcl)
         if gcl <= g_k * (1 + 1e-7) or gcl >= best[2] * 1.05:
             break  # achieved, or relaxing makes it worse
+    notes = ()
     if verify and best[2] > hi * (1 + 1e-7):
         _log.info("hinfsyn: central controller achieves %.6g x the bisection gamma", best[2] / hi)
-    K, CL, hi = best
-    return K, CL, float(hi * sc.gain)
+        notes = (f"central controller built at {best[3] / hi:.6g} x the bisection gamma",)
+    K, CL, bound, g_k, gcl = best
+    g = sc.gain
+    info = SynthesisInfo("riccati", "hinf", float(gcl * g), gamma_bound=float(g_k * g),
+                         gamma_lower=float(lo * g) if lo > 0 else None, iterations=nz.calls, notes=notes)
+    return SynthesisResult(K, CL, float(bound * g), info)

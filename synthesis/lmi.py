@@ -36,6 +36,7 @@ import numpy as np
 
 from ._lti import closed_loop, loop_shift_d22, partition, scale_plant, signal_names, ssdata, timebase
 from .errors import SynthesisError
+from .result import SynthesisInfo, SynthesisResult
 
 __all__ = ["h2syn_lmi", "hinfsyn_lmi"]
 
@@ -123,8 +124,10 @@ def _hinf_constraints(cp, v, mats, part, dt, g, eps):
 
 
 def hinfsyn_lmi(P, nmeas: int, ncon: int, backoff: float = 1e-3, eps: float = 1e-8):
-    """H-infinity output feedback by LMIs (continuous or discrete ``P``); ``(K, CL, gamma)``.
+    """H-infinity output feedback by LMIs (continuous or discrete ``P``).
 
+    Returns the :class:`~synthesis.result.SynthesisResult` ``(K, CL, gamma, info)`` with
+    ``gamma = ||CL||_inf`` (recomputed) and ``info.gamma_bound`` the LMI optimum.
     ``backoff``: relative gamma relaxation of the second (conditioning) solve.
     """
     from .analysis import hinfnorm
@@ -152,11 +155,13 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, backoff: float = 1e-3, eps: float = 1e
         for k, val in keep.items():  # keep the gamma-optimal point
             v[k].value = val
     K, CL = _finish(P, nmeas, ncon, part, sc, D22, *_reconstruct(v, mats, part), "K_hinf_lmi")
-    return K, CL, hinfnorm(CL)[0]
+    gamma = hinfnorm(CL)[0]
+    return SynthesisResult(K, CL, gamma, SynthesisInfo("lmi", "hinf", gamma, gamma_bound=gopt * sc.gain))
 
 
 def h2syn_lmi(P, nmeas: int, ncon: int, eps: float = 1e-9):
-    """H2 output feedback by LMIs (continuous or discrete ``P``); ``(K, CL, gamma)``."""
+    """H2 output feedback by LMIs (continuous or discrete ``P``); a
+    :class:`~synthesis.result.SynthesisResult` ``(K, CL, gamma, info)``, ``gamma = ||CL||_2``."""
     from .analysis import h2norm
 
     cp, part, dt, D22, sc, v, mats = _setup(P, nmeas, ncon)
@@ -178,4 +183,5 @@ def h2syn_lmi(P, nmeas: int, ncon: int, eps: float = 1e-9):
     if not dt:
         Dk = np.zeros_like(Dk)  # strictly proper by construction (Dh = 0 up to solver accuracy)
     K, CL = _finish(P, nmeas, ncon, part, sc, D22, Ak, Bk, Ck, Dk, "K_h2_lmi")
-    return K, CL, h2norm(CL)
+    gamma = h2norm(CL)
+    return SynthesisResult(K, CL, gamma, SynthesisInfo("lmi", "h2", gamma))

@@ -34,7 +34,7 @@ import numpy as np
 
 from ._lti import balance_states, ssdata, timebase
 from .errors import SynthesisError
-from .riccati import care, dare
+from .riccati import solve_care, solve_dare
 
 __all__ = ["lqr", "dlqr", "lqe", "dlqe", "lqg", "LQGGains", "lqg_cost", "cheap_control_cost"]
 
@@ -67,7 +67,7 @@ def _args_lqr(args):
 def lqr(*args):
     """Continuous LQR: ``(K, S, E)`` with ``E`` the closed-loop eigenvalues of ``A - B K``."""
     A, B, Q, R, N = _args_lqr(args)
-    S = care(A, B, Q, R, N, name="LQR Riccati (Oldham 19)")
+    S = solve_care(A, B, Q, R, N, name="LQR Riccati (Oldham 19)")
     K = np.linalg.solve(R, B.T @ S + N.T)
     return K, S, np.linalg.eigvals(A - B @ K)
 
@@ -75,7 +75,7 @@ def lqr(*args):
 def dlqr(*args):
     """Discrete LQR: ``(K, S, E)``."""
     A, B, Q, R, N = _args_lqr(args)
-    S = dare(A, B, Q, R, N, name="discrete LQR Riccati (Chen 4.85)")
+    S = solve_dare(A, B, Q, R, N, name="discrete LQR Riccati (Chen 4.85)")
     K = np.linalg.solve(R + B.T @ S @ B, B.T @ S @ A + N.T)
     return K, S, np.linalg.eigvals(A - B @ K)
 
@@ -101,7 +101,7 @@ def _args_lqe(args):
 def lqe(*args):
     """Continuous Kalman filter: ``(L, P, E)``, ``E`` = eig(A - L C)."""
     A, G, C, QN, RN, NN = _args_lqe(args)
-    P = care(A.T, C.T, G @ QN @ G.T, RN, G @ NN, name="Kalman filter Riccati (Oldham 22)")
+    P = solve_care(A.T, C.T, G @ QN @ G.T, RN, G @ NN, name="Kalman filter Riccati (Oldham 22)")
     L = np.linalg.solve(RN, C @ P + NN.T @ G.T).T
     return L, P, np.linalg.eigvals(A - L @ C)
 
@@ -109,7 +109,7 @@ def lqe(*args):
 def dlqe(*args):
     """Discrete Kalman filter (predictor gain): ``(L, P, E)``."""
     A, G, C, QN, RN, NN = _args_lqe(args)
-    P = dare(A.T, C.T, G @ QN @ G.T, RN, G @ NN, name="discrete Kalman Riccati (Chen 4.86)")
+    P = solve_dare(A.T, C.T, G @ QN @ G.T, RN, G @ NN, name="discrete Kalman Riccati (Chen 4.86)")
     L = np.linalg.solve(RN + C @ P @ C.T, C @ P @ A.T + NN.T @ G.T).T
     return L, P, np.linalg.eigvals(A - L @ C)
 
@@ -208,8 +208,8 @@ def lqg_cost(A, B, Bw, C, D, R, w, v) -> tuple[float, float, float]:
     W = np.eye(Bw.shape[1]) * w if np.ndim(w) == 0 else _m(w)
     V = np.eye(C.shape[0]) * v if np.ndim(v) == 0 else _m(v)
     R = np.eye(B.shape[1]) * R if np.ndim(R) == 0 else _m(R)
-    P = care(A, B, D.T @ D, R, name="LQR Riccati (Oldham 19)")
-    M = care(A.T, C.T, Bw @ W @ Bw.T, V, name="Kalman filter Riccati (Oldham 22)")
+    P = solve_care(A, B, D.T @ D, R, name="LQR Riccati (Oldham 19)")
+    M = solve_care(A.T, C.T, Bw @ W @ Bw.T, V, name="Kalman filter Riccati (Oldham 22)")
     F = M @ C.T @ np.linalg.inv(V)
     j1 = float(np.trace(P @ F @ V @ F.T))
     j2 = float(np.trace(M @ D.T @ D))
@@ -221,5 +221,5 @@ def cheap_control_cost(A, Bw, C, D, w, v) -> tuple[float, np.ndarray]:
     A, Bw, C, D = (_m(x) for x in (A, Bw, C, D))
     W = np.eye(Bw.shape[1]) * w if np.ndim(w) == 0 else _m(w)
     V = np.eye(C.shape[0]) * v if np.ndim(v) == 0 else _m(v)
-    M = care(A.T, C.T, Bw @ W @ Bw.T, V, name="Kalman filter Riccati (Oldham 22)")
+    M = solve_care(A.T, C.T, Bw @ W @ Bw.T, V, name="Kalman filter Riccati (Oldham 22)")
     return float(np.trace(M @ D.T @ D)), M

@@ -19,7 +19,7 @@ ordered real Schur form (the fast path used inside the H-infinity gamma iteratio
 Examples
 --------
 >>> import numpy as np
->>> X = care(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), np.eye(2), np.eye(1))
+>>> X = solve_care(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), np.eye(2), np.eye(1))
 >>> np.allclose(X, [[np.sqrt(3), 1.0], [1.0, np.sqrt(3)]])
 True
 """
@@ -31,7 +31,7 @@ import scipy.linalg as sla
 
 from .errors import SynthesisError
 
-__all__ = ["care", "dare", "care_residual", "dare_residual", "ric"]
+__all__ = ["solve_care", "solve_dare", "care_residual", "dare_residual", "ric"]
 
 
 def _mats(A, B, Q, R, S):
@@ -84,7 +84,7 @@ def _solve_scaled(solver, A, B, Q, R, S, name: str) -> np.ndarray:
     return (X + X.T) / 2
 
 
-def care(A, B, Q, R, S=None, *, rtol: float = 1e-7, name: str = "CARE") -> np.ndarray:
+def solve_care(A, B, Q, R, S=None, *, rtol: float = 1e-7, name: str = "CARE") -> np.ndarray:
     """Stabilizing solution of the continuous algebraic Riccati equation.
 
     Parameters
@@ -110,11 +110,11 @@ def care(A, B, Q, R, S=None, *, rtol: float = 1e-7, name: str = "CARE") -> np.nd
     return X
 
 
-def dare(A, B, Q, R, S=None, *, rtol: float = 1e-7, name: str = "DARE") -> np.ndarray:
-    """Stabilizing solution of the discrete algebraic Riccati equation (shapes as :func:`care`).
+def solve_dare(A, B, Q, R, S=None, *, rtol: float = 1e-7, name: str = "DARE") -> np.ndarray:
+    """Stabilizing solution of the discrete algebraic Riccati equation (shapes as :func:`solve_care`).
 
     >>> import numpy as np
-    >>> X = dare(np.array([[1.0]]), np.array([[1.0]]), np.array([[1.0]]), np.array([[1.0]]))
+    >>> X = solve_dare(np.array([[1.0]]), np.array([[1.0]]), np.array([[1.0]]), np.array([[1.0]]))
     >>> round(float(X[0, 0]), 6)  # X = (1 + sqrt 5)/2
     1.618034
     """

@@ -158,7 +158,7 @@ def run(args: argparse.Namespace) -> int:
     P = info.synthesis_plant(Pfull)
     log.info("plant: %d states, %d measurements (%s), %d controls", P.nstates, info.nmeas,
              ", ".join(info.outputs["measurement"]), info.ncon)
-    K, CL, gamma = METHODS[args.method](P, info, args)
+    K, CL, gamma = METHODS[args.method](P, info, args)[:3]
 
     # ---- closed-loop figures ----------------------------------------------------------
     sig, sig3 = analysis.pes_sigma(CL, "pes")

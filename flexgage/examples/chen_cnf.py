@@ -13,8 +13,8 @@ TITLE = "Chen §5.6: modified CNF (5.215) beats time-optimal 1 % settling (1.845
 def run(out_dir: Path, dt: float = 1e-4) -> dict:
     import numpy as np
 
-    from synthesis.cnf import ModifiedCNF215
-    from synthesis.servo_sim import double_integrator, overshoot, settling_time, simulate
+    from synthesis.hdd.cnf import ModifiedCNF215
+    from synthesis.hdd.servo_sim import double_integrator, overshoot, settling_time, simulate
 
     from . import value, write_results
 

@@ -17,11 +17,11 @@ KM = {"MSC": {1: 0.4416, 10: 0.4416, 20: 0.3450}, "CNF": {1: 0.3462, 10: 0.3462,
 def run(out_dir: Path, dt: float = 2e-6) -> dict:
     import numpy as np
 
-    from synthesis.cnf import CNFReducedVCM, cnf_vcm_tuning
-    from synthesis.dual_stage import DualStage, dual_stage_plant
-    from synthesis.msc import MSC
-    from synthesis.ptos import PTOS, ptos_gains_from_poles
-    from synthesis.servo_sim import settling_time, simulate, vcm_plant
+    from synthesis.hdd.cnf import CNFReducedVCM, cnf_vcm_tuning
+    from synthesis.hdd.dual_stage import DualStage, dual_stage_plant
+    from synthesis.hdd.msc import MSC
+    from synthesis.hdd.ptos import PTOS, ptos_gains_from_poles
+    from synthesis.hdd.servo_sim import settling_time, simulate, vcm_plant
 
     from . import value, write_results
 

@@ -14,7 +14,7 @@ def run(out_dir: Path) -> dict:
     import numpy as np
     import control
 
-    from synthesis.identification import fit_frf, read_frf_csv
+    from synthesis.hdd.identification import fit_frf, read_frf_csv
 
     from . import value, write_results
 

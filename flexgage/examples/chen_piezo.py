@@ -13,7 +13,7 @@ TITLE = "Chen ch. 8: piezo actuator ADDPMS controller poles, 30 Hz tracking on t
 def run(out_dir: Path, dt: float = 2e-6) -> dict:
     import numpy as np
 
-    from synthesis.piezo import closed_loop_poles, controller, simulate_hysteretic
+    from synthesis.textbook.piezo import closed_loop_poles, controller, simulate_hysteretic
 
     from . import value, write_results
 

@@ -15,7 +15,7 @@ def run(out_dir: Path) -> dict:
     import control
 
     from synthesis.bilinear import c2d_bilinear
-    from synthesis.rpt import rpt_vcm, rpt_vcm_parameters
+    from synthesis.hdd.rpt import rpt_vcm, rpt_vcm_parameters
 
     from . import value, write_results
 

@@ -19,11 +19,11 @@ TABLE_7_2 = {"PTOS": {1: 3.75, 50: 5.50, 100: 5.50, 300: 5.70},
 def seek(method: str, SL: float, dt: float = 2e-6, t_end: float = 0.012,
          tuning: str = "table71"):
     """Simulate one seek; returns (settling time s, overshoot fraction, result dict).
-    ``tuning`` selects the CNF (ε, α) variant of :func:`synthesis.cnf.cnf_vcm_tuning`."""
-    from synthesis.cnf import CNFReducedVCM, cnf_vcm_tuning
-    from synthesis.msc import MSC
-    from synthesis.ptos import PTOS, ptos_gains_from_poles
-    from synthesis.servo_sim import overshoot, settling_time, simulate, vcm_plant
+    ``tuning`` selects the CNF (ε, α) variant of :func:`synthesis.hdd.cnf.cnf_vcm_tuning`."""
+    from synthesis.hdd.cnf import CNFReducedVCM, cnf_vcm_tuning
+    from synthesis.hdd.msc import MSC
+    from synthesis.hdd.ptos import PTOS, ptos_gains_from_poles
+    from synthesis.hdd.servo_sim import overshoot, settling_time, simulate, vcm_plant
 
     a = 6.4013e7
     g = ptos_gains_from_poles([-959.19 + 469.98j, -959.19 - 469.98j], a, 3.0)
@@ -37,7 +37,7 @@ def seek(method: str, SL: float, dt: float = 2e-6, t_end: float = 0.012,
 
 
 def run(out_dir: Path) -> dict:
-    from synthesis.ptos import ptos_gains_from_poles
+    from synthesis.hdd.ptos import ptos_gains_from_poles
 
     from . import value, write_results
 

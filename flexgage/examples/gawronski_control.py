@@ -15,8 +15,8 @@ def simple_lqg_plant():
     import numpy as np
     import scipy.linalg as sla
 
-    from synthesis.modal_forms import modal2, nodal_ss
-    from synthesis.structures import three_mass
+    from synthesis.textbook.modal_forms import modal2, nodal_ss
+    from synthesis.textbook.structures import three_mass
 
     M, D, K = three_mass(k=(10, 3, 4, 0), alpha_k=0.004, alpha_m=0.001)
     g = nodal_ss(M, D, K, np.array([0.0, 0.0, 1.0]), np.array([[0.0, 0.0, 1.0]]), None)
@@ -32,7 +32,7 @@ def simple_hinf_plant():
     """Ex 12.13.1 nodal matrices exactly as printed (the prose contradicts them)."""
     import numpy as np
 
-    from synthesis.structures import three_mass
+    from synthesis.textbook.structures import three_mass
 
     M, D, K = three_mass(m=(3, 1, 2), k=(30, 6, 6, 6), alpha_k=0.004, alpha_m=0.001)
     Mi = np.linalg.inv(M)
@@ -53,8 +53,8 @@ def truss_hinf_plant():
     """Ex 12.13.2 (code B.11) in modal form 2 (the nodal form is badly scaled)."""
     import numpy as np
 
-    from synthesis.modal_forms import modal2
-    from synthesis.structures import truss_2d, truss_2d_dof
+    from synthesis.textbook.modal_forms import modal2
+    from synthesis.textbook.structures import truss_2d, truss_2d_dof
 
     M, K = truss_2d()
     D = 1.0 * M + 0.3e-6 * K
@@ -81,10 +81,10 @@ def truss_hinf_plant():
 def run(out_dir: Path) -> dict:
     import numpy as np
 
-    from synthesis.gawronski_control import (hinf_reduced_closed_loop, hinf_reduction_index,
+    from synthesis.textbook.gawronski_control import (hinf_reduced_closed_loop, hinf_reduction_index,
                                              hinf_rho_opt, lqg_balance, lqg_modal,
                                              lqg_reduced_closed_loop, lqg_reduction_index)
-    from synthesis.norms import hinfnorm
+    from synthesis.textbook.norms import hinfnorm
 
     from . import value, write_results
 

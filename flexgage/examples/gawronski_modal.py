@@ -14,10 +14,10 @@ def run(out_dir: Path) -> dict:
     import numpy as np
     import control
 
-    from synthesis.balance import almost_balanced_second_order, hsv_approx
-    from synthesis.gramians import hsv
-    from synthesis.modal_forms import modal_from_nodal, nodal_ss
-    from synthesis.structures import three_mass
+    from synthesis.textbook.balance import almost_balanced_second_order, hsv_approx
+    from synthesis.textbook.gramians import hsv
+    from synthesis.textbook.modal_forms import modal_from_nodal, nodal_ss
+    from synthesis.textbook.structures import three_mass
 
     from . import value, write_results
 
@@ -63,7 +63,7 @@ def run(out_dir: Path) -> dict:
     # Ex 2.3 / Appendix C.2: 15-element clamped beam (150 cm, 1 cm², lumped mass + rotary)
     import scipy.linalg as sla
 
-    from synthesis.structures import clamped_beam
+    from synthesis.textbook.structures import clamped_beam
 
     Mb, Kb = clamped_beam(n_el=15, length=150.0, E=2.1e7, rho=7.85e-6, area=1.0,
                           inertia=1 / 12, lumped=True)
@@ -76,7 +76,7 @@ def run(out_dir: Path) -> dict:
                       "App. C.2's stiffness is missing: standard frame elements; only ratios "
                       "are comparable (EI unknown)"))
     # Ex 4.9-4.11 system: time- and frequency-limited HSVs approach the full ones
-    from synthesis.reduction import modal_hsv_limited
+    from synthesis.textbook.reduction import modal_hsv_limited
 
     M, D, K = three_mass(k=(10, 50, 50, 10), alpha_k=0.005, alpha_m=0.1)
     s9, om9, ze9, _ = modal_from_nodal(M, D, K, Bo, None, np.array([[0.0, 0, 1.0]]), form=1)

@@ -12,10 +12,10 @@ TITLE = "Gawronski Ex 5.1, 5.3/6.2: modal norms, 2D truss H-inf norm and modal r
 def run(out_dir: Path) -> dict:
     import numpy as np
 
-    from synthesis.modal_forms import modal_from_nodal
-    from synthesis.norms import h2norm, hinfnorm, modal_norms, modal_norms_approx
-    from synthesis.reduction import modal_truncation, reduction_error
-    from synthesis.structures import three_mass, truss_2d, truss_2d_dof
+    from synthesis.textbook.modal_forms import modal_from_nodal
+    from synthesis.textbook.norms import h2norm, hinfnorm, modal_norms, modal_norms_approx
+    from synthesis.textbook.reduction import modal_truncation, reduction_error
+    from synthesis.textbook.structures import three_mass, truss_2d, truss_2d_dof
 
     from . import value, write_results
 
@@ -36,7 +36,7 @@ def run(out_dir: Path) -> dict:
     vals.append(value("Ex5.1 closed-form modal H2 (5.21)", ma["h2"], mn["h2"], "(5.21)",
                       "published column here = exact modal norms"))
     # Ex 6.3-6.6: reduction over limited time / frequency intervals (same system as Ex 5.1)
-    from synthesis.reduction import modal_hsv_limited
+    from synthesis.textbook.reduction import modal_hsv_limited
 
     s1 = modal_from_nodal(M, D, K, np.array([1.0, 2.0, -5.0]), np.array([[2.0, -2.0, 3.0]]),
                           None, form=1)[0]

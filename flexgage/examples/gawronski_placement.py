@@ -24,9 +24,9 @@ def _peaks(s, nodes, k=None, rel=0.98):
 def run(out_dir: Path) -> dict:
     import numpy as np
 
-    from synthesis.modal_forms import modal_parameters
-    from synthesis.norms import modal_norm_matrix
-    from synthesis.structures import clamped_beam, truss_2d, truss_2d_dof
+    from synthesis.textbook.modal_forms import modal_parameters
+    from synthesis.textbook.norms import modal_norm_matrix
+    from synthesis.textbook.structures import clamped_beam, truss_2d, truss_2d_dof
 
     from . import value, write_results
 

@@ -10,7 +10,7 @@ from synthesis import SynthesisError, hinfsyn, load_json, load_mat, save_json, s
 @pytest.fixture(scope="module")
 def controller():
     P, info = vcm_plant()
-    K, CL, g = hinfsyn(P, info.nmeas, info.ncon)
+    K, CL, g, _ = hinfsyn(P, info.nmeas, info.ncon)
     return K, info
 
 

@@ -38,7 +38,7 @@ def random_plant(seed, n=6, nw=3, nu=2, nz=3, ny=2, dt=0.0, d11=True, d22=False)
 def test_hinf_continuous_vs_slycot(seed):
     P = random_plant(seed)  # general D11 != 0
     _, _, g_ref, _ = ct.hinfsyn(P, 2, 2)
-    K, CL, g = hinfsyn(P, 2, 2)
+    K, CL, g, _ = hinfsyn(P, 2, 2)
     assert g == pytest.approx(g_ref, rel=1e-3)
     assert g >= g_ref * (1 - 1e-4)  # never below the optimum
     gcl = hinfnorm(CL)[0]
@@ -51,37 +51,37 @@ def test_hinf_double_integrator_vs_slycot_and_lmi():
     P = ct.ss([[0.0, 1.0], [0.0, 0.0]], [[0, 0, 0], [1, 0, 1]], [[1, 0], [0, 0], [1, 0]],
               [[0, 0, 0], [0, 0, 1], [0, 1, 0]])
     _, _, g_ref, _ = ct.hinfsyn(P, 1, 1)
-    _, CL, g = hinfsyn(P, 1, 1, tol=1e-6)
+    _, CL, g, _ = hinfsyn(P, 1, 1, tol=1e-6)
     assert g == pytest.approx(g_ref, rel=1e-4)
-    _, _, g_lmi = hinfsyn(P, 1, 1, method="lmi")
+    _, _, g_lmi, _ = hinfsyn(P, 1, 1, method="lmi")
     assert g_lmi == pytest.approx(g, rel=2e-3) and g_lmi >= g * (1 - 1e-6)
 
 
 def test_hinf_d22_loop_shift():
     P = random_plant(7, d11=False, d22=True)
-    K, CL, g = hinfsyn(P, 2, 2)
+    K, CL, g, _ = hinfsyn(P, 2, 2)
     assert hinfnorm(CL)[0] <= g * (1 + 1e-6)
     # the D22 = 0 problem has the same optimal gamma (loop shift is exact)
     D = np.array(P.D)
     D[3:, 3:] = 0
-    _, _, g0 = hinfsyn(ct.ss(P.A, P.B, P.C, D), 2, 2)
+    _, _, g0, _ = hinfsyn(ct.ss(P.A, P.B, P.C, D), 2, 2)
     assert g == pytest.approx(g0, rel=2e-4)
 
 
 @pytest.mark.parametrize("seed", [1, 4])
 def test_hinf_discrete_vs_bilinear_and_lmi(seed):
     P = random_plant(seed, dt=0.1)
-    K, CL, g = hinfsyn(P, 2, 2)
+    K, CL, g, _ = hinfsyn(P, 2, 2)
     assert K.dt == P.dt and CL.dt == P.dt
     gcl = hinfnorm(CL)[0]
     assert gcl <= g * (1 + 1e-6) and gcl >= g / (1 + 1e-3)
     # the bilinear-transformed continuous problem has the same optimal gamma
     A, B, C, D = (np.asarray(M) for M in (P.A, P.B, P.C, P.D))
     Pc = ct.ss(*bilinear_d2c(A, B, C, D, 7.0))
-    _, _, gc = hinfsyn(Pc, 2, 2)
+    _, _, gc, _ = hinfsyn(Pc, 2, 2)
     assert gc == pytest.approx(g, rel=2e-4)
     # LMI (discrete bounded-real lemma)
-    _, CL2, g2 = hinfsyn(P, 2, 2, method="lmi")
+    _, CL2, g2, _ = hinfsyn(P, 2, 2, method="lmi")
     assert g2 == pytest.approx(g, rel=2e-3) and g2 >= g * (1 - 2e-4)
     # slycot's discrete suboptimal routine accepts gamma slightly above ours
     n, m, p = P.nstates, P.ninputs, P.noutputs
@@ -92,7 +92,7 @@ def test_hinf_discrete_vs_bilinear_and_lmi(seed):
 
 def test_hinf_feasible_reports_condition():
     P = random_plant(0)
-    _, _, g = hinfsyn(P, 2, 2)
+    _, _, g, _ = hinfsyn(P, 2, 2)
     ok, why = hinf_feasible(P, 2, 2, 0.9 * g)
     assert not ok and why
     assert hinf_feasible(P, 2, 2, 1.1 * g)[0]
@@ -100,7 +100,7 @@ def test_hinf_feasible_reports_condition():
 
 def test_hinf_gmax_infeasible_raises():
     P = random_plant(0)
-    _, _, g = hinfsyn(P, 2, 2)
+    _, _, g, _ = hinfsyn(P, 2, 2)
     with pytest.raises(SynthesisError, match="gmax"):
         hinfsyn(P, 2, 2, gmax=0.5 * g)
 
@@ -110,7 +110,7 @@ def test_h2_continuous_vs_slycot(seed):
     P = random_plant(seed, d11=False)
     Kref = ct.h2syn(P, 2, 2)
     ref = h2norm(P.lft(Kref))
-    K, CL, g = h2syn(P, 2, 2)
+    K, CL, g, _ = h2syn(P, 2, 2)
     assert g == pytest.approx(ref, rel=1e-8)
     z = 1j * np.array([0.1, 1.0, 10.0])
     assert np.allclose(K(z[0]), Kref(z[0]), rtol=1e-6)
@@ -119,8 +119,8 @@ def test_h2_continuous_vs_slycot(seed):
 @pytest.mark.parametrize("seed", [1, 4])
 def test_h2_discrete_vs_lmi(seed):
     P = random_plant(seed, dt=0.1)  # D11 != 0 exercises the D12'D11 term of (4.84)
-    _, CL, g = h2syn(P, 2, 2)
-    _, CL2, g2 = h2syn(P, 2, 2, method="lmi")
+    _, CL, g, _ = h2syn(P, 2, 2)
+    _, CL2, g2, _ = h2syn(P, 2, 2, method="lmi")
     assert g2 == pytest.approx(g, rel=1e-5)
     assert g <= g2 * (1 + 1e-9)  # Riccati is the optimum
     # Gramian norm vs frequency-domain integral (4.76)
@@ -132,8 +132,8 @@ def test_h2_discrete_vs_lmi(seed):
 
 def test_h2_continuous_lmi_agrees():
     P = random_plant(2, d11=False)
-    _, _, g = h2syn(P, 2, 2)
-    _, _, g2 = h2syn(P, 2, 2, method="lmi")
+    _, _, g, _ = h2syn(P, 2, 2)
+    _, _, g2, _ = h2syn(P, 2, 2, method="lmi")
     assert g2 == pytest.approx(g, rel=1e-4)
 
 
@@ -165,7 +165,7 @@ def test_hinf_hdd_dual_stage_closed_loop_within_gamma(rate):
     P, info = hdd_plant(None, [], VCM(), Microactuator())
     if rate:
         P, info = discretize(P, info, rate)
-    K, CL, g = hinfsyn(P, info.nmeas, info.ncon)
+    K, CL, g, _ = hinfsyn(P, info.nmeas, info.ncon)
     assert hinfnorm(CL)[0] <= g * (1 + 1e-6)
     ok, _ = hinf_feasible(P, info.nmeas, info.ncon, g / 1.05)
     assert not ok  # within 5 % of the optimum
@@ -179,9 +179,44 @@ def test_hinf_suspension_with_gage_and_microactuator():
 
     md = synthetic_modal(n_modes=8, n_elements=20, seed=3)
     P, info = discretize(*hdd_plant(md, [Gage(7, "top", 40.0)], VCM(), Microactuator()), 50e3)
-    K, CL, g = hinfsyn(P, info.nmeas, info.ncon)
+    K, CL, g, _ = hinfsyn(P, info.nmeas, info.ncon)
     assert hinfnorm(CL)[0] <= g * (1 + 1e-6)
     P0, info0 = discretize(*hdd_plant(md, [], VCM(), Microactuator()), 50e3)
     s_gage = pes_sigma(h2syn(P, info.nmeas, info.ncon)[1])[0]
     s_none = pes_sigma(h2syn(P0, info0.nmeas, info0.ncon)[1])[0]
     assert s_gage <= s_none * (1 + 1e-9)
+
+
+def test_named_tuple_returns_unpack_like_python_control():
+    """``K, CL, gam, rcond = hinfsyn(...)`` works as with python-control; the fourth item is
+    the diagnostic record, whose independently recomputed norm agrees with ``gamma``."""
+    from synthesis import SynthesisInfo, SynthesisResult
+
+    P = random_plant(0)
+    res = hinfsyn(P, 2, 2)
+    K, CL, gam, info = res
+    assert isinstance(res, SynthesisResult) and isinstance(info, SynthesisInfo)
+    assert res.K is K and res.gamma == gam and info.norm == "hinf" and info.method == "riccati"
+    assert info.gamma_verified == pytest.approx(hinfnorm(CL)[0], rel=1e-9)
+    assert info.gamma_verified <= gam * (1 + 1e-9) and info.iterations > 3
+    assert info.gamma_lower is not None and info.gamma_lower <= gam
+    P2 = random_plant(1, d11=False)
+    r2 = h2syn(P2, 2, 2)
+    assert r2.info.norm == "h2" and r2.gamma == pytest.approx(h2norm(r2.CL), rel=1e-12)
+    Pdi = ct.ss([[0.0, 1.0], [0.0, 0.0]], [[0, 0, 0], [1, 0, 1]], [[1, 0], [0, 0], [1, 0]],
+                [[0, 0, 0], [0, 0, 1], [0, 1, 0]])
+    assert h2syn(Pdi, 1, 1, method="lmi").info.method == "lmi"
+
+
+def test_core_namespace_is_the_lti_core():
+    """The regroup of issue 11: drive techniques, textbook reproductions and the periodic
+    synthesis are sub-packages, not flat names of ``synthesis``."""
+    import synthesis
+    import synthesis.hdd
+    import synthesis.textbook
+
+    for name in ("PTOS", "MSC", "notch", "fit_frf", "balreal", "modal_ss", "periodic_h2syn", "care", "dare"):
+        assert not hasattr(synthesis, name) or isinstance(getattr(synthesis, name), type(synthesis)), name
+    assert {"PTOS", "MSC", "notch", "fit_frf", "DualStage"} <= set(synthesis.hdd.__all__)
+    assert {"balreal", "modal_ss", "hinf_central"} <= set(synthesis.textbook.__all__)
+    assert {"h2syn", "hinfsyn", "lqg", "hdd_plant", "save_mat", "solve_care"} <= set(synthesis.__all__)

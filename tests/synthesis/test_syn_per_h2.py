@@ -91,7 +91,7 @@ def test_against_synthesis_h2syn():
     import synthesis
 
     G, mats = plant(7)
-    _, _, gam = synthesis.h2syn(G, 2, 1)
+    _, _, gam, _ = synthesis.h2syn(G, 2, 1)
     _, _, c = periodic_h2syn(PeriodicSS.from_lti(G, 1), 2, 1)
     # h2syn may restrict D_K = 0 (strictly proper); the periodic optimum allows D_K, so <=
     assert c <= float(gam) * (1 + 1e-6)

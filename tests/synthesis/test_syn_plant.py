@@ -72,7 +72,7 @@ def test_plant_structure_names_units():
     assert D[0, list(P.input_labels).index("runout")] == -1.0
     Ps = info.synthesis_plant(P)
     assert "runout" not in Ps.input_labels and Ps.ninputs == P.ninputs - 1
-    K, CL, g2 = h2syn(Ps, info.nmeas, info.ncon)
+    K, CL, g2, _ = h2syn(Ps, info.nmeas, info.ncon)
     assert np.isfinite(g2)
 
 
@@ -101,7 +101,7 @@ def test_discretize_noise_normalization():
     Gd = ct.c2d(P[2, 2], 1e-4, "zoh")
     z = np.exp(2j * math.pi * 500 * 1e-4)
     assert Pd[2, 2](z)[()] == pytest.approx(Gd(z)[()], rel=1e-9)
-    K, CL, g = h2syn(Pd, infod.nmeas, infod.ncon)
+    K, CL, g, _ = h2syn(Pd, infod.nmeas, infod.ncon)
     s, s3 = pes_sigma(CL)
     assert 0 < s < 1e-6
 

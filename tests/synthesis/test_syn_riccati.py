@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from synthesis import SynthesisError, care, care_residual, dare, dare_residual
+from synthesis import SynthesisError, care_residual, dare_residual, solve_care, solve_dare
 from synthesis.riccati import ric
 
 
@@ -19,7 +19,7 @@ def _random(n, m, seed):
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_care_matches_scipy_and_residual(seed):
     A, B, Q, R, S = _random(8, 3, seed)
-    X = care(A, B, Q, R, S)
+    X = solve_care(A, B, Q, R, S)
     # independent: SciPy without balancing; relative agreement ~ conditioning * eps
     X2 = sla.solve_continuous_are(A, B, Q, R, s=S, balanced=False)
     assert np.allclose(X, X2, rtol=1e-8, atol=1e-10 * np.abs(X2).max())
@@ -32,7 +32,7 @@ def test_care_matches_scipy_and_residual(seed):
 def test_dare_residual_and_stability(seed):
     A, B, Q, R, S = _random(6, 2, seed)
     A = A / np.max(np.abs(np.linalg.eigvals(A))) * 1.3  # unstable open loop
-    X = dare(A, B, Q, R, S)
+    X = solve_dare(A, B, Q, R, S)
     assert dare_residual(X, A, B, Q, R, S) < 1e-10
     K = np.linalg.solve(R + B.T @ X @ B, B.T @ X @ A + S.T)
     assert np.all(np.abs(np.linalg.eigvals(A - B @ K)) < 1)
@@ -40,9 +40,9 @@ def test_dare_residual_and_stability(seed):
 
 def test_scalar_closed_forms():
     # x' = x + u, q = r = 1:  X = 1 + sqrt(2)
-    assert care([[1.0]], [[1.0]], [[1.0]], [[1.0]])[0, 0] == pytest.approx(1 + np.sqrt(2), rel=1e-12)
+    assert solve_care([[1.0]], [[1.0]], [[1.0]], [[1.0]])[0, 0] == pytest.approx(1 + np.sqrt(2), rel=1e-12)
     # x+ = 2x + u, q = r = 1: X^2 - 4X - 1 = 0 -> X = 2 + sqrt(5)
-    assert dare([[2.0]], [[1.0]], [[1.0]], [[1.0]])[0, 0] == pytest.approx(2 + np.sqrt(5), rel=1e-12)
+    assert solve_dare([[2.0]], [[1.0]], [[1.0]], [[1.0]])[0, 0] == pytest.approx(2 + np.sqrt(5), rel=1e-12)
 
 
 def test_ric_hamiltonian_equals_care():
@@ -50,7 +50,7 @@ def test_ric_hamiltonian_equals_care():
     H = np.block([[A, -B @ np.linalg.solve(R, B.T)], [-Q, -A.T]])
     X, why = ric(H)
     assert why == ""
-    assert np.allclose(X, care(A, B, Q, R), rtol=1e-9)
+    assert np.allclose(X, solve_care(A, B, Q, R), rtol=1e-9)
 
 
 def test_ric_reports_imaginary_axis():
@@ -66,8 +66,8 @@ def test_errors_name_the_equation():
     A = np.diag([1.0, -1.0])
     B = np.array([[0.0], [1.0]])
     with pytest.raises(SynthesisError, match="my equation"):
-        care(A, B, np.eye(2), np.eye(1), name="my equation")
+        solve_care(A, B, np.eye(2), np.eye(1), name="my equation")
     with pytest.raises(SynthesisError, match="Q is not symmetric"):
-        care(A, B, np.array([[1.0, 2.0], [0.0, 1.0]]), np.eye(1))
+        solve_care(A, B, np.array([[1.0, 2.0], [0.0, 1.0]]), np.eye(1))
     with pytest.raises(SynthesisError, match="NaN"):
-        dare(A, B, np.eye(2) * np.nan, np.eye(1))
+        solve_dare(A, B, np.eye(2) * np.nan, np.eye(1))

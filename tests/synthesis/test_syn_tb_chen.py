@@ -7,14 +7,14 @@ import pytest
 
 from flexgage.examples.chen_servo import TABLE_7_2, seek
 from synthesis.bilinear import c2d_bilinear, d2c_bilinear, tustin_a
-from synthesis.cnf import ModifiedCNF215, cnf_state_feedback, rho_exp
+from synthesis.hdd.cnf import ModifiedCNF215, cnf_state_feedback, rho_exp
 from synthesis.errors import SynthesisError
-from synthesis.identification import fit_frf
-from synthesis.notch import notch
-from synthesis.piezo import closed_loop_poles, simulate_hysteretic
-from synthesis.ptos import ptos_gains_from_poles, ptos_time_penalty
-from synthesis.rpt import rpt_vcm, rpt_vcm_parameters
-from synthesis.servo_sim import double_integrator, overshoot, settling_time, simulate
+from synthesis.hdd.identification import fit_frf
+from synthesis.hdd.notch import notch
+from synthesis.textbook.piezo import closed_loop_poles, simulate_hysteretic
+from synthesis.hdd.ptos import ptos_gains_from_poles, ptos_time_penalty
+from synthesis.hdd.rpt import rpt_vcm, rpt_vcm_parameters
+from synthesis.hdd.servo_sim import double_integrator, overshoot, settling_time, simulate
 
 K612 = control.ss([[-7345.8]], [[4.975e6, -3.4358e7]], [[-5.2267e-5]], [[0.0777, -0.2868]])
 
@@ -93,11 +93,11 @@ def test_table_72_cnf_printed_fits_do_not_reproduce():
 
 def test_dual_stage_tables_91_92():
     from flexgage.examples.chen_dual import KM, TABLE_9_1, TABLE_9_2
-    from synthesis.cnf import CNFReducedVCM, cnf_vcm_tuning
-    from synthesis.dual_stage import DualStage, dual_stage_plant
-    from synthesis.msc import MSC
-    from synthesis.ptos import PTOS
-    from synthesis.servo_sim import vcm_plant
+    from synthesis.hdd.cnf import CNFReducedVCM, cnf_vcm_tuning
+    from synthesis.hdd.dual_stage import DualStage, dual_stage_plant
+    from synthesis.hdd.msc import MSC
+    from synthesis.hdd.ptos import PTOS
+    from synthesis.hdd.servo_sim import vcm_plant
 
     a = 6.4013e7
     g = ptos_gains_from_poles([-959.19 + 469.98j, -959.19 - 469.98j], a, 3.0)
@@ -184,7 +184,7 @@ def test_ch8_piezo_poles_and_tracking():
 
 def test_frf_csv_roundtrip_and_ident_example(tmp_path):
     from flexgage.examples.chen_ident import run
-    from synthesis.identification import read_frf_csv
+    from synthesis.hdd.identification import read_frf_csv
 
     res = run(tmp_path)
     by = {v["key"]: v for v in res["values"]}

@@ -13,10 +13,10 @@ import scipy.linalg as sla
 from flexgage.examples.gawronski_control import (simple_hinf_plant, simple_lqg_plant,
                                                  truss_hinf_plant)
 from synthesis.errors import SynthesisError
-from synthesis.gawronski_control import (care, hinf_balance, hinf_central, hinf_reduced_closed_loop,
+from synthesis.textbook.gawronski_control import (solve_care_g, hinf_balance, hinf_central, hinf_reduced_closed_loop,
                                          hinf_riccati, hinf_rho_opt, lqg_balance, lqg_modal,
                                          lqg_reduced_closed_loop, lqg_reduction_index)
-from synthesis.norms import hinfnorm
+from synthesis.textbook.norms import hinfnorm
 
 Q = np.diag([0.5, 0.5, 1, 1, 2.5, 2.5])
 
@@ -26,10 +26,10 @@ def test_care_against_scipy():
     A = rng.standard_normal((5, 5))
     B = rng.standard_normal((5, 2))
     Qm = np.eye(5)
-    X = care(A, B @ B.T, Qm)
+    X = solve_care_g(A, B @ B.T, Qm)
     assert np.allclose(X, sla.solve_continuous_are(A, B, Qm, np.eye(2)), rtol=1e-8, atol=1e-10)
     with pytest.raises(SynthesisError):
-        care(np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)))
+        solve_care_g(np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)))
 
 
 def test_ex11131_lqg_values():
@@ -96,7 +96,7 @@ def test_ex12132_truss_rho_and_reduced_controller():
     # Fig. 12.10 / Properties 12.1-12.2: H2 (ρ → ∞) ≤ H∞ singular values ≤ HSVs of (A, B1, C1)
     import control
 
-    from synthesis.gramians import hsv
+    from synthesis.textbook.gramians import hsv
 
     m2 = hinf_balance(A, B1, B2, C1, C2, 1e9)["mu"]
     g11 = hsv(control.ss(A, B1, C1, np.zeros((3, 3))))

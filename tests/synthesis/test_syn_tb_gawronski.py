@@ -12,17 +12,17 @@ import pytest
 import scipy.integrate as si
 import scipy.linalg as sla
 
-from synthesis.balance import (almost_balanced_modal, almost_balanced_second_order, balreal,
+from synthesis.textbook.balance import (almost_balanced_modal, almost_balanced_second_order, balreal,
                                hsv_approx, hsv_approx_discrete)
 from synthesis.errors import SynthesisError
-from synthesis.gramians import (gram, gram_finite_discrete, gram_freq_limited,
+from synthesis.textbook.gramians import (gram, gram_finite_discrete, gram_freq_limited,
                                 gram_time_freq_limited, gram_time_limited, hsv)
-from synthesis.modal_forms import (mode_blocks, modal1, modal2, modal_from_nodal,
+from synthesis.textbook.modal_forms import (mode_blocks, modal1, modal2, modal_from_nodal,
                                    modal_parameters, modal_ss, nodal_ss)
-from synthesis.norms import (h2norm, hinfnorm, hankelnorm, modal_norm_matrix, modal_norms,
+from synthesis.textbook.norms import (h2norm, hinfnorm, hankelnorm, modal_norm_matrix, modal_norms,
                             modal_norms_approx)
-from synthesis.reduction import balanced_truncation, modal_truncation, reduction_error
-from synthesis.structures import (clamped_beam, dsn_antenna, three_mass, truss_2d,
+from synthesis.textbook.reduction import balanced_truncation, modal_truncation, reduction_error
+from synthesis.textbook.structures import (clamped_beam, dsn_antenna, three_mass, truss_2d,
                                   truss_2d_dof, truss_2d_printed)
 
 BO = np.array([0.0, 0.0, 1.0])
@@ -315,7 +315,7 @@ def test_modal_norm_matrix_matches_block_norms():
 
 def test_ex63_to_66_limited_interval_reduction():
     """§6.3: modes retained by time/frequency-limited Hankel singular values."""
-    from synthesis.reduction import limited_modal_truncation, modal_hsv_limited
+    from synthesis.textbook.reduction import limited_modal_truncation, modal_hsv_limited
 
     M, D, K = three_mass(m=(11, 5, 10), k=(10, 50, 55, 10), alpha_k=0.01)
     s1 = modal_from_nodal(M, D, K, np.array([1.0, 2.0, -5.0]), np.array([[2.0, -2.0, 3.0]]),
@@ -357,7 +357,7 @@ def test_cross_check_against_python_control_and_core():
 def test_ex49_ex410_limited_hsv_system():
     """Ex 4.9–4.11 system: frequencies 2.55, 7.74, 12.38 rad/s (printed truncated to 2
     decimals, hence atol 0.01); limited HSVs rise to the stationary ones (Figs 4.7–4.8)."""
-    from synthesis.reduction import modal_hsv_limited
+    from synthesis.textbook.reduction import modal_hsv_limited
 
     M, D, K = three_mass(k=(10, 50, 50, 10), alpha_k=0.005, alpha_m=0.1)
     s9, om, ze, _ = modal_from_nodal(M, D, K, BO, None, np.array([[0.0, 0, 1.0]]), form=1)

@@ -18,8 +18,8 @@ from __future__ import annotations
 import numpy as np
 import control
 
-from .bilinear import c2d_bilinear
-from .errors import SynthesisError
+from ..bilinear import c2d_bilinear
+from ..errors import SynthesisError
 
 __all__ = ["notch", "notch_cascade"]
 

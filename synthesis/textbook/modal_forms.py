@@ -15,7 +15,7 @@ and 2 (Appendix A.1/A.2) — unlike the printed code they work with real poles (
 blocks) and they apply the correction step that zeroes the first entry of each B block.
 
 >>> import numpy as np
->>> from synthesis.structures import three_mass
+>>> from synthesis.textbook.structures import three_mass
 >>> M, D, K = three_mass(alpha_k=0.01)
 >>> om, ze, Phi = modal_parameters(M, K, D)
 >>> np.round(om, 4).tolist(), np.round(ze, 4).tolist()
@@ -28,7 +28,7 @@ import numpy as np
 import scipy.linalg as sla
 import control
 
-from .errors import SynthesisError
+from ..errors import SynthesisError
 
 __all__ = [
     "modal_parameters",

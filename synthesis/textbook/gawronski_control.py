@@ -21,7 +21,7 @@ The Riccati equations are solved from the stable invariant subspace of the Hamil
 H∞ equations; scipy's ``solve_continuous_are`` is used as an independent check in tests.
 
 >>> import numpy as np
->>> X = care(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]) @ np.array([[0.0, 1.0]]),
+>>> X = solve_care_g(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]) @ np.array([[0.0, 1.0]]),
 ...          np.eye(2))
 >>> np.round(X, 4).tolist()
 [[1.7321, 1.0], [1.0, 1.7321]]
@@ -36,10 +36,10 @@ import scipy.linalg as sla
 import control
 
 from .balance import square_root_balance
-from .errors import SynthesisError
+from ..errors import SynthesisError
 
 __all__ = [
-    "care",
+    "solve_care_g",
     "LQGDesign",
     "lqg_modal",
     "lqg_balance",
@@ -55,7 +55,7 @@ __all__ = [
 ]
 
 
-def care(A, G, Q, check: bool = True):
+def solve_care_g(A, G, Q, check: bool = True):
     """Stabilizing solution X of Aᵀ X + X A − X G X + Q = 0 (G, Q symmetric, any sign).
 
     Raises SynthesisError if the Hamiltonian [[A, −G], [−Q, −Aᵀ]] has eigenvalues on the
@@ -88,7 +88,7 @@ def balance_riccati_pair(Sc, Se):
     """Transformation R making Sc → Rᵀ Sc R and Se → R⁻¹ Se R⁻ᵀ equal and diagonal.
 
     The square-root algorithm (11.18)–(11.22) / (12.19)–(12.21); see
-    :func:`synthesis.balance.square_root_balance`.  Returns ``(R, Rinv, mu)``.
+    :func:`synthesis.textbook.balance.square_root_balance`.  Returns ``(R, Rinv, mu)``.
     """
     return square_root_balance(Sc, Se)
 
@@ -123,8 +123,8 @@ class LQGDesign:
 def lqg_modal(A, B, C, Q, V) -> LQGDesign:
     """LQG gains (11.7)–(11.10) with R = I and W = I."""
     A, B, C = (np.atleast_2d(np.asarray(x, float)) for x in (A, B, C))
-    Sc = care(A, B @ B.T, np.asarray(Q, float))
-    Se = care(A.T, C.T @ C, np.asarray(V, float))
+    Sc = solve_care_g(A, B @ B.T, np.asarray(Q, float))
+    Se = solve_care_g(A.T, C.T @ C, np.asarray(V, float))
     return LQGDesign(A, B, C, Sc, Se, B.T @ Sc, Se @ C.T)
 
 
@@ -176,8 +176,8 @@ def lqg_reduced_closed_loop(design: LQGDesign, keep) -> control.StateSpace:
 def _hinf_riccati_direct(A, B1, B2, C1, C2, rho):
     gi = 1.0 / (rho * rho)
     try:
-        Sc = care(A, B2 @ B2.T - gi * B1 @ B1.T, C1.T @ C1)
-        Se = care(A.T, C2.T @ C2 - gi * C1.T @ C1, B1 @ B1.T)
+        Sc = solve_care_g(A, B2 @ B2.T - gi * B1 @ B1.T, C1.T @ C1)
+        Se = solve_care_g(A.T, C2.T @ C2 - gi * C1.T @ C1, B1 @ B1.T)
     except SynthesisError as exc:
         return None, None, False, str(exc)
     tol = 1e-9 * (1 + max(np.abs(Sc).max(), np.abs(Se).max()))
@@ -195,7 +195,7 @@ def hinf_riccati(A, B1, B2, C1, C2, rho):
     Returns ``(Sc, Se, ok, reason)``; ``ok`` is False (with the reason) when a Hamiltonian
     (12.8) has imaginary-axis eigenvalues, a solution is not positive semidefinite, or
     λmax(Sc Se) ≥ ρ² (12.7).  Badly scaled (e.g. nodal FE) plants are solved in modal
-    coordinates (x = R xm, :func:`synthesis.modal_forms.modal2`) when the direct solution
+    coordinates (x = R xm, :func:`synthesis.textbook.modal_forms.modal2`) when the direct solution
     is numerically inaccurate; the solutions are mapped back (Sc = R⁻ᵀ Scm R⁻¹,
     Se = R Sem Rᵀ) and condition (12.7) is coordinate invariant.
     """

@@ -21,7 +21,7 @@ import numpy as np
 import control
 
 from .balance import balreal
-from .errors import SynthesisError
+from ..errors import SynthesisError
 from .norms import h2norm, hinfnorm, modal_norms
 
 __all__ = ["balanced_truncation", "modal_truncation", "truncate_states", "modal_hsv_limited",

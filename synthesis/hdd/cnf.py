@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-from .errors import SynthesisError
+from ..errors import SynthesisError
 from .ptos import VelocityEstimator
 
 __all__ = [
@@ -58,7 +58,7 @@ def cnf_state_feedback(A, B, C2, F, W):
 
 
 class CNFStateFeedback:
-    """Full-state CNF law for :func:`synthesis.servo_sim.simulate` (no controller states,
+    """Full-state CNF law for :func:`synthesis.hdd.servo_sim.simulate` (no controller states,
     the plant state is measured)."""
 
     n = 0
@@ -118,7 +118,7 @@ def cnf_vcm_tuning(r: float, variant: str = "table71"):
 
 class CNFReducedVCM:
     """Reduced-order CNF law of the VCM (7.20)–(7.22), a servo law for
-    :func:`synthesis.servo_sim.simulate`; one controller state (the estimator x_v).
+    :func:`synthesis.hdd.servo_sim.simulate`; one controller state (the estimator x_v).
 
         u = κ2 x_v + (κ1 + 4000 κ2) y − κ1 r + ρ(r, h)[κ3 x_v + (4000 κ3 − κ1) y + κ1 r]
     """

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-from .errors import SynthesisError
+from ..errors import SynthesisError
 
 __all__ = ["simulate", "settling_time", "overshoot", "sat", "vcm_plant", "double_integrator"]
 

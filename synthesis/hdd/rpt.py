@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 import control
 
-from .errors import SynthesisError
+from ..errors import SynthesisError
 
 __all__ = ["reduced_order_controller", "rpt_vcm", "rpt_vcm_parameters"]
 

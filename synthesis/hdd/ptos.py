@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import SynthesisError
+from ..errors import SynthesisError
 
 __all__ = ["ptos_gains_from_poles", "ptos_time_penalty", "PTOS", "VelocityEstimator"]
 
@@ -68,7 +68,7 @@ class VelocityEstimator:
 
 class PTOS:
     """PTOS law (7.7)–(7.8) with the velocity estimator; a servo law for
-    :func:`synthesis.servo_sim.simulate` (one controller state, the estimator)."""
+    :func:`synthesis.hdd.servo_sim.simulate` (one controller state, the estimator)."""
 
     n = 1
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 import control
 
-from .errors import SynthesisError
+from ..errors import SynthesisError
 from .gramians import gram
 
 __all__ = [

@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 import control
 
-from .errors import SynthesisError
+from ..errors import SynthesisError
 from .gramians import gram, hsv
 
 __all__ = [

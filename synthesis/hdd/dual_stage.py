@@ -13,7 +13,7 @@ gain at low frequency (9.4), y_m ≈ K_s u_m with K_s = 0.722, so
 
 The plant is the VCM (9.1) in parallel with the microactuator (9.2); the servo law here
 has the VCM law's states, the filter's two states and the microactuator model's states,
-so it plugs into :func:`synthesis.servo_sim.simulate` with the combined plant of
+so it plugs into :func:`synthesis.hdd.servo_sim.simulate` with the combined plant of
 :func:`dual_stage_plant` (input (u_v, u_m), output y = y_v + y_m).
 
 >>> A, B, C = dual_stage_plant()
@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 import control
 
-from .errors import SynthesisError
+from ..errors import SynthesisError
 from .servo_sim import vcm_plant
 
 __all__ = ["microactuator_tf", "dual_stage_plant", "DualStage", "lowpass_95"]
@@ -59,8 +59,8 @@ def dual_stage_plant():
 
 
 class DualStage:
-    """Dual-stage servo law: a single-stage VCM law (an object like :class:`synthesis.msc.MSC`
-    or :class:`synthesis.cnf.CNFReducedVCM`, one state: the velocity estimator) working on
+    """Dual-stage servo law: a single-stage VCM law (an object like :class:`synthesis.hdd.msc.MSC`
+    or :class:`synthesis.hdd.cnf.CNFReducedVCM`, one state: the velocity estimator) working on
     ŷ_v = y − K_s u_m, plus the switched, filtered proportional microactuator path.
 
     Controller state: (VCM law states, filter states (2)).  Inputs returned: (u_v, u_m).

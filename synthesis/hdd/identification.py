@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import control
 
-from .errors import SynthesisError
+from ..errors import SynthesisError
 
 __all__ = ["fit_frf", "fit_frf_tf", "read_frf_csv"]
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import SynthesisError
+from ..errors import SynthesisError
 
 __all__ = [
     "three_mass",

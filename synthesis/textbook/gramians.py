@@ -21,7 +21,7 @@ import numpy as np
 import scipy.linalg as sla
 import control
 
-from .errors import SynthesisError
+from ..errors import SynthesisError
 
 __all__ = [
     "gram",

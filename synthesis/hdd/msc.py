@@ -7,7 +7,7 @@ order RPT controller in track following, switched once (5.38)/(7.13) when
 velocity estimator, x_v = v̂ − p y (both realizations share it: the RPT controller of
 (6.11)/(7.11) is built on the same first-order observer with pole −p).
 
->>> from synthesis.msc import rpt_ch7
+>>> from synthesis.hdd.msc import rpt_ch7
 >>> k = rpt_ch7()
 >>> round(float(k.B[0, 1]), -3)   # B_RC(y) = −4.1637e7 (errata of (7.12))
 -41637000.0
@@ -30,7 +30,7 @@ def rpt_ch7() -> control.StateSpace:
 
 
 class MSC:
-    """PTOS → RPT mode-switching servo law for :func:`synthesis.servo_sim.simulate`."""
+    """PTOS → RPT mode-switching servo law for :func:`synthesis.hdd.servo_sim.simulate`."""
 
     n = 1
 

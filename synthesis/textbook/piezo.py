@@ -8,7 +8,7 @@ the tracking error (x4 = ∫(x1 − r), x5 = ∫x4) the augmented system is (8.2
 h = x5 (C2 = [0 0 0 0 1], errata of (8.25)).
 
 The controller is the reduced-order observer construction (8.40)–(8.44) — the same
-formulas as :func:`synthesis.rpt.reduced_order_controller` — with the printed state
+formulas as :func:`synthesis.hdd.rpt.reduced_order_controller` — with the printed state
 feedback F(ε) (8.30) and observer gain K2(ε) (8.46); :func:`closed_loop_poles` returns the
 poles of the linearized loop (−1.6867, (−1 ± j)/ε twice, −0.9597, −1/ε).
 
@@ -23,8 +23,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-from .errors import SynthesisError
-from .rpt import reduced_order_controller
+from ..errors import SynthesisError
+from ..hdd.rpt import reduced_order_controller
 
 __all__ = ["PIEZO", "augmented_plant", "state_feedback", "observer_gain", "controller",
            "closed_loop_poles", "simulate_hysteretic"]
