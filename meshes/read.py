@@ -92,15 +92,10 @@ def read(
     >>> m.nodes[2].tolist(), list(m.regions)
     ([0.001, 0.001, 0.0], ['default'])
     """
-    try:
-        return _read(Path(path), units, merge_tolerance, fix_orientation, allow_nonmanifold)
-    except MeshError:
-        raise
-    except (ValueError, TypeError, IndexError, KeyError, OverflowError, MemoryError,
-            UnicodeError, EOFError, AttributeError, AssertionError) as e:
-        # a parser tripped over malformed data: still the user's bad file, say so
-        msg = " ".join(str(e).split())[:200]
-        raise MeshError(f"{path}: cannot read ({type(e).__name__}: {msg})") from None
+    # Only the third-party parsers (meshio, trimesh) have their exceptions turned into a
+    # MeshError, at their call sites; the project's own readers raise MeshError themselves,
+    # and any other exception from them is a bug to be seen (the fuzz tests look for them).
+    return _read(Path(path), units, merge_tolerance, fix_orientation, allow_nonmanifold)
 
 
 def _read(path: Path, units: str, merge_tolerance: float | None, fix_orientation: bool,
