@@ -10,12 +10,27 @@ NAME = "gawronski_control"
 TITLE = "Gawronski Ex 11.13.1, 12.13.1, 12.13.2: LQG/H-inf balanced and reduced controllers"
 
 
+#: The book's in-block order of Ex 11.13.1's modal states relative to :func:`simple_lqg_plant`
+#: (mode 1's two states swapped).  Code B.10 sorts the *states* by their HSV with MATLAB's
+#: ``sort(-gam)``; the two states of a mode have the same HSV up to round-off, so the order
+#: within each 2×2 block is decided by round-off (the printed S_c, S_e correspond to this
+#: one).  The order is a labelling only: the pairs (s_c,ii, s_e,ii) of a block are invariant.
+BOOK_STATE_ORDER = (1, 0, 2, 3, 4, 5)
+
+
 def simple_lqg_plant():
-    """Ex 11.13.1 plant in modal form 2, modes sorted by decreasing HSV (code B.10)."""
+    """Ex 11.13.1 plant in modal form 2, modes sorted by decreasing HSV (code B.10).
+
+    The sort is by mode (one HSV per 2×2 block, in-block order as :func:`modal2` builds it),
+    not by state as code B.10 does: the two HSVs of a block agree to round-off, so a per-state
+    sort makes the in-block order depend on the LAPACK build (see :data:`BOOK_STATE_ORDER`).
+
+    Returns ``(A, B, C, poles)``: (6, 6), (6, 1), (1, 6) and the 6 open-loop poles (rad/s).
+    """
     import numpy as np
     import scipy.linalg as sla
 
-    from synthesis.modal_forms import modal2, nodal_ss
+    from synthesis.modal_forms import modal2, mode_blocks, nodal_ss
     from synthesis.structures import three_mass
 
     M, D, K = three_mass(k=(10, 3, 4, 0), alpha_k=0.004, alpha_m=0.001)
@@ -24,7 +39,9 @@ def simple_lqg_plant():
     Wc = sla.solve_continuous_lyapunov(Am, -Bm @ Bm.T)
     Wo = sla.solve_continuous_lyapunov(Am.T, -Cm.T @ Cm)
     gam = np.sqrt(np.diag(Wc) * np.diag(Wo))
-    ig = np.argsort(-gam, kind="stable")
+    blocks = mode_blocks(Am)
+    per_mode = np.array([gam[b].max() for b in blocks])
+    ig = np.concatenate([blocks[i] for i in np.argsort(-per_mode, kind="stable")])
     return Am[np.ix_(ig, ig)], Bm[ig], Cm[:, ig], np.linalg.eigvals(g.A)
 
 
@@ -101,10 +118,13 @@ def run(out_dir: Path) -> dict:
     vals.append(value("Ex11.13.1 HSV per mode", ri["gamma"][::2], [64.60, 1.71, 0.063],
                       "Ex 11.13.1"))
     d = lqg_modal(A, B, C, Q, Q)
-    vals.append(value("Ex11.13.1 diag Sc", np.diag(d.Sc), [1.83, 1.91, 4.45, 4.35, 20.01, 19.81],
-                      "Ex 11.13.1", "depends on the in-block rotation of modal form 2"))
-    vals.append(value("Ex11.13.1 diag Se", np.diag(d.Se), [1.12, 0.94, 3.75, 3.95, 20.56, 20.87],
-                      "Ex 11.13.1"))
+    book = list(BOOK_STATE_ORDER)
+    why = ("states in the book's in-block order (mode 1's two states swapped: code B.10 sorts "
+           "states by HSVs that are equal within a mode up to round-off)")
+    vals.append(value("Ex11.13.1 diag Sc", np.diag(d.Sc)[book],
+                      [1.83, 1.91, 4.45, 4.35, 20.01, 19.81], "Ex 11.13.1", why))
+    vals.append(value("Ex11.13.1 diag Se", np.diag(d.Se)[book],
+                      [1.12, 0.94, 3.75, 3.95, 20.56, 20.87], "Ex 11.13.1", why))
     bal = lqg_balance(A, B, C, Q, Q)
     vals.append(value("Ex11.13.1 exact LQG singular values", np.sort(bal["mu"]),
                       [1.09, 1.60, 3.93, 4.17, 20.17, 20.37], "Ex 11.13.1"))

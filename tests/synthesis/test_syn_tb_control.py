@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from flexgage.examples.gawronski_control import (simple_hinf_plant, simple_lqg_plant,
-                                                 truss_hinf_plant)
+from flexgage.examples.gawronski_control import (BOOK_STATE_ORDER, simple_hinf_plant,
+                                                 simple_lqg_plant, truss_hinf_plant)
 from synthesis.errors import SynthesisError
 from synthesis.gawronski_control import (care, hinf_balance, hinf_central, hinf_reduced_closed_loop,
                                          hinf_riccati, hinf_rho_opt, lqg_balance, lqg_modal,
@@ -40,8 +40,17 @@ def test_ex11131_lqg_values():
     ri = lqg_reduction_index(A, B, C, Q, Q)
     assert np.allclose(ri["gamma"][::2], [64.60, 1.71, 0.063], atol=[5e-3, 5e-3, 5e-4])
     d = lqg_modal(A, B, C, Q, Q)
-    assert np.allclose(np.diag(d.Sc), [1.83, 1.91, 4.45, 4.35, 20.01, 19.81], atol=0.06)
-    assert np.allclose(np.diag(d.Se), [1.12, 0.94, 3.75, 3.95, 20.56, 20.87], atol=0.006)
+    # the modes are sorted by HSV as whole blocks: the order does not depend on round-off
+    assert np.all(np.diff(ri["gamma"][::2]) < 0)
+    assert np.allclose(ri["gamma"][::2], ri["gamma"][1::2], rtol=1e-9)
+    # the printed S_c, S_e have mode 1's two states in the other order (BOOK_STATE_ORDER
+    # only permutes within blocks); the order is a labelling, the values are compared
+    book = list(BOOK_STATE_ORDER)
+    assert sorted(book[0:2]) == [0, 1] and book[2:] == [2, 3, 4, 5]
+    assert np.allclose(np.diag(d.Sc)[book], [1.83, 1.91, 4.45, 4.35, 20.01, 19.81], atol=0.06)
+    assert np.allclose(np.diag(d.Se)[book], [1.12, 0.94, 3.75, 3.95, 20.56, 20.87], atol=0.006)
+    # in modal2's own in-block order the pairs (s_c,ii, s_e,ii) are the same, swapped in mode 1
+    assert np.diag(d.Sc)[0] > np.diag(d.Sc)[1] and np.diag(d.Se)[0] < np.diag(d.Se)[1]
     bal = lqg_balance(A, B, C, Q, Q)
     assert np.allclose(np.sort(bal["mu"]), [1.09, 1.60, 3.93, 4.17, 20.17, 20.37], atol=5e-3)
     # the balanced representation really has Sc = Se = diag(mu)
