@@ -25,9 +25,8 @@ from .result import SynthesisInfo, SynthesisResult
 from .h2 import h2syn
 from .hinf import hinfsyn, hinf_feasible
 from .lmi import h2syn_lmi, hinfsyn_lmi
+from .lti_norms import h2norm, hinfnorm
 from .analysis import (
-    h2norm,
-    hinfnorm,
     pes_sigma,
     output_rms,
     sensitivity,

@@ -6,9 +6,11 @@ returns the named tuple ``(K, CL, gamma, info)`` (:class:`synthesis.result.Synth
 with ``CL = F_l(P, K)`` and ``gamma = ||CL||_2``. Unlike
 python-control's ``h2syn`` it needs no slycot and also solves discrete-time plants.
 
-Regular case only (Chen's assumptions): ``D12`` full column rank (every control is penalized
-in ``z``) and ``D21`` full row rank (every measurement is noisy); a nonzero ``D22`` is handled
-by a loop shift. In continuous time ``D11`` must be zero (else the H2 norm is infinite).
+Regular case (Chen's assumptions): ``D12`` full column rank (every control is penalized in
+``z``) and ``D21`` full row rank (every measurement is noisy); a singular problem is
+ε-regularized with continuation (:mod:`synthesis.regularize`, each step's controller judged
+on the original plant) unless ``regularize=False``. A nonzero ``D22`` is handled by a loop
+shift. In continuous time ``D11`` must be zero (else the H2 norm is infinite).
 
 Continuous time, Chen (4.23)-(4.27) in python-control's names::
 
@@ -55,6 +57,8 @@ from ._lti import (
     timebase,
 )
 from .errors import SynthesisError
+from .lti_norms import h2norm
+from .regularize import EPS_STEPS, augment, rank_deficient, weights
 from .result import SynthesisInfo, SynthesisResult
 from .riccati import solve_care, solve_dare
 
@@ -62,12 +66,12 @@ __all__ = ["h2syn"]
 
 _D12_HINT = (
     "every control input must be penalized in the performance outputs (add a control-effort "
-    "weight), or use method='lmi'"
+    "weight), or use regularize=True or method='lmi'"
 )
-_D21_HINT = "every measurement needs its own noise input (add sensor noise), or use method='lmi'"
+_D21_HINT = "every measurement needs its own noise input (add sensor noise), or use regularize=True or method='lmi'"
 
 
-def h2syn(P, nmeas: int, ncon: int, method: str = "riccati"):
+def h2syn(P, nmeas: int, ncon: int, method: str = "riccati", regularize: bool = True) -> SynthesisResult:
     """H2-optimal output-feedback controller.
 
     Parameters
@@ -79,6 +83,8 @@ def h2syn(P, nmeas: int, ncon: int, method: str = "riccati"):
         Number of measurements (last outputs) and controls (last inputs).
     method : {"riccati", "lmi"}
         Riccati formulas (default) or the LMI of :func:`synthesis.lmi.h2syn_lmi`.
+    regularize : bool
+        ε-regularize a singular problem (default); False raises naming ``D12``/``D21``.
 
     Returns
     -------
@@ -90,7 +96,8 @@ def h2syn(P, nmeas: int, ncon: int, method: str = "riccati"):
     gamma : float
         ``||CL||_2`` (Gramian based, :func:`synthesis.analysis.h2norm`).
     info : SynthesisInfo
-        ``method``, ``norm = "h2"``, ``gamma_verified`` (= ``gamma``).
+        ``method``, ``norm = "h2"``, ``gamma_verified`` (= ``gamma``), ``epsilon`` and the
+        continuation in ``notes`` for a regularized problem.
 
     The four are returned as a :class:`~synthesis.result.SynthesisResult` named tuple.
     """
@@ -103,13 +110,47 @@ def h2syn(P, nmeas: int, ncon: int, method: str = "riccati"):
     part = partition(P, nmeas, ncon)
     dt = timebase(P)
     A, B, C, D = ssdata(P)
+    bad12, bad21 = rank_deficient(*part.split(B, C, D)[5:7])
+    if (bad12 or bad21) and regularize:
+        return _regularized(P, nmeas, ncon, bad12, bad21)
     Ak, Bk, Ck, Dk = _h2_matrices(A, B, C, D, part, dt)
     K = _named_controller(P, nmeas, ncon, Ak, Bk, Ck, Dk, "K_h2")
     CL = closed_loop(P, K, nmeas, ncon)
-    from .analysis import h2norm
-
     gamma = h2norm(CL)
     return SynthesisResult(K, CL, gamma, SynthesisInfo("riccati", "h2", gamma))
+
+
+def _regularized(P, nmeas, ncon, bad12: bool, bad21: bool) -> SynthesisResult:
+    """ε continuation of a singular H2 problem (:mod:`synthesis.regularize`)."""
+    part = partition(P, nmeas, ncon)
+    dt = timebase(P)
+    As, Bs, Cs, Ds, sc = scale_plant(*ssdata(P), part)
+    best, steps = None, []
+    for eps in EPS_STEPS:
+        e12, e21 = weights(Bs, Cs, Ds, part, eps, bad12, bad21)
+        Aa, Ba, Ca, Da, pa = augment(As, Bs, Cs, Ds, part, e12, e21)
+        try:
+            Ak, Bk, Ck, Dk = sc.controller(*_h2_matrices(Aa, Ba, Ca, Da, pa, dt))
+        except SynthesisError as exc:
+            steps.append(f"{eps:.0e}: {exc}")
+            break
+        K = _named_controller(P, nmeas, ncon, Ak, Bk, Ck, Dk, "K_h2")
+        CL = closed_loop(P, K, nmeas, ncon)
+        g = h2norm(CL)
+        steps.append(f"{eps:.0e} -> {g:.6g}")
+        if best is None or g < best[2] * (1 - 1e-6):
+            improved = best is None or g < best[2] * (1 - 1e-4)
+            best = (K, CL, g, eps)
+            if not improved:
+                break
+        else:
+            break
+    if best is None:
+        raise SynthesisError(f"h2syn: the regularized problem has no solution ({steps[-1]})")
+    K, CL, g, eps = best
+    which = " and ".join(n for n, b in (("D12 (controls -> z)", bad12), ("D21 (w -> measurements)", bad21)) if b)
+    note = f"eps-regularized ({which}), continuation " + ", ".join(steps)
+    return SynthesisResult(K, CL, g, SynthesisInfo("riccati", "h2", g, epsilon=eps, notes=(note,)))
 
 
 def _named_controller(P, nmeas, ncon, Ak, Bk, Ck, Dk, name):

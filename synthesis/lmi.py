@@ -130,7 +130,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, backoff: float = 1e-3, eps: float = 1e
     ``gamma = ||CL||_inf`` (recomputed) and ``info.gamma_bound`` the LMI optimum.
     ``backoff``: relative gamma relaxation of the second (conditioning) solve.
     """
-    from .analysis import hinfnorm
+    from .lti_norms import hinfnorm
 
     cp, part, dt, D22, sc, v, mats = _setup(P, nmeas, ncon)
     g = cp.Variable()
@@ -162,7 +162,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, backoff: float = 1e-3, eps: float = 1e
 def h2syn_lmi(P, nmeas: int, ncon: int, eps: float = 1e-9):
     """H2 output feedback by LMIs (continuous or discrete ``P``); a
     :class:`~synthesis.result.SynthesisResult` ``(K, CL, gamma, info)``, ``gamma = ||CL||_2``."""
-    from .analysis import h2norm
+    from .lti_norms import h2norm
 
     cp, part, dt, D22, sc, v, mats = _setup(P, nmeas, ncon)
     Pb, Ab, Bb, Cb, Db = v["Pb"], v["Ab"], v["Bb"], v["Cb"], v["Db"]

@@ -31,7 +31,7 @@ import scipy.linalg as sla
 
 from .errors import SynthesisError
 
-__all__ = ["solve_care", "solve_dare", "care_residual", "dare_residual", "ric"]
+__all__ = ["solve_care", "solve_dare", "care_residual", "dare_residual", "ric", "ric_basis"]
 
 
 def _mats(A, B, Q, R, S):
@@ -156,15 +156,14 @@ def _check(name, X, Acl, dt, res, rtol):
         raise SynthesisError(f"{name}: solution is not stabilizing (closed-loop eigenvalue {ev[bad][0]:.4g})")
 
 
-def ric(H: np.ndarray, *, tol: float = 1e-9) -> tuple[np.ndarray | None, str]:
-    """``X = Ric(H)`` for a real Hamiltonian matrix ``H`` (2n x 2n).
-
-    The stable invariant subspace ``[X1; X2]`` comes from a real Schur form ordered with the
-    left-half-plane eigenvalues first, and ``X = X2 X1^-1`` (Zhou, Doyle & Glover, sec. 13.1).
+def ric_basis(H: np.ndarray, *, tol: float = 1e-9) -> tuple[tuple[np.ndarray, np.ndarray] | None, str]:
+    """Orthonormal basis ``[X1; X2]`` of the stable invariant subspace of a real Hamiltonian
+    matrix ``H`` (2n x 2n), from a real Schur form ordered with the left-half-plane
+    eigenvalues first (Zhou, Doyle & Glover, sec. 13.1); ``Ric(H) = X2 X1^-1``.
 
     Returns
     -------
-    X : (n, n) array or None
+    basis : (X1, X2) of (n, n) arrays, or None
         None if ``H`` is not in dom(Ric).
     reason : str
         Why ``H`` is not in dom(Ric) (eigenvalues on the imaginary axis, singular ``X1``), or "".
@@ -175,10 +174,9 @@ def ric(H: np.ndarray, *, tol: float = 1e-9) -> tuple[np.ndarray | None, str]:
         T, U, sdim = sla.schur(H, output="real", sort=lambda re, im: re < 0.0, check_finite=False)
     except (ValueError, np.linalg.LinAlgError) as exc:
         return None, f"Schur form failed ({exc})"
-    # eigenvalues from the quasi-triangular form
-    ev = sla.eigvals(T[:n, :n]) if sdim == n else None
     if sdim != n:
         return None, f"{sdim} stable eigenvalues instead of {n} (eigenvalues on the imaginary axis)"
+    ev = sla.eigvals(T[:n, :n])
     mag = np.abs(ev)
     if np.any((-ev.real <= tol * mag) | (mag <= 1e-14 * scale)):
         return None, "eigenvalues on the imaginary axis"
@@ -189,5 +187,23 @@ def ric(H: np.ndarray, *, tol: float = 1e-9) -> tuple[np.ndarray | None, str]:
         return None, "X1 is singular"
     if np.min(np.abs(np.diag(lu[0]))) < 1e-13:
         return None, "X1 is singular"
-    X = sla.lu_solve(lu, X2.T, trans=1).T  # X2 X1^-1
+    return (X1, X2), ""
+
+
+def ric(H: np.ndarray, *, tol: float = 1e-9) -> tuple[np.ndarray | None, str]:
+    """``X = Ric(H)`` for a real Hamiltonian matrix ``H`` (2n x 2n), ``X = X2 X1^-1`` from
+    :func:`ric_basis`.
+
+    Returns
+    -------
+    X : (n, n) array or None
+        None if ``H`` is not in dom(Ric).
+    reason : str
+        Why ``H`` is not in dom(Ric), or "".
+    """
+    basis, why = ric_basis(H, tol=tol)
+    if basis is None:
+        return None, why
+    X1, X2 = basis
+    X = sla.solve(X1.T, X2.T, check_finite=False).T  # X2 X1^-1
     return (X + X.T) / 2, ""

@@ -3,9 +3,9 @@
 System norms (exact):
 
 - H2 (5.2)/(5.14): ‖G‖₂ = √tr(C Wc Cᵀ) (continuous, D = 0), √tr(C Wc Cᵀ + D Dᵀ) (discrete);
-- H∞: the Boyd–Balakrishnan–Bruinsma level-set iteration on the Hamiltonian of (5.7)
-  (continuous); discrete systems are mapped by the bilinear transform, which preserves
-  the H∞ norm exactly;
+- H∞ (5.7): the core's Boyd–Balakrishnan–Bruinsma–Steinbuch level-set iteration
+  (:func:`synthesis.lti_norms.hinfnorm`: Hamiltonian in continuous time, symplectic pencil
+  in discrete time, crossings confirmed by σ_max evaluations);
 - Hankel (5.10): the largest Hankel singular value.
 
 Modal norms: each 2×2 block of a modal representation (forms 1/2) is a system of its own;
@@ -31,6 +31,7 @@ import control
 
 from ..errors import SynthesisError
 from .gramians import gram, hsv
+from ..lti_norms import hinfnorm as _core_hinfnorm
 
 __all__ = [
     "h2norm",
@@ -62,95 +63,20 @@ def h2norm(sys) -> float:
     return float(np.sqrt(max(val, 0.0)))
 
 
-class _FreqResp:
-    """σmax(G(jω)) evaluator: modal (eigenvector) form when A is well diagonalizable —
-    O(n m p) per frequency after one eigendecomposition — else a linear solve."""
-
-    def __init__(self, A, B, C, D):
-        self.A, self.B, self.C, self.D = A, B, C, D
-        self.modal = False
-        try:
-            lam, V = np.linalg.eig(A)
-            if np.linalg.cond(V) < 1e8:
-                self.lam, self.CV, self.VB = lam, C @ V, np.linalg.solve(V, B)
-                self.modal = True
-        except np.linalg.LinAlgError:
-            pass
-
-    def __call__(self, w):
-        w = np.atleast_1d(np.asarray(w, float))
-        if self.modal:
-            R = 1.0 / (1j * w[:, None] - self.lam[None, :])           # (F, n)
-            G = np.einsum("pn,fn,nm->fpm", self.CV, R, self.VB) + self.D[None]
-        else:
-            n = self.A.shape[0]
-            G = np.stack([self.C @ np.linalg.solve(1j * x * np.eye(n) - self.A, self.B)
-                          + self.D for x in w])
-        return np.linalg.svd(G, compute_uv=False)[:, 0]
-
-
-def _hinf_cont(A, B, C, D, rtol=1e-10, maxit=60):
-    lam = np.linalg.eigvals(A)
-    if np.any(lam.real >= 0):
-        raise SynthesisError("hinfnorm: system is not asymptotically stable")
-    sig = _FreqResp(A, B, C, D)
-    cand = np.unique(np.concatenate([[0.0], np.abs(lam.imag), np.abs(lam)]))
-    vals = sig(cand)
-    lo = max(vals.max(), np.linalg.svd(D, compute_uv=False)[0] if D.size else 0.0)
-    wpk = cand[int(np.argmax(vals))]
-    if lo == 0:
-        return 0.0, 0.0
-    for _ in range(maxit):
-        g = (1 + 2 * rtol) * lo
-        R = g * g * np.eye(D.shape[1]) - D.T @ D
-        Ri = np.linalg.inv(R)
-        # Hamiltonian whose imaginary eigenvalues are the frequencies where σmax = g
-        H11 = A + B @ Ri @ D.T @ C
-        H12 = g * B @ Ri @ B.T
-        H21 = -g * C.T @ np.linalg.inv(g * g * np.eye(D.shape[0]) - D @ D.T) @ C
-        H = np.block([[H11, H12], [H21, -H11.T]])
-        ev = np.linalg.eigvals(H)
-        scale = 1.0 + np.abs(ev).max()
-        im = np.sort(ev[np.abs(ev.real) < 1e-8 * scale].imag)
-        im = im[im >= 0]
-        if im.size == 0:
-            return g, wpk
-        grid = np.unique(im)
-        mids = 0.5 * (grid[:-1] + grid[1:]) if grid.size > 1 else grid
-        mids = np.concatenate([mids, grid])
-        vals = sig(mids)
-        k = int(np.argmax(vals))
-        if vals[k] <= lo * (1 + rtol):
-            return lo, wpk
-        lo, wpk = vals[k], mids[k]
-    return lo, wpk
-
-
 def hinfnorm(sys, return_frequency: bool = False):
-    """H∞ norm of a stable system; optionally also the peak frequency (rad/s, for discrete
-    systems the physical frequency ∈ [0, π/Δt])."""
+    """H∞ norm of a stable system (5.7); optionally also the peak frequency (rad/s, for
+    discrete systems the physical frequency ∈ [0, π/Δt]).
+
+    The level-set iteration of :func:`synthesis.lti_norms.hinfnorm` (balanced realization,
+    every crossing confirmed by a σ_max evaluation); raises for an unstable system, as the
+    book's norm is defined for stable systems only.
+    """
     A, B, C, D, disc = _ss(sys)
-    if A.shape[0] == 0:
-        val = float(np.linalg.svd(D, compute_uv=False)[0]) if D.size else 0.0
-        return (val, 0.0) if return_frequency else val
-    if disc:
-        lam = np.linalg.eigvals(A)
-        if np.any(np.abs(lam) >= 1):
-            raise SynthesisError("hinfnorm: discrete system is not asymptotically stable")
-        # z = (1 + s)/(1 - s): unit circle -> imaginary axis, norm preserved
-        n = A.shape[0]
-        I = np.eye(n)
-        Mi = np.linalg.inv(I + A)
-        Ac = (A - I) @ Mi
-        Bc = np.sqrt(2.0) * Mi @ B
-        Cc = np.sqrt(2.0) * C @ Mi
-        Dc = D - C @ Mi @ B
-        val, wc = _hinf_cont(Ac, Bc, Cc, Dc)
-        w = 2.0 * np.arctan(wc) / sys.dt
-    else:
-        val, w = _hinf_cont(A, B, C, D)
-    val = float(val)
-    return (val, float(w)) if return_frequency else val
+    if A.shape[0] and (np.any(np.abs(np.linalg.eigvals(A)) >= 1) if disc
+                       else np.any(np.linalg.eigvals(A).real >= 0)):
+        raise SynthesisError(f"hinfnorm: {'discrete ' if disc else ''}system is not asymptotically stable")
+    val, w = _core_hinfnorm(sys, tol=1e-10)
+    return (float(val), float(w)) if return_frequency else float(val)
 
 
 def hankelnorm(sys) -> float:

@@ -144,11 +144,11 @@ def test_errors_name_the_input():
     D = np.array(P.D)
     D[:3, 3:] = 0  # controls not penalized
     with pytest.raises(SynthesisError, match="D12"):
-        hinfsyn(ct.ss(P.A, P.B, P.C, D), 2, 2)
+        hinfsyn(ct.ss(P.A, P.B, P.C, D), 2, 2, regularize=False)
     D = np.array(P.D)
     D[3:, :3] = 0  # noiseless measurements
     with pytest.raises(SynthesisError, match="D21"):
-        h2syn(ct.ss(P.A, P.B, P.C, D), 2, 2)
+        h2syn(ct.ss(P.A, P.B, P.C, D), 2, 2, regularize=False)
     with pytest.raises(SynthesisError, match="ncon"):
         hinfsyn(P, 2, 5)
     with pytest.raises(SynthesisError, match="method"):
