@@ -12,6 +12,11 @@ Run::
 Target (issue 5): Riccati H-infinity of a 60-state plant < 2 s and no slower than slycot.
 BLAS threads are limited to one (set before numpy is imported) because the machine is
 shared; override with OPENBLAS_NUM_THREADS.
+
+``--threads 40 110 220`` (issue 14) instead times the same ``hinfsyn`` with one and with two
+BLAS threads, interleaved (OpenBLAS is started with two threads and the synthesis' own
+:func:`synthesis.threads.dense_threads` limit is overridden by ``FLEXGAGE_BLAS_THREADS``), and
+the default (the limit the library chooses), and prints the machine load.
 """
 
 from __future__ import annotations
@@ -24,6 +29,8 @@ import sys
 _here = os.path.dirname(os.path.abspath(__file__))
 sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _here]
 
+if "--threads" in sys.argv:  # the thread study needs a two-thread BLAS
+    os.environ["OPENBLAS_NUM_THREADS"] = os.environ["OMP_NUM_THREADS"] = "2"
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
@@ -84,7 +91,11 @@ def main() -> None:
     ap.add_argument("--lmi", type=int, nargs="*", default=[10, 20, 40])
     ap.add_argument("--slycot", type=int, nargs="*", default=[60])
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--threads", type=int, nargs="*", default=None,
+                    help="plant sizes for the one- vs two-BLAS-thread study")
     args = ap.parse_args()
+    if args.threads is not None:
+        return threads_study(args.threads or [40, 110], args.repeat)
     print(f"BLAS threads: OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}")
     print(f"{'n':>4} {'method':>14} {'time [s]':>10} {'norm':>12} {'CL check':>12}")
     for n in sorted(set(args.riccati) | set(args.lmi) | set(args.slycot)):
@@ -114,6 +125,25 @@ def main() -> None:
                 tr, gr = res["riccati"]
                 print(f"     Riccati/slycot time ratio at n={n}: {tr / t:.4f}  (target <= 1; Riccati {tr:.3f} s, "
                       f"target < 2 s)")
+
+
+def threads_study(sizes, repeat: int) -> None:
+    """hinfsyn with 1 and 2 BLAS threads, interleaved, and with the library's own choice."""
+    load = os.getloadavg()
+    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} on {os.cpu_count()} cores")
+    print(f"{'n':>4} {'1 thread [s]':>13} {'2 threads [s]':>14} {'default [s]':>12} {'ratio 2/1':>10}")
+    for n in sizes:
+        P = modal_plant(n)
+        t = {"1": [], "2": [], "": []}
+        for _ in range(repeat):
+            for k in ("1", "2", ""):
+                os.environ["FLEXGAGE_BLAS_THREADS"] = k
+                t0 = time.perf_counter()
+                hinfsyn(P, 2, 1)
+                t[k].append(time.perf_counter() - t0)
+        os.environ.pop("FLEXGAGE_BLAS_THREADS", None)
+        med = {k: float(np.median(v)) for k, v in t.items()}
+        print(f"{n:>4} {med['1']:>13.3f} {med['2']:>14.3f} {med['']:>12.3f} {med['2'] / med['1']:>10.2f}")
 
 
 if __name__ == "__main__":

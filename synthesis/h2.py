@@ -60,6 +60,7 @@ from .errors import SynthesisError
 from .lti_norms import h2norm
 from .regularize import EPS_STEPS, augment, rank_deficient, weights
 from .result import SynthesisInfo, SynthesisResult
+from .threads import small_dense_kernel
 from .riccati import solve_care, solve_dare
 
 __all__ = ["h2syn"]
@@ -71,6 +72,7 @@ _D12_HINT = (
 _D21_HINT = "every measurement needs its own noise input (add sensor noise), or use regularize=True or method='lmi'"
 
 
+@small_dense_kernel(lambda P, *a, **k: 2 * P.nstates)
 def h2syn(P, nmeas: int, ncon: int, method: str = "riccati", regularize: bool = True) -> SynthesisResult:
     """H2-optimal output-feedback controller.
 

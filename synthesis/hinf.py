@@ -68,6 +68,7 @@ from .hinf_central import HinfProblem
 from .lti_norms import hinfnorm
 from .regularize import EPS_STEPS, augment, rank_deficient, weights
 from .result import SynthesisInfo, SynthesisResult
+from .threads import small_dense_kernel
 
 __all__ = ["hinfsyn", "hinf_feasible", "LMI_MAX_STATES"]
 
@@ -170,6 +171,7 @@ def hinf_feasible(P, nmeas: int, ncon: int, gamma: float) -> tuple[bool, str]:
     return ex.ok, ex.reason
 
 
+@small_dense_kernel(lambda P, *a, **k: 2 * P.nstates)
 def hinfsyn(P, nmeas: int, ncon: int, method: str = "riccati", gmin: float | None = None,
             gmax: float | None = None, tol: float = 1e-4, verify: bool = True,
             regularize: bool = True, lmi_fallback: bool | None = None) -> SynthesisResult:

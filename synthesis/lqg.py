@@ -34,6 +34,7 @@ import numpy as np
 
 from ._lti import balance_states, ssdata, timebase
 from .errors import SynthesisError
+from .threads import small_dense_kernel
 from .riccati import solve_care, solve_dare
 
 __all__ = ["lqr", "dlqr", "lqe", "dlqe", "lqg", "LQGGains", "lqg_cost", "cheap_control_cost"]
@@ -126,6 +127,7 @@ class LQGGains:
     M: np.ndarray | None = None
 
 
+@small_dense_kernel(lambda sys, *a, **k: 2 * sys.nstates)
 def lqg(sys, Q, R, QN, RN, G=None, N=None, NN=None):
     """LQG controller for ``sys`` (inputs ``u``, outputs ``y``), continuous or discrete.
 

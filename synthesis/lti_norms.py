@@ -39,6 +39,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ._lti import balance_states, is_stable, ssdata, timebase
+from .threads import small_dense_kernel
 
 __all__ = ["h2norm", "hinfnorm", "sigma_max", "SigmaEvaluator"]
 
@@ -54,6 +55,7 @@ def _gramian_c(A: np.ndarray, B: np.ndarray, dt: float) -> np.ndarray:
     return sla.solve_continuous_lyapunov(A, -B @ B.T)
 
 
+@small_dense_kernel(lambda sys, *a, **k: sys.nstates)
 def h2norm(sys) -> float:
     """H2 norm from the controllability Gramian, Chen (4.21)-(4.22) / (4.79)-(4.80).
 
@@ -240,6 +242,7 @@ def _level_set(points, crossings, lam, tol: float, floor: float = 0.0,
     return glb, xpk
 
 
+@small_dense_kernel(lambda sys, *a, **k: 2 * sys.nstates)
 def hinfnorm(sys, tol: float = 1e-8) -> tuple[float, float]:
     """H∞ norm and the frequency of its peak.
 
