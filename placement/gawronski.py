@@ -195,7 +195,10 @@ def correlation_filter(norms: np.ndarray, index: np.ndarray, eps: float = 0.1, l
 
     Candidates are visited by decreasing ``index``; candidate ``k`` is rejected when the
     correlation ``r = g_j^T g_k / (|g_j| |g_k|)`` of its squared modal-norm vector
-    ``g_k`` with an already accepted ``g_j`` exceeds ``1 - eps``.
+    ``g_k`` with an already accepted ``g_j`` exceeds ``1 - eps``.  Indices equal to within
+    round-off (``1e-12`` of the largest; mirror-symmetric locations of a symmetric
+    structure) are visited in candidate order, so the result does not depend on the
+    round-off of the platform's eigen solver.
 
     Returns the accepted candidate indices (best first), at most ``limit``.
     """
@@ -204,7 +207,12 @@ def correlation_filter(norms: np.ndarray, index: np.ndarray, eps: float = 0.1, l
     g = np.asarray(norms, dtype=float) ** 2
     nrm = np.linalg.norm(g, axis=1)
     gn = g / np.where(nrm > 0, nrm, 1.0)[:, None]
-    order = np.argsort(-np.asarray(index, dtype=float), kind="stable")
+    index = np.asarray(index, dtype=float)
+    order = np.argsort(-index, kind="stable")
+    ranked = index[order]
+    scale = np.abs(ranked).max() if ranked.size else 0.0
+    tie_group = np.concatenate([[0], np.cumsum(-np.diff(ranked) > 1e-12 * scale)])
+    order = order[np.lexsort((order, tie_group))]
     accepted: list[int] = []
     for k in order:  # greedy over a ranked list; the inner test is vectorized
         if nrm[k] == 0:

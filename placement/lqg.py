@@ -23,8 +23,10 @@ every candidate that does not converge or fails the sign checks (``0 <= m_ii``,
 
 The fallback is built for very informative gages (signal-to-noise ratio :func:`snr` up to
 ~1e28): a continuation in the noise intensity from a stabilizing gain, acceptance at the
-round-off floor of the Newton step once the cost has settled, and a Hurwitz check of the
-filter closed loop.  ``J`` is ``J_open`` minus the variance of the off-track estimate, so
+round-off floor of the Newton step, a mixed-precision refinement of the gain and the cost
+(residual and ``J`` in ``np.longdouble``: the double-precision gain is only good to ~1e-11
+there and ``J`` is first-order sensitive to it), and a Hurwitz check of the filter closed
+loop.  ``J`` is ``J_open`` minus the variance of the off-track estimate, so
 a cost below ``J_RESOLUTION J_open`` (~2e-12) has no correct digit in double precision:
 such candidates raise a :class:`PlacementError` that says so (never a silent value).
 """
@@ -32,6 +34,7 @@ such candidates raise a :class:`PlacementError` that says so (never a silent val
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -246,11 +249,94 @@ def _mdiag(eb: Eigenbasis, G: np.ndarray) -> np.ndarray:
     return (eb.plant.omega**2 * Mt.sum(axis=(2, 3))).real
 
 
-def _nk_general(eb: Eigenbasis, Ct: np.ndarray, tol: float = 1e-12, max_iter: int = 400,
-                stall: float = 1e-6, rtol_stall: float = 1e-5, snr_stage: float = 1e3):
-    """Batched Newton-Kleinman for ``r`` gages, with a continuation in the noise intensity.
+def _newton_matrix(H: np.ndarray, G: np.ndarray, Ct: np.ndarray, veff) -> np.ndarray:
+    """Jacobian ``I - T/v`` (B, 2n r, 2n r) of the fixed point at ``Gamma~`` = ``G`` (B, 2n, r).
 
-    ``Ct`` (B, r, 2n) real: ``C V``.  Returns ``Gamma~`` (B, 2n, r) and a converged mask.
+    ``T[p,k,q,s] = H_pq G_ps Ct_kq + delta_pq sum_q' H_pq' G_q's Ct_kq'``; ``veff`` scalar or (B,).
+    """
+    B, N, r = G.shape
+    T = np.einsum("pq,bps,bkq->bpkqs", H, G, Ct)
+    diag = np.einsum("pq,bqs,bkq->bpks", H, G, Ct)  # (B, p, k, s)
+    idx = np.arange(N)
+    T[:, idx, :, idx, :] += diag.transpose(1, 0, 2, 3)
+    return np.eye(N * r) - T.reshape(B, N * r, N * r) / np.reshape(veff, (-1, 1, 1))
+
+
+class _Extended(NamedTuple):
+    """The eigenbasis quantities of :class:`Eigenbasis` in extended precision (``np.clongdouble``),
+    computed from the plant's data directly (not from the rounded double ones)."""
+
+    H: np.ndarray  # (2n, 2n)
+    P0t: np.ndarray  # (2n, 2n)
+    dt: np.ndarray  # (2n,)
+    omega: np.ndarray  # (n,) real
+    J0: np.longdouble
+
+
+def _extended(plant: ModalPlant) -> _Extended:
+    """:class:`_Extended` of ``plant`` (``V^-1`` of each 2x2 mode block in closed form)."""
+    R = np.longdouble
+    om, ze = plant.omega.astype(R), plant.zeta.astype(R)
+    lam1 = -ze * om + 1j * om * np.sqrt(1 - ze * ze)
+    lam = np.concatenate([lam1, lam1.conj()])
+    H = 1 / (lam[:, None] + lam[None, :])
+    # B_w has f/omega at the velocity state; rows i, n+i of V^-1 = [[lb, -om], [-l, om]] / (om (lb - l))
+    den = (om * (lam1.conj() - lam1))[:, None]
+    f = plant.dist.astype(R)
+    VB = np.concatenate([-f / den, f / den])
+    P0t = -H * (R(plant.w) * VB @ VB.T)
+    dt = np.concatenate([plant.offtrack.astype(R) * om] * 2).astype(np.clongdouble)
+    return _Extended(H, P0t, dt, om, (dt @ P0t @ dt).real)
+
+
+def _polish(eb: Eigenbasis, rows: np.ndarray, G: np.ndarray, steps: int = 6, rtol: float = 1e-5):
+    """Mixed-precision iterative refinement of converged gains and their cost.
+
+    At a high signal-to-noise ratio the Newton system is ill conditioned and the double
+    precision gain stalls at a relative accuracy ~1e-11; ``J`` (eq. 24, evaluated as
+    ``J_open`` minus the estimate variance) is first-order sensitive to that error, by up to
+    ~1e3 relative at ``J ~ 1e-10 J_open``.  Each step here computes the fixed-point residual
+    ``G - P0~ C~^T - (H o G G^T) C~^T / v`` and the cost in ``np.longdouble`` (80-bit on x86:
+    eps 1.1e-19, from the plant's own data, not its rounded eigenbasis), and the Newton
+    correction in double precision -- classic iterative refinement, converging to an
+    extended-precision solution while the system's condition number is below ~1/eps.
+
+    ``rows`` (B, r, n) gage gains, ``G`` (B, 2n, r) ``Gamma~`` in double.  Returns
+    ``(G, J, settled)``: refined gains (double), costs ``J`` (B,) float (m^2) and whether
+    ``J`` changed by at most ``rtol |J|`` over the last two steps.  Where ``np.longdouble``
+    is plain double (some platforms) this is ordinary refinement, and a cost that cannot
+    be settled is left unsettled (reported by the caller).
+    """
+    X = _extended(eb.plant)
+    v = eb.plant.v
+    Ct = np.concatenate([rows.astype(np.longdouble) * X.omega] * 2, axis=2).astype(np.clongdouble)
+    Ctd = Ct.astype(complex)
+    rhs0 = np.einsum("pq,bkq->bpk", X.P0t, Ct)
+    Gx = G.astype(np.clongdouble)
+    Js = []
+    for _ in range(steps):
+        Gd = Gx.astype(complex)
+        res = Gx - rhs0 - np.einsum("bpq,bkq->bpk", X.H * np.einsum("bps,bqs->bpq", Gx, Gx), Ct) / v
+        B, N, r = Gd.shape
+        dlt = np.linalg.solve(_newton_matrix(eb.H, Gd, Ctd, v), res.astype(complex).reshape(B, N * r, 1))
+        Gx = Gx - dlt.reshape(B, N, r)
+        z = X.dt[None, :, None] * Gx
+        Js.append(X.J0 + np.einsum("bps,pq,bqs->b", z, X.H, z).real / v)
+        if len(Js) >= 3:
+            J = Js[-1]
+            with np.errstate(invalid="ignore"):
+                settled = (np.abs(Js[-1] - Js[-2]) <= rtol * np.abs(J)) & (np.abs(Js[-2] - Js[-3]) <= rtol * np.abs(J))
+            if settled.all():
+                break
+    return Gx.astype(complex), np.asarray(Js[-1], dtype=float), settled & np.isfinite(Js[-1])
+
+
+def _nk_general(eb: Eigenbasis, rows: np.ndarray, tol: float = 1e-12, max_iter: int = 400,
+                stall: float = 1e-6, snr_stage: float = 1e3):
+    """Batched Newton-Kleinman for sets of ``r`` gages, with a continuation in the noise intensity.
+
+    ``rows`` (B, r, n) gage gains.  Returns ``Gamma~`` (B, 2n, r), the costs ``J`` (B,),
+    m^2, and a converged mask.
 
     Newton-Kleinman from the zero gain converges monotonically to the stabilizing solution
     in exact arithmetic, but from zero at a high signal-to-noise ratio ``s`` (:func:`snr`)
@@ -262,54 +348,39 @@ def _nk_general(eb: Eigenbasis, Ct: np.ndarray, tol: float = 1e-12, max_iter: in
     the Kalman gain ``L = Gamma/v_eff``: a stabilizing gain stays stabilizing whatever the
     noise, so every stage starts stabilizing and overshoots by at most ~``sqrt(snr_stage)``.
 
-    At the true ``v`` a candidate is accepted when its relative step is below ``tol``, or --
-    at a high signal-to-noise ratio the Newton system ``I - T/v`` is ill conditioned and
-    the step stalls at a round-off floor above ``tol`` (1e-13..1e-8) -- once its step is
-    below ``stall`` but no longer falls quadratically (``step > step_prev / 4``) and its
-    cost ``J`` (the reported quantity) has changed by at most ``rtol_stall |J|`` over three
-    consecutive steps.  After ``max_iter`` steps a cost that
-    still moves by at most ``1e-3 |J|`` (near the round-off floor of the ``J0 - (estimate
-    variance)`` cancellation) is accepted.  Anything noisier, or ``J < J_RESOLUTION J0``,
-    is left unconverged, so the caller reports it instead of returning an unresolved
-    number, and so is a solution whose filter closed loop ``Lambda - Gamma~ C~ / v`` is not
-    Hurwitz (round-off can land on a non-stabilizing Riccati solution at ``s > 1e20``).
+    At the true ``v`` a candidate's Newton iteration ends when its relative step is below
+    ``tol`` or -- at a high signal-to-noise ratio the Newton system ``I - T/v`` is ill
+    conditioned and the step stalls at a round-off floor above ``tol`` (1e-13..1e-8) -- once
+    its step is below ``stall`` but no longer falls quadratically (``step > step_prev / 4``).
+    Its gain and cost are then refined in extended precision (:func:`_polish`).  A cost
+    that does not settle there, ``J < J_RESOLUTION J0``, a candidate still moving after
+    ``max_iter`` steps, or a filter closed loop ``Lambda - Gamma~ C~ / v`` that is not
+    Hurwitz (round-off can land on a non-stabilizing Riccati solution at ``s > 1e20``) is
+    left unconverged, so the caller reports it instead of returning an unresolved number.
     Candidates iterate only while they are unconverged.
     """
     p = eb.plant
     v = p.v
     H, P0t = eb.H, eb.P0t
-    B, r, N = Ct.shape
+    B, r, n = rows.shape
+    N = 2 * n
+    Ct = np.concatenate([rows * p.omega] * 2, axis=2)  # C~ = C V, (B, r, 2n)
     rhs_all = np.einsum("pq,bkq->bpk", P0t, Ct)  # P0t C~^T
-    # per-candidate signal-to-noise ratio max_i sum_k c_ki^2 P0_ii / (v omega_i) (C~ = C V)
-    s0 = np.abs(Ct[:, :, : N // 2]) ** 2 / eb.plant.omega**2 * np.diag(eb.P0)[0::2] / (v * eb.plant.omega)
-    veff_all = v * np.maximum(1.0, s0.sum(axis=1).max(axis=1) / snr_stage)
+    veff_all = v * np.maximum(1.0, snr(eb, rows).max(axis=1) / snr_stage)
     G_all = np.zeros((B, N, r), dtype=complex)
-    conv = np.zeros(B, dtype=bool)
-    eye = np.eye(N * r)
-    idx = np.arange(N)
+    ended = np.zeros(B, dtype=bool)
     act = np.arange(B)
     Ca, rhs0, G, veff = Ct, rhs_all, G_all, veff_all
     prev = np.full(B, np.inf)
-    Jhist = np.full((B, 3), np.inf)  # the last three costs of every active candidate
     for _ in range(max_iter):
-        # T[p,k,q,s] = H_pq G_ps Ct_kq + delta_pq sum_q' H_pq' G_q's Ct_kq'
-        T = np.einsum("pq,bps,bkq->bpkqs", H, G, Ca)
-        diag = np.einsum("pq,bqs,bkq->bpks", H, G, Ca)  # (B, p, k, s)
-        T[:, idx, :, idx, :] += diag.transpose(1, 0, 2, 3)
-        Jm = eye - T.reshape(-1, N * r, N * r) / veff[:, None, None]
+        Jm = _newton_matrix(H, G, Ca, veff)
         HGG = H * np.einsum("bps,bqs->bpq", G, G)
         rhs = rhs0 - np.einsum("bpq,bkq->bpk", HGG, Ca) / veff[:, None, None]
         Gn = np.linalg.solve(Jm, rhs.reshape(-1, N * r, 1))[..., 0].reshape(-1, N, r)
         step = np.abs(Gn - G).max(axis=(1, 2)) / (np.abs(Gn).max(axis=(1, 2)) + 1e-300)
         final = veff <= v
-        Jn = _cost_general(eb, Gn, mdiag=False)
-        Jhist = np.where(final[:, None], np.concatenate([Jhist[:, 1:], Jn[:, None]], axis=1), np.inf)
-        with np.errstate(invalid="ignore"):  # inf - inf until three final-stage costs exist
-            spread = Jhist.max(axis=1) - Jhist.min(axis=1)
-        settled = spread <= rtol_stall * np.abs(Jn)
-        stalled = (step < stall) & (step > 0.25 * prev) & settled  # no longer quadratic
-        done = final & ((step < tol) | stalled)
-        done &= np.isfinite(step) & (Jn >= J_RESOLUTION * eb.J0)
+        stalled = (step < stall) & (step > 0.25 * prev)  # no longer quadratic
+        done = final & ((step < tol) | stalled) & np.isfinite(step)
         nxt = ~final & (step < stall)  # next stage: less noise, same Kalman gain
         if nxt.any():
             vn = np.maximum(veff[nxt] / snr_stage, v)
@@ -317,31 +388,24 @@ def _nk_general(eb: Eigenbasis, Ct: np.ndarray, tol: float = 1e-12, max_iter: in
             veff = veff.copy()
             veff[nxt] = vn
         G_all[act] = Gn
-        conv[act[done]] = True
+        ended[act[done]] = True
         keep = ~done
         if not keep.any():
             break
-        act, Ca, rhs0, G, Jhist, veff = act[keep], Ca[keep], rhs0[keep], Gn[keep], Jhist[keep], veff[keep]
+        act, Ca, rhs0, G, veff = act[keep], Ca[keep], rhs0[keep], Gn[keep], veff[keep]
         prev = np.where(nxt, np.inf, step)[keep]
-    else:
-        # out of iterations: accept a cost that is known to 3 digits (its round-off floor)
-        with np.errstate(invalid="ignore"):
-            spread = Jhist.max(axis=1) - Jhist.min(axis=1)
-        conv[act] = (veff <= v) & (spread <= 1e-3 * np.abs(Jhist[:, -1])) & (Jhist[:, -1] >= J_RESOLUTION * eb.J0)
+    J = np.full(B, np.nan)
+    conv = np.zeros(B, dtype=bool)
+    ok = np.flatnonzero(ended)
+    if ok.size:
+        G_all[ok], J[ok], conv[ok] = _polish(eb, rows[ok], G_all[ok])
+        conv &= J >= J_RESOLUTION * eb.J0
     # the stabilizing solution only: the filter closed loop Lambda - Gamma~ C~ / v is Hurwitz
     ok = np.flatnonzero(conv)
     if ok.size:
         F = np.diag(eb.lam)[None] - np.einsum("bps,bsq->bpq", G_all[ok], Ct[ok]) / v
         conv[ok] = np.linalg.eigvals(F).real.max(axis=1) < 0
-    return G_all, conv
-
-
-def _cost_general(eb: Eigenbasis, G: np.ndarray, mdiag: bool = True):
-    """J (B,) and m_diag (B, n) from ``Gamma~`` (B, 2n, r) (only J if not ``mdiag``)."""
-    v = eb.plant.v
-    z = eb.dt[None, :, None] * G  # (B, 2n, r)
-    J = eb.J0 + np.einsum("bps,pq,bqs->b", z, eb.H, z).real / v
-    return (J, _mdiag(eb, G)) if mdiag else J
+    return G_all, J, conv
 
 
 #: Smallest resolvable ``J / J_open``: ``J`` is ``J_open`` minus the variance of the off-track
@@ -378,16 +442,32 @@ def snr(eb: Eigenbasis, rows: np.ndarray) -> np.ndarray:
 
 
 def _unresolved(eb: Eigenbasis, rows: np.ndarray, J: np.ndarray, total: int, which=None) -> PlacementError:
-    """The error for candidates whose exact cost the iteration could not resolve."""
+    """The error for candidates whose exact cost the iteration could not resolve.
+
+    ``J`` (B,): the iteration's last cost estimates (NaN where it has none).  The message
+    names the cause: estimates below the resolution floor, or an iteration that did not
+    verify a stabilizing solution (only at signal-to-noise ratios beyond ~1e28).
+    """
     rows = np.asarray(rows)
     s = snr(eb, rows).reshape(rows.shape[0], -1).max(axis=1)
     where = (f"gage sets {which.tolist()[:10]}" if which is not None else
              "first gage row " + np.array2string(rows[0, 0], precision=3, separator=", ", max_line_width=10**6))
+    with np.errstate(invalid="ignore"):
+        floor = np.isfinite(J) & (J < J_RESOLUTION * eb.J0)
+    causes = []
+    if floor.any():
+        causes.append(
+            f"{int(floor.sum())} of them observe the off-track motion almost perfectly: J = J_open - (variance of "
+            f"the off-track estimate) falls below {J_RESOLUTION:.1e} J_open, where double precision has no digits left"
+        )
+    if (~floor).any():
+        causes.append(
+            f"for {int((~floor).sum())} the Newton-Kleinman iteration did not reach a verified stabilizing solution "
+            "(the solver is built for ratios up to ~1e28)"
+        )
     return PlacementError(
         f"exact LQG cost not resolved for {rows.shape[0]} of {total} candidates ({where}): gage "
-        f"signal-to-noise ratio up to {s.max():.1e} (w/v = {eb.plant.w / eb.plant.v:.3g}) -- such a gage "
-        "observes the off-track motion almost perfectly and J = J_open - (variance of the off-track "
-        f"estimate) falls below {J_RESOLUTION:.1e} J_open, where double precision has no digits left. "
+        f"signal-to-noise ratio up to {s.max():.1e} (w/v = {eb.plant.w / eb.plant.v:.3g}); " + "; ".join(causes) + ". "
         "Check that the modes really move the off-track output (J_open at the design w) and how w was scaled"
     )
 
@@ -458,9 +538,8 @@ def lqg_cost(
         if not ok.all():
             bad = np.flatnonzero(~ok)
             stats["fallback"] += bad.size
-            Ct = np.concatenate([c[bad] * eb.plant.omega] * 2, axis=1)[:, None, :]
-            G, conv = _nk_general(eb, Ct)
-            Jb, mdb = _cost_general(eb, G)
+            G, Jb, conv = _nk_general(eb, c[bad][:, None, :])
+            mdb = _mdiag(eb, G)
             good = conv & _checks(eb, Jb, mdb)
             if not good.all():
                 raise _unresolved(eb, c[bad[~good]][:, None, :], Jb[~good], c.shape[0])
@@ -518,9 +597,8 @@ def lqg_cost_multi(plant: ModalPlant | Eigenbasis, rows: np.ndarray, *, chunk: i
     md = np.empty((flat.shape[0], n))
     for start in range(0, flat.shape[0], chunk):
         c = flat[start : start + chunk]
-        Ct = np.concatenate([c * eb.plant.omega] * 2, axis=2)
-        G, conv = _nk_general(eb, Ct)
-        Jc, mdc = _cost_general(eb, G)
+        G, Jc, conv = _nk_general(eb, c)
+        mdc = _mdiag(eb, G)
         ok = conv & _checks(eb, Jc, mdc)
         if not ok.all():
             raise _unresolved(eb, c[~ok], Jc[~ok], c.shape[0], start + np.flatnonzero(~ok))

@@ -126,11 +126,23 @@ def test_place_truss_ex71_best_accelerometers():
     best = {names[i] for i in np.argsort(-idx)[:4]}
     assert best == {"4y", "5y", "9y", "10y"}
     # the correlation filter (sec. 7.4, Ex 7.3 with eps = 0.15) removes the tip duplicates
-    # 9y/10y of 4y/5y; Ex 7.3's picks 2y, 5y, 8y are among the accepted ones
+    # 9y/10y of 4y/5y.  The truss is mirror-symmetric (node k <-> k + 5): mirror locations
+    # have equal indices and fully correlated norms, so exactly one of each pair survives
+    # (the lower node: ties are visited in candidate order), and Ex 7.3's picks 2y, 5y, 8y,
+    # 7x are among the accepted ones up to that mirror (which one of a pair the book
+    # prints is round-off)
     norms = modal_norms(rows, force, omega, zeta, "h2", sensor="acceleration")
     acc = correlation_filter(norms, idx, eps=0.15)
     got = [names[i] for i in acc]
-    assert {"2y", "5y", "8y"} <= set(got) and not {"9y", "10y"} & set(got)
+    assert not {"9y", "10y"} & set(got)
+
+    def mirror(name):
+        k = int(name[:-1])
+        return f"{k + 5 if k < 6 else k - 5}{name[-1]}"
+
+    for pick in ("2y", "5y", "8y", "7x"):
+        assert (pick in got) != (mirror(pick) in got), (pick, got)
+    assert all(int(g[:-1]) < 6 for g in got)  # ties go to the lower node
     g = norms[acc] ** 2
     g /= np.linalg.norm(g, axis=1, keepdims=True)
     corr = g @ g.T

@@ -19,7 +19,9 @@ def test_place_greedy_matches_brute_force_pairs_and_scipy():
     # the second pick is the best partner of the first (exhaustive over the pool)
     pairs = np.array([[rows[idx[0]], rows[k]] for k in range(15) if k != idx[0]])
     J2 = lqg_cost_multi(p, pairs).J
-    assert costs[1] == min(J2)
+    # costs of one set agree to the solver's accuracy, not bit for bit: the sum over a set's
+    # gages depends on their order and the batch (round-off ~1e-13 relative)
+    assert np.isclose(costs[1], min(J2), rtol=1e-10, atol=0)
     # joint cost against scipy
     assert np.isclose(costs[2], riccati_reference(p, rows[idx])[0], rtol=1e-8)
     # exhaustive optimum over all 455 triples (batched): greedy is within 1.5x of it
@@ -27,4 +29,4 @@ def test_place_greedy_matches_brute_force_pairs_and_scipy():
     J3 = lqg_cost_multi(p, rows[triples]).J
     k = int(np.argmin(J3))
     assert np.isclose(J3[k], riccati_reference(p, rows[triples[k]])[0], rtol=1e-8)
-    assert J3[k] <= costs[2] <= 1.5 * J3[k]
+    assert J3[k] * (1 - 1e-10) <= costs[2] <= 1.5 * J3[k]

@@ -10,6 +10,7 @@ scipy's own accuracy runs out, the same Riccati fixed point solved in 80-digit m
 arithmetic (itself checked against scipy at a moderate ratio).
 """
 
+import dataclasses
 from importlib.resources import files
 
 import mpmath as mp
@@ -20,6 +21,9 @@ from placement.candidates import candidate_set
 from placement.errors import PlacementError
 from placement.lqg import J_RESOLUTION, Eigenbasis, lqg_cost, riccati_reference, snr
 from placement.model import plant_from_modal
+
+_OFFTRACK = np.array([4.589e-21, -6.993e-20, 1.993e-19, -3.660e-20, 1.785e-19, -2.456e-19, -4.687e-20, -3.540e-20])  # m
+_VCM_GAIN = np.array([-1.746e-15, 2.649e-14, -7.662e-14, 1.228e-14, -7.677e-14, 1.083e-13, 4.275e-14, 2.306e-14])
 
 
 @pytest.fixture(scope="module")
@@ -35,6 +39,16 @@ def plate():
     model.head_node = int(np.argmin(np.linalg.norm(mesh.nodes - hp, axis=1)))
     model.pivot = np.array([-10.0, 5.0, 0.0])
     md = modal_analysis(model, n=8, damping=0.02).to_modal_data()
+    # The plate's bending modes do not move the head laterally: off-track and VCM gains are
+    # zero in exact arithmetic, and what the FE returns is round-off that changes with the
+    # LAPACK build -- and with it which candidate has which cost.  Fixed values of that
+    # size (one machine's round-off), with every mode's sign fixed by its largest top-surface
+    # strain, make the test the same everywhere.
+    flat_top = md.strain_top.reshape(md.n_modes, -1)
+    sign = np.sign(flat_top[np.arange(md.n_modes), np.argmax(np.abs(flat_top), axis=1)])
+    md = dataclasses.replace(md, strain_top=md.strain_top * sign[:, None, None],
+                             strain_bottom=md.strain_bottom * sign[:, None, None],
+                             offtrack=_OFFTRACK, vcm_gain=_VCM_GAIN)
     n = md.n_modes
     # w such that the open-loop off-track sigma is 5 nm (flexgage.stage_placement._w_for_target)
     j1 = Eigenbasis.of(plant_from_modal(md, w=1e-7, v=1e-15, b=np.ones(n))).J0
@@ -157,7 +171,7 @@ def test_place_plate_5nm_resolved_or_reported(plate):
     with pytest.raises(PlacementError, match="not resolved .* signal-to-noise ratio"):
         lqg_cost(eb, rows, continuation=True)
     flat = rows.reshape(-1, p.n_modes)
-    ok = [0, 560]  # ordinary costs (J/J_open ~ 0.14, 0.16)
+    ok = [28, 560]  # ordinary costs (J/J_open ~ 0.13, 0.13; ratios 5e27, 3e28)
     res = lqg_cost(eb, flat[ok])
     ref = np.array([_mp_cost(p, flat[k]) for k in ok])
     assert np.allclose(res.J, ref, rtol=1e-7)  # stalled Newton: settled to ~1e-8 here
