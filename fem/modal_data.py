@@ -27,6 +27,36 @@ _FRAME = (
 )
 
 
+#: Plausible range of structural natural frequencies, Hz: outside it the data is in other
+#: units or numerically meaningless (omega**4 of 1e75 rad/s already overflows).
+F_MIN_HZ = 1e-6
+F_MAX_HZ = 1e9
+
+
+def _numeric(name: str, value: Any, integer: bool = False) -> np.ndarray:
+    """``value`` as a float (or integer) array, or a ``ModalDataError`` naming ``name``.
+
+    Strings, objects, booleans and complex numbers are refused (a ``.npz`` written by
+    another tool with string-typed frequencies must not be parsed silently).
+    """
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise ModalDataError(f"ModalData: {name} is not an array ({exc})") from None
+    if arr.dtype.kind == "O":
+        try:
+            arr = np.asarray(arr.tolist(), dtype=float)
+        except (TypeError, ValueError):
+            raise ModalDataError(f"ModalData: {name} holds non-numbers") from None
+    kinds = "iu" if integer else "iuf"
+    if arr.dtype.kind == "f" and integer and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr)):
+        return arr.astype(np.int64)
+    if arr.dtype.kind not in kinds:
+        want = "integers" if integer else "real numbers"
+        raise ModalDataError(f"ModalData: {name} has dtype {arr.dtype}, expected {want}")
+    return arr if integer else arr.astype(float)
+
+
 @dataclass
 class ModalData:
     """Modal data of a flexible structure (SI units).
@@ -80,22 +110,49 @@ class ModalData:
     meta: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        self.omega = np.asarray(self.omega, dtype=float).reshape(-1)
+        self.omega = _numeric("omega", self.omega).reshape(-1)
         n = self.omega.size
-        self.zeta = np.broadcast_to(np.asarray(self.zeta, dtype=float), (n,)).copy()
-        self.strain_top = np.asarray(self.strain_top, dtype=float)
-        self.strain_bottom = np.asarray(self.strain_bottom, dtype=float)
-        self.element_centroid = np.asarray(self.element_centroid, dtype=float)
-        self.element_area = np.asarray(self.element_area, dtype=float).reshape(-1)
-        self.element_region = np.asarray(self.element_region).astype(str).reshape(-1)
+        zeta = _numeric("zeta", self.zeta)
+        if zeta.ndim > 1 or zeta.size not in (1, n):
+            raise ModalDataError(
+                f"ModalData: zeta has shape {zeta.shape}, expected ({n},) or a scalar")
+        self.zeta = np.broadcast_to(zeta.reshape(-1), (n,)).copy()
+        self.strain_top = _numeric("strain_top", self.strain_top)
+        self.strain_bottom = _numeric("strain_bottom", self.strain_bottom)
+        self.element_centroid = _numeric("element_centroid", self.element_centroid)
+        self.element_area = _numeric("element_area", self.element_area).reshape(-1)
+        region = np.asarray(self.element_region)
+        if region.dtype.kind not in "US" and not (region.dtype.kind == "O" and all(
+                isinstance(r, str) for r in region.reshape(-1))):
+            raise ModalDataError(
+                f"ModalData: element_region has dtype {region.dtype}, expected strings")
+        self.element_region = region.astype(str).reshape(-1)
         E = self.element_area.size
         if self.element_id is None:
             self.element_id = np.arange(1, E + 1)
-        self.element_id = np.asarray(self.element_id, dtype=np.int64).reshape(-1)
+        ids = _numeric("element_id", self.element_id, integer=True)
+        self.element_id = ids.astype(np.int64).reshape(-1)
+        for name in ("element_normal", "offtrack", "vcm_gain", "disturbance_gain"):
+            value = getattr(self, name)
+            if value is not None:
+                setattr(self, name, _numeric(name, value))
+        if isinstance(self.disturbance_names, (str, bytes)) or not isinstance(
+                self.disturbance_names, (list, tuple)) or not all(
+                isinstance(x, str) for x in self.disturbance_names):
+            raise ModalDataError(
+                f"ModalData: disturbance_names must be a list of strings, got "
+                f"{self.disturbance_names!r}")
+        self.disturbance_names = list(self.disturbance_names)
+        if not isinstance(self.meta, dict):
+            raise ModalDataError(
+                f"ModalData: meta must be a JSON object (dict), got {type(self.meta).__name__}")
         self._check()
 
     # -- validation -------------------------------------------------------------------
     def _check(self) -> None:
+        """Shapes, finiteness and physical sense of every field (the one validation of
+        modal data: ``flexgage place``, ``flexgage synth`` and the design run all build a
+        ``ModalData``)."""
         n, E = self.omega.size, self.element_area.size
 
         def shape(name: str, value: np.ndarray | None, expected: tuple[int, ...]) -> None:
@@ -104,6 +161,12 @@ class ModalData:
                     f"ModalData: {name} has shape {np.shape(value)}, expected {expected}"
                 )
 
+        if n == 0:
+            raise ModalDataError(
+                "ModalData: no flexible modes (omega is empty); placement and synthesis need "
+                "at least one")
+        if E == 0:
+            raise ModalDataError("ModalData: no elements (element_area is empty)")
         shape("strain_top", self.strain_top, (n, E, 3))
         shape("strain_bottom", self.strain_bottom, (n, E, 3))
         shape("element_centroid", self.element_centroid, (E, 3))
@@ -113,7 +176,6 @@ class ModalData:
         shape("offtrack", self.offtrack, (n,))
         shape("vcm_gain", self.vcm_gain, (n,))
         if self.disturbance_gain is not None:
-            self.disturbance_gain = np.asarray(self.disturbance_gain, dtype=float)
             if self.disturbance_gain.ndim != 2 or self.disturbance_gain.shape[0] != n:
                 raise ModalDataError(
                     f"ModalData: disturbance_gain has shape {self.disturbance_gain.shape}, "
@@ -124,16 +186,37 @@ class ModalData:
                     "ModalData: disturbance_names has "
                     f"{len(self.disturbance_names)} names for {self.disturbance_gain.shape[1]} columns"
                 )
-        for name in ("omega", "zeta", "strain_top", "strain_bottom", "element_area"):
-            if not np.all(np.isfinite(getattr(self, name))):
-                raise ModalDataError(f"ModalData: {name} contains NaN or inf")
+        elif self.disturbance_names:
+            raise ModalDataError(
+                f"ModalData: disturbance_names {self.disturbance_names} given without "
+                "disturbance_gain")
+        for name in ("omega", "zeta", "strain_top", "strain_bottom", "element_centroid",
+                     "element_area", "element_normal", "offtrack", "vcm_gain",
+                     "disturbance_gain"):
+            value = getattr(self, name)
+            if value is not None and not np.all(np.isfinite(value)):
+                bad = np.argwhere(~np.isfinite(np.asarray(value)))[0].tolist()
+                what = "NaN" if np.isnan(np.asarray(value)[tuple(bad)]) else "inf"
+                raise ModalDataError(f"ModalData: {name} contains {what} (at index {bad})")
         if np.any(self.omega <= 0):
             bad = np.flatnonzero(self.omega <= 0)
             raise ModalDataError(
                 f"ModalData: omega must be > 0 (flexible modes only); modes {bad.tolist()} are not"
             )
+        f = self.omega / (2 * np.pi)
+        if f.max() > F_MAX_HZ or f.min() < F_MIN_HZ:
+            k = int(np.argmax(f)) if f.max() > F_MAX_HZ else int(np.argmin(f))
+            raise ModalDataError(
+                f"ModalData: omega[{k}] = {self.omega[k]:.6g} rad/s ({f[k]:.6g} Hz) is outside "
+                f"[{F_MIN_HZ:g}, {F_MAX_HZ:g}] Hz, not a structural mode (units? rad/s expected)")
         if np.any(self.zeta < 0):
             raise ModalDataError("ModalData: zeta must be >= 0")
+        if np.any(self.element_area <= 0):
+            k = int(np.flatnonzero(self.element_area <= 0)[0])
+            raise ModalDataError(
+                f"ModalData: element_area must be > 0; element {int(self.element_id[k])} has "
+                f"{self.element_area[k]:g} m^2")
+
 
     # -- convenience --------------------------------------------------------------------
     @property
@@ -241,6 +324,38 @@ def _json_default(obj: Any) -> Any:
     raise TypeError(f"not JSON serializable: {type(obj).__name__}")
 
 
+#: Sidecar keys with a fixed type (anything else is recorded as given).
+_SIDECAR_TYPES: dict[str, tuple[type, ...]] = {
+    "units": (str,), "source": (str,), "source_sha256": (str,), "frame": (str,),
+    "head_point": (list,), "pivot": (list,), "disturbance_names": (list,),
+}
+
+
+def _read_sidecar(side: Path) -> dict[str, Any]:
+    """The JSON sidecar as a dict, checked against :data:`_SIDECAR_TYPES`."""
+    try:
+        meta = json.loads(side.read_text(encoding="utf-8-sig"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ModalDataError(f"{side}: invalid JSON ({exc})") from None
+    except OSError as exc:
+        raise ModalDataError(f"{side}: cannot be read ({exc.strerror})") from None
+    if not isinstance(meta, dict):
+        raise ModalDataError(f"{side}: must be a JSON object, got a {type(meta).__name__}")
+    for key, types in _SIDECAR_TYPES.items():
+        if key in meta and not isinstance(meta[key], types):
+            raise ModalDataError(
+                f"{side}: {key} must be a {types[0].__name__}, got {meta[key]!r}")
+    for key in ("head_point", "pivot"):
+        v = meta.get(key)
+        if v is not None and (len(v) != 3 or not all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) and np.isfinite(x)
+                for x in v)):
+            raise ModalDataError(f"{side}: {key} must be 3 finite numbers (m), got {v!r}")
+    if meta.get("units", "SI") != "SI":
+        raise ModalDataError(f"{side}: units must be 'SI', got {meta['units']!r}")
+    return meta
+
+
 def load_modal(path: str | os.PathLike) -> ModalData:
     """Read a ``modal.npz`` (and its JSON sidecar if present) into a validated ``ModalData``.
 
@@ -251,11 +366,15 @@ def load_modal(path: str | os.PathLike) -> ModalData:
         file and the key.
     """
     path = Path(path)
+    if path.is_dir():
+        raise ModalDataError(f"{path}: is a folder, not a modal data file (modal.npz)")
     if not path.is_file():
         raise ModalDataError(f"{path}: no such modal data file")
     try:
         with np.load(path, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
+    except OSError as exc:
+        raise ModalDataError(f"{path}: cannot be read ({exc.strerror or exc})") from None
     except Exception as exc:  # zipfile/pickle/format errors all mean "not a modal.npz"
         raise ModalDataError(f"{path}: not a readable .npz file ({exc})") from None
     required = ("omega", "zeta", "strain_top", "strain_bottom", "element_centroid", "element_area", "element_region")
@@ -268,11 +387,8 @@ def load_modal(path: str | os.PathLike) -> ModalData:
     meta: dict[str, Any] = {}
     side = _sidecar(path)
     if side.is_file():
-        try:
-            meta = json.loads(side.read_text())
-        except json.JSONDecodeError as exc:
-            raise ModalDataError(f"{side}: invalid JSON ({exc})") from None
-    names = list(meta.pop("disturbance_names", []))
+        meta = _read_sidecar(side)
+    names = meta.pop("disturbance_names", [])
     try:
         return ModalData(**arrays, disturbance_names=names, meta=meta)
     except ModalDataError as exc:

@@ -1,13 +1,38 @@
-"""Content-hash cache of stage results.
+"""Content-hash cache of stage results, safe for many processes and machines at once.
 
-Each entry is a folder ``<root>/<stage>-<key[:20]>/`` holding the stage's files and an
-``entry.json`` with the full key. Entries are written into a temporary folder and renamed
-into place, so an interrupted stage never leaves a half entry that a later run would trust.
-The key of a stage is the SHA-256 of its inputs: the design tables it reads, the keys of
-the stages it consumes, the bytes of input files and the source code of the libraries it
-runs (:func:`code_fingerprint`), so editing any of them invalidates the entry.
+Layout
+------
+An entry is a folder ``<root>/<stage>-<key[:20]>/`` holding the stage's files and an
+``entry.json``::
 
-Only ``.npz`` (loaded with ``allow_pickle=False``), JSON, CSV, VTU and PNG files are stored.
+    {"format": 2, "stage": "modes", "key": "<64 hex>",
+     "files": {"modal.npz": {"sha256": "...", "size": 123}, ...}, "written_by": {...}}
+
+The key of a stage is the SHA-256 of what its computation reads (design tables, upstream
+keys, input-file bytes, library source, :func:`code_fingerprint`); the cache never
+computes keys, it only stores and verifies.
+
+Guarantees
+----------
+- **Verified before use.** :meth:`Cache.get` re-hashes every file of the entry and compares
+  it with ``entry.json``. A missing or unreadable ``entry.json``, a missing key, another
+  key, a missing, extra, changed or unreadable file is a *miss*: the entry is not served,
+  one warning line says why (``cache: modes entry 3f2a…: modes.json changed since it was
+  written; recomputing``) and :attr:`Cache.last_miss` keeps the reason.
+- **Atomic publication.** :meth:`Cache.put` fills a temporary folder with a unique name
+  (``.<entry>.tmp-<host>-<pid>-<uuid>``), hashes it and renames it into place: readers see
+  a complete entry or none. Two writers of one key (two runs, two workers of a study) are
+  both correct: the first rename wins, the second writer finds a valid entry and discards
+  its own. An invalid entry is moved aside (rename) before it is replaced, never
+  overwritten in place.
+- **Explicit pruning.** Nothing is deleted after a run; :meth:`Cache.prune`
+  (``flexgage cache prune``) removes leftovers of dead writers, invalid entries and, on
+  request, entries by age, count per stage or total size. An entry is removed by renaming
+  it away first, so a concurrent reader gets a miss, never half an entry.
+
+The root is ``--cache DIR``, else ``$FLEXGAGE_CACHE``, else ``<results>/.flexgage-cache``
+(:func:`cache_root`); one root can be shared by many results folders, processes and
+machines on a shared filesystem.
 
 >>> import tempfile
 >>> c = Cache(Path(tempfile.mkdtemp()))
@@ -16,24 +41,72 @@ True
 >>> e = c.put("modes", "ab" * 32, lambda d: (d / "x.json").write_text("{}"))
 >>> c.get("modes", "ab" * 32) == e, sorted(p.name for p in e.iterdir())
 (True, ['entry.json', 'x.json'])
+>>> _ = (e / "x.json").write_text('{"edited": 1}')
+>>> c.get("modes", "ab" * 32) is None, c.last_miss
+(True, 'x.json changed since it was written')
 """
 
 from __future__ import annotations
 
+import errno
 import functools
 import hashlib
 import importlib.util
 import json
+import logging
 import os
 import shutil
+import socket
 import time
+import uuid
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TypeVar
 
-__all__ = ["Cache", "code_fingerprint"]
+from meshes.files import named_oserror as _named
 
-#: Entries kept per stage after pruning (the most recently used ones).
-KEEP_PER_STAGE = 2
+__all__ = ["CACHE_DIR", "CACHE_ENV", "Cache", "EntryInfo", "cache_root", "code_fingerprint"]
+
+log = logging.getLogger("flexgage.cache")
+
+#: Name of the default cache folder inside a results folder.
+CACHE_DIR = ".flexgage-cache"
+#: Environment variable naming a cache root shared between results folders.
+CACHE_ENV = "FLEXGAGE_CACHE"
+#: Version of the ``entry.json`` layout; entries of another format are misses.
+FORMAT = 2
+#: A temporary folder of a writer on another machine is considered dead after this, s.
+FOREIGN_TMP_AGE = 24 * 3600.0
+
+_META = "entry.json"
+_HOST = socket.gethostname().replace("-", "_") or "host"
+
+T = TypeVar("T")
+
+
+def cache_root(results: str | os.PathLike, override: str | os.PathLike | None = None) -> Path:
+    """The cache root for a results folder.
+
+    Parameters
+    ----------
+    results : path-like
+        The results folder (``--out``).
+    override : path-like or None
+        ``--cache DIR`` of the command line; wins over the environment.
+
+    Returns
+    -------
+    Path
+        ``override``, else ``$FLEXGAGE_CACHE``, else ``results/.flexgage-cache`` (absolute).
+
+    >>> cache_root("/r", "/shared/c").as_posix()
+    '/shared/c'
+    """
+    chosen = override if override not in (None, "") else os.environ.get(CACHE_ENV) or None
+    if chosen is None:
+        return Path(results).expanduser().absolute() / CACHE_DIR
+    return Path(chosen).expanduser().absolute()
 
 
 @functools.lru_cache(maxsize=None)
@@ -58,59 +131,353 @@ def code_fingerprint(*packages: str) -> str:
     return h.hexdigest()
 
 
-class Cache:
-    """A folder of stage-result entries keyed by content hash."""
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
 
-    def __init__(self, root: Path) -> None:
+
+def _files(folder: Path) -> dict[str, Path]:
+    """Regular files under ``folder`` by relative POSIX path (``entry.json`` excluded).
+
+    Raises ``ValueError`` on anything that is not a regular file or a folder (a symlink
+    could make a verified entry read bytes from elsewhere).
+    """
+    out: dict[str, Path] = {}
+    for p in sorted(folder.rglob("*")):
+        rel = p.relative_to(folder).as_posix()
+        if p.is_symlink():
+            raise ValueError(f"{rel} is a symbolic link")
+        if p.is_dir():
+            continue
+        if not p.is_file():
+            raise ValueError(f"{rel} is not a regular file")
+        if rel != _META:
+            out[rel] = p
+    return out
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, owned by someone else
+        return True
+    except OSError:
+        return True
+    return True
+
+
+def _tmp_name(final: str, kind: str = "tmp") -> str:
+    return f".{final}.{kind}-{_HOST}-{os.getpid()}-{uuid.uuid4().hex[:12]}"
+
+
+def leftover_is_dead(path: Path, now: float | None = None) -> bool:
+    """Whether a temporary folder ``.NAME.tmp-HOST-PID-UUID`` (or the older ``.NAME.tmp-PID``)
+    belongs to a writer that no longer runs: same host and the process is gone, or another
+    host and untouched for :data:`FOREIGN_TMP_AGE`.
+
+    >>> leftover_is_dead(Path(f".x.tmp-{_HOST}-{os.getpid()}-abc"))
+    False
+    """
+    name = path.name
+    kind = next((k for k in (".tmp-", ".trash-", ".old-") if k in name), None)
+    if kind is None:
+        return False
+    tail = name.rsplit(kind, 1)[1].split("-")
+    if len(tail) == 1 and tail[0].isdigit():  # legacy ``.NAME.tmp-PID``: this host
+        host, pid = _HOST, int(tail[0])
+    elif len(tail) >= 2 and tail[1].isdigit():
+        host, pid = tail[0], int(tail[1])
+    else:
+        return False
+    if host == _HOST:
+        return pid != os.getpid() and not _pid_alive(pid)
+    try:
+        age = (now if now is not None else time.time()) - path.lstat().st_mtime
+    except OSError:
+        return False
+    return age > FOREIGN_TMP_AGE
+
+
+def _remove_tree(path: Path) -> None:
+    """Remove ``path`` by renaming it to a unique trash name first, then deleting it."""
+    trash = path.parent / _tmp_name(path.name.lstrip("."), "trash")
+    try:
+        os.rename(path, trash)
+    except FileNotFoundError:
+        return
+    except OSError:
+        trash = path
+    shutil.rmtree(trash, ignore_errors=True)
+
+
+@dataclass(frozen=True)
+class EntryInfo:
+    """One entry of the cache, as :meth:`Cache.entries` lists it.
+
+    ``size`` in bytes, ``last_used`` a POSIX time (the mtime of ``entry.json``, touched on
+    every hit), ``problem`` None for a valid entry or the reason it would be a miss.
+    """
+
+    path: Path
+    stage: str
+    key: str
+    size: int
+    last_used: float
+    problem: str | None
+
+
+class Cache:
+    """A folder of verified stage-result entries keyed by content hash.
+
+    Parameters
+    ----------
+    root : path-like
+        The cache root (see :func:`cache_root`); created on the first :meth:`put`.
+    """
+
+    def __init__(self, root: str | os.PathLike) -> None:
         self.root = Path(root)
+        #: Why the last :meth:`get` was a miss (None after a hit or a plain absence).
+        self.last_miss: str | None = None
+
+    def __repr__(self) -> str:
+        return f"Cache({str(self.root)!r})"
 
     def _dir(self, stage: str, key: str) -> Path:
         return self.root / f"{stage}-{key[:20]}"
 
-    def get(self, stage: str, key: str) -> Path | None:
-        """The entry folder of ``(stage, key)``, or None on a miss."""
-        d = self._dir(stage, key)
-        meta = d / "entry.json"
+    # -- reading ---------------------------------------------------------------------------
+    def check(self, folder: Path, stage: str | None = None, key: str | None = None) -> str | None:
+        """Why ``folder`` is not a valid entry (of ``stage``/``key`` if given), or None."""
         try:
-            if json.loads(meta.read_text())["key"] != key:
-                return None
-        except (OSError, ValueError, KeyError):
+            meta = json.loads((folder / _META).read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            return f"{_META} is missing"
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            return f"{_META} is unreadable ({type(exc).__name__})"
+        if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+            return f"{_META} has another format"
+        files = meta.get("files")
+        if not isinstance(files, dict) or not isinstance(meta.get("key"), str):
+            return f"{_META} lacks its key or file list"
+        if stage is not None and meta.get("stage") != stage:
+            return f"{_META} names stage {meta.get('stage')!r}"
+        if key is not None and meta["key"] != key:
+            return "it holds another key"
+        try:
+            present = _files(folder)
+        except (OSError, ValueError) as exc:
+            return str(exc) if isinstance(exc, ValueError) else f"unreadable ({exc.strerror})"
+        for rel in sorted(set(files) - set(present)):
+            return f"{rel} is missing"
+        for rel in sorted(set(present) - set(files)):
+            return f"{rel} was not written with the entry"
+        for rel, p in present.items():
+            rec = files[rel]
+            if not isinstance(rec, dict):
+                return f"{_META} is damaged at {rel}"
+            try:
+                if p.stat().st_size != rec.get("size") or _sha256(p) != rec.get("sha256"):
+                    return f"{rel} changed since it was written"
+            except OSError as exc:
+                return f"{rel} is unreadable ({exc.strerror})"
+        return None
+
+    def get(self, stage: str, key: str) -> Path | None:
+        """The verified entry folder of ``(stage, key)``, or None on a miss.
+
+        A present but invalid entry is a miss with one warning line naming the reason
+        (kept in :attr:`last_miss`); it is not deleted here (:meth:`put` replaces it).
+        """
+        self.last_miss = None
+        d = self._dir(stage, key)
+        if not d.is_dir():
             return None
-        now = time.time()
-        os.utime(meta, (now, now))
+        problem = self.check(d, stage, key)
+        if problem is not None:
+            self.last_miss = problem
+            log.warning("cache: %s entry %s is not used: %s; recomputing", stage, key[:12], problem)
+            return None
+        try:
+            now = time.time()
+            os.utime(d / _META, (now, now))  # last use, for pruning
+        except OSError:
+            pass  # a read-only shared cache is still usable
         return d
 
-    def put(self, stage: str, key: str, write: Callable[[Path], object]) -> Path:
-        """Create the entry by calling ``write(folder)``; returns the entry folder."""
-        self.root.mkdir(parents=True, exist_ok=True)
-        final = self._dir(stage, key)
-        tmp = self.root / f".{final.name}.tmp-{os.getpid()}"
-        shutil.rmtree(tmp, ignore_errors=True)
-        tmp.mkdir()
-        try:
-            write(tmp)
-            (tmp / "entry.json").write_text(json.dumps({"stage": stage, "key": key}) + "\n")
-            shutil.rmtree(final, ignore_errors=True)
-            os.replace(tmp, final)
-        except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
-        return final
+    def fetch(self, stage: str, key: str, load: Callable[[Path], T]) -> T | None:
+        """``load(entry)`` of the verified entry, or None on a miss.
 
-    def prune(self, keep: int = KEEP_PER_STAGE) -> None:
-        """Keep the ``keep`` most recently used entries of every stage."""
+        A file that vanishes between verification and loading (a concurrent
+        ``flexgage cache prune``) is a miss too.
+        """
+        d = self.get(stage, key)
+        if d is None:
+            return None
+        try:
+            return load(d)
+        except FileNotFoundError as exc:
+            self.last_miss = f"{Path(exc.filename or d).name} vanished while it was read"
+            log.warning("cache: %s entry %s is not used: %s; recomputing", stage, key[:12],
+                        self.last_miss)
+            return None
+
+    # -- writing ---------------------------------------------------------------------------
+    def put(self, stage: str, key: str, write: Callable[[Path], object]) -> Path:
+        """Create the entry by calling ``write(folder)``; returns the published entry folder.
+
+        ``write`` fills an empty temporary folder; its files are hashed into ``entry.json``
+        and the folder is renamed into place. If another writer published a valid entry of
+        the same key meanwhile, that one is kept and returned.
+
+        Raises
+        ------
+        OSError
+            From ``write`` or the filesystem, with the entry folder as file name when the
+            error has none (a full disk names the entry); the temporary folder is removed.
+        """
+        final = self._dir(stage, key)
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise _named(exc, self.root) from None
+        tmp = self.root / _tmp_name(final.name)
+        try:
+            tmp.mkdir()
+            write(tmp)
+            files = {rel: {"sha256": _sha256(p), "size": p.stat().st_size}
+                     for rel, p in _files(tmp).items()}
+            meta = {"format": FORMAT, "stage": stage, "key": key, "files": files,
+                    "written_by": {"host": socket.gethostname(), "pid": os.getpid()}}
+            with open(tmp / _META, "w", encoding="utf-8") as f:
+                f.write(json.dumps(meta, indent=1, sort_keys=True) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+            return self._publish(tmp, final, stage, key)
+        except OSError as exc:
+            raise _named(exc, final) from None
+        finally:
+            if tmp.exists():
+                shutil.rmtree(tmp, ignore_errors=True)
+
+    def _publish(self, tmp: Path, final: Path, stage: str, key: str) -> Path:
+        for _ in range(20):
+            try:
+                os.rename(tmp, final)  # atomic; fails if ``final`` is a non-empty folder
+                return final
+            except OSError as exc:
+                if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST, errno.EISDIR, errno.ENOTDIR):
+                    raise
+            if self.check(final, stage, key) is None:
+                return final  # another writer was first with an equally valid entry
+            _remove_tree(final)  # invalid: move it aside, then retry
+        raise OSError(errno.EBUSY, "could not publish the cache entry (concurrent writers)",
+                      str(final))
+
+    # -- housekeeping ------------------------------------------------------------------------
+    def entries(self, verify: bool = True) -> list[EntryInfo]:
+        """Every entry folder of the root (``verify=False`` skips re-hashing the files)."""
+        out: list[EntryInfo] = []
         if not self.root.is_dir():
-            return
-        by_stage: dict[str, list[tuple[float, Path]]] = {}
-        for d in self.root.iterdir():
-            meta = d / "entry.json"
-            if d.name.startswith(".") or not meta.is_file():
-                if d.name.startswith(".") and d.is_dir():
-                    shutil.rmtree(d, ignore_errors=True)  # a dead temporary entry
+            return out
+        for d in sorted(self.root.iterdir()):
+            if d.name.startswith(".") or not d.is_dir() or d.is_symlink():
                 continue
-            stage = d.name.rsplit("-", 1)[0]
-            by_stage.setdefault(stage, []).append((meta.stat().st_mtime, d))
-        for entries in by_stage.values():
-            entries.sort(reverse=True)
-            for _, d in entries[keep:]:
-                shutil.rmtree(d, ignore_errors=True)
+            stage, _, _ = d.name.rpartition("-")
+            try:
+                meta = json.loads((d / _META).read_text(encoding="utf-8"))
+                key = str(meta.get("key", ""))
+                used = (d / _META).stat().st_mtime
+            except (OSError, ValueError, AttributeError):
+                key, used = "", _mtime(d)
+            size = sum(_size(p) for p in d.rglob("*"))
+            problem = self.check(d) if verify else None
+            out.append(EntryInfo(d, stage or d.name, key, size, used, problem))
+        return out
+
+    def leftovers(self) -> list[Path]:
+        """Temporary and trash folders of writers that no longer run."""
+        if not self.root.is_dir():
+            return []
+        return [p for p in sorted(self.root.iterdir())
+                if p.name.startswith(".") and leftover_is_dead(p)]
+
+    def info(self) -> dict[str, Any]:
+        """Root, entries per stage (count, bytes), invalid entries and dead leftovers."""
+        entries = self.entries(verify=True)
+        stages: dict[str, dict[str, int]] = {}
+        for e in entries:
+            s = stages.setdefault(e.stage, {"entries": 0, "bytes": 0})
+            s["entries"] += 1
+            s["bytes"] += e.size
+        return {
+            "root": str(self.root),
+            "entries": len(entries),
+            "bytes": sum(e.size for e in entries),
+            "stages": dict(sorted(stages.items())),
+            "invalid": [{"entry": e.path.name, "problem": e.problem} for e in entries if e.problem],
+            "leftovers": [p.name for p in self.leftovers()],
+        }
+
+    def prune(self, *, keep: int | None = None, older_than_s: float | None = None,
+              max_bytes: int | None = None, everything: bool = False,
+              dry_run: bool = False) -> list[Path]:
+        """Remove entries; returns the removed (or, with ``dry_run``, removable) folders.
+
+        Always removed: leftovers of dead writers and invalid entries. Then, if given:
+        entries unused for more than ``older_than_s`` seconds; all but the ``keep`` most
+        recently used entries of every stage; the least recently used entries until the
+        total is at most ``max_bytes``; with ``everything``, every entry.
+        """
+        for name, v in (("keep", keep), ("older_than_s", older_than_s), ("max_bytes", max_bytes)):
+            if v is not None and v < 0:
+                raise ValueError(f"prune: {name} must be >= 0, got {v}")
+        doomed: list[Path] = list(self.leftovers())
+        entries = self.entries(verify=True)
+        valid = []
+        for e in entries:
+            (doomed.append(e.path) if e.problem or everything else valid.append(e))
+        now = time.time()
+        if older_than_s is not None:
+            old = [e for e in valid if now - e.last_used > older_than_s]
+            doomed += [e.path for e in old]
+            valid = [e for e in valid if e not in old]
+        if keep is not None:
+            by_stage: dict[str, list[EntryInfo]] = {}
+            for e in valid:
+                by_stage.setdefault(e.stage, []).append(e)
+            valid = []
+            for group in by_stage.values():
+                group.sort(key=lambda e: e.last_used, reverse=True)
+                doomed += [e.path for e in group[keep:]]
+                valid += group[:keep]
+        if max_bytes is not None:
+            valid.sort(key=lambda e: e.last_used, reverse=True)
+            total = 0
+            for e in valid:
+                total += e.size
+                if total > max_bytes:
+                    doomed.append(e.path)
+        if not dry_run:
+            for p in doomed:
+                _remove_tree(p)
+        return doomed
+
+
+def _size(p: Path) -> int:
+    try:
+        return p.lstat().st_size if p.is_file() else 0
+    except OSError:
+        return 0
+
+
+def _mtime(p: Path) -> float:
+    try:
+        return p.lstat().st_mtime
+    except OSError:
+        return 0.0

@@ -26,10 +26,10 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from . import stages
-from .cache import Cache, code_fingerprint
+from .cache import Cache, cache_root, code_fingerprint
 from .design import Design, canonical_json, sha256_text
 from .errors import DesignError
-from .outputs import CACHE_DIR, ResultsFolder, check_output_dir
+from .outputs import ResultsFolder, check_output_dir
 from .progress import Progress
 
 __all__ = ["STAGES", "StageRecord", "RunResult", "run_design", "output_dir"]
@@ -98,8 +98,13 @@ def run_design(
     quiet: bool = False,
     stream: TextIO | None = None,
     measure_memory: bool = False,
+    cache_dir: str | Path | None = None,
 ) -> RunResult:
     """Run the stages of ``design`` up to ``stop_after`` and write the results folder.
+
+    ``force`` recomputes every stage and lets the run write into a folder flexgage did not
+    create (never deleting or overwriting a file flexgage did not write). ``cache_dir`` is
+    the cache root (``--cache``; default :func:`flexgage.cache.cache_root`).
 
     Raises
     ------
@@ -109,10 +114,9 @@ def run_design(
     if stop_after not in STAGES:
         raise DesignError(f"--stage {stop_after!r}: allowed are {', '.join(STAGES)}")
     stream = stream if stream is not None else sys.stderr
-    outp = output_dir(design, out)
-    check_output_dir(outp)
+    outp = check_output_dir(output_dir(design, out), force)
     stages.precheck(design)  # cheap checks of the inputs (files, suspension parameters)
-    cache = Cache(outp / CACHE_DIR)
+    cache = Cache(cache_root(outp, cache_dir))
     last = STAGES.index(stop_after)
     records: list[StageRecord] = []
     ctx: dict[str, Any] = {"design": design}
@@ -240,7 +244,8 @@ def run_design(
     summary = stages.summary(design, ctx)
     prog = Progress("output", stream=stream, quiet=quiet)
     report_path = None
-    with ResultsFolder(outp) as rf:
+    inputs = [p for p in (design.path, design.mesh_file) if p is not None]
+    with ResultsFolder(outp, force=force, inputs=inputs) as rf:
         stages.write_results(design, ctx, records, rf)
         if "figures" in ctx:
             from .report import render_report
@@ -250,7 +255,6 @@ def run_design(
         rf.commit()
     if "figures" in ctx:
         report_path = outp / "report.html"
-    cache.prune()
     prog.message(f"wrote {outp}")
     return RunResult(outp, report_path, records, summary)
 

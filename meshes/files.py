@@ -7,12 +7,13 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["atomic_write", "atomic_write_text"]
+__all__ = ["atomic_write", "atomic_write_text", "named_oserror"]
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[str], object], suffix: str = ".tmp") -> Path:
@@ -50,11 +51,44 @@ def atomic_write(path: str | os.PathLike, write: Callable[[str], object], suffix
         write(tmp)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
+        named = (named_oserror(exc, path)  # name the file the user asked for
+                 if isinstance(exc, OSError) and exc.filename in (None, tmp) else None)
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if named is not None:
+            raise named from exc
         raise
     return path
+
+
+def named_oserror(exc: OSError, path: str | os.PathLike) -> OSError:
+    """``exc`` naming ``path`` (the file the user knows, not a temporary one).
+
+    A short write reported without ``errno`` (numpy's ``"N requested and M written"``) on a
+    filesystem with no free blocks left is reported as ``ENOSPC``.
+
+    >>> str(named_oserror(OSError(28, "No space left on device"), "/r/modal.npz"))
+    "[Errno 28] No space left on device: '/r/modal.npz'"
+    """
+    code, text = exc.errno, exc.strerror or str(exc)
+    if code is None:
+        folder = Path(path)
+        while not folder.exists() and folder != folder.parent:
+            folder = folder.parent
+        try:
+            st = os.statvfs(folder)
+            full = st.f_bavail * st.f_frsize < (1 << 16)
+        except (OSError, AttributeError):
+            full = False
+        if full:
+            code, text = errno.ENOSPC, f"{os.strerror(errno.ENOSPC)} ({text})"
+    if code is None:
+        new = OSError(f"{text}: {str(path)!r}")
+    else:
+        new = OSError(code, text, str(path))
+    new.__cause__ = exc
+    return new
 
 
 def atomic_write_text(path: str | os.PathLike, data: str | bytes) -> Path:

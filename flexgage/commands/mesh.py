@@ -16,7 +16,9 @@ HELP = "build or read the design's mesh, check it against the design, write mesh
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_common(parser)
-    parser.add_argument("--force", action="store_true", help="ignore the stage cache")
+    from .run import FORCE_HELP
+
+    parser.add_argument("--force", action="store_true", help=FORCE_HELP)
 
 
 def run(args: argparse.Namespace) -> int:

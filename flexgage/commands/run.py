@@ -23,11 +23,20 @@ def add_common(parser: argparse.ArgumentParser, design_optional: bool = True) ->
         parser.add_argument("design", help="design file (TOML)")
     parser.add_argument("--out", default=None,
                         help="results folder (default: output.dir of the design)")
+    parser.add_argument("--cache", default=None, metavar="DIR",
+                        help="stage cache root, may be shared by many results folders "
+                             "(default: $FLEXGAGE_CACHE, else OUT/.flexgage-cache)")
+
+
+#: What ``--force`` does for the design-run commands.
+FORCE_HELP = ("recompute every stage (ignore the cache) and write into a folder flexgage did "
+              "not create or whose results were edited (files flexgage did not write are "
+              "never deleted or overwritten)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_common(parser)
-    parser.add_argument("--force", action="store_true", help="ignore the stage cache")
+    parser.add_argument("--force", action="store_true", help=FORCE_HELP)
     from flexgage.pipeline import STAGES
 
     parser.add_argument("--stage", choices=STAGES, default="report",
@@ -41,7 +50,8 @@ def execute(args: argparse.Namespace, stop_after: str = "report", cache_only: bo
     design = load_design(args.design)
     quiet = bool(getattr(args, "quiet", False))
     result = run_design(design, args.out, force=bool(getattr(args, "force", False)),
-                        stop_after=stop_after, cache_only=cache_only, quiet=quiet)
+                        stop_after=stop_after, cache_only=cache_only, quiet=quiet,
+                        cache_dir=getattr(args, "cache", None))
     unavailable = [r for r in result.records if r.status == "unavailable"]
     if not quiet:
         print(summary_table(result), file=sys.stdout)
