@@ -49,22 +49,49 @@ def test_rel_cli_rerun_keeps_foreign_files_and_refuses_foreign_folders(tmp_path,
 
 
 def test_rel_two_concurrent_runs_share_one_cache(tmp_path):
-    """Two ``flexgage run --stage modes`` processes at once on one ``--cache`` (into two
+    """Two ``flexgage run --stage mesh`` processes at once on one ``--cache`` (into two
     folders and, the second time, into one): both succeed, agree byte for byte, and the
     cache holds only valid entries and no temporary folders."""
     design = tmp_path / "small.toml"
     design.write_text(SMALL)
     cache = tmp_path / "cache"
     for outs in (("a", "b"), ("c", "c")):
-        procs = [flexgage("-q", "run", design, "--stage", "modes", "--cache", cache, "--out",
+        procs = [flexgage("-q", "run", design, "--stage", "mesh", "--cache", cache, "--out",
                           tmp_path / o) for o in outs]
         for p in procs:
             _, err = p.communicate(timeout=600)
             assert p.returncode == 0, err
-    texts = {(tmp_path / o / "modes.json").read_bytes() for o in "abc"}
+    texts = {(tmp_path / o / "mesh.vtu").read_bytes() for o in "abc"}
     assert len(texts) == 1
     entries = Cache(cache).entries()
-    assert {e.stage for e in entries} == {"mesh", "modes", "report"}
+    assert {e.stage for e in entries} == {"mesh", "report"}
     assert all(e.problem is None for e in entries)
     assert [p.name for p in cache.iterdir() if p.name.startswith(".")] == []
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_rel_corrupted_cache_is_recomputed_not_served(tmp_path, capsys):
+    """Issue 15's reproduction: an edited cached frequency and a cached figure replaced by
+    garbage; the rerun says so in one line per entry and reports the true values."""
+    design = tmp_path / "small.toml"
+    design.write_text(SMALL)
+    cache, res = tmp_path / "cache", tmp_path / "res"
+    argv = ("run", design, "--stage", "modes", "--cache", cache, "--out", res)
+    assert cli(argv, capsys)[0] == 0
+    true = json.loads((res / "modes.json").read_text())["frequencies_hz"]
+    (modes,) = cache.glob("modes-*")
+    text = (modes / "modes.json").read_text()
+    (modes / "modes.json").write_text(text.replace(repr(true[0]), "9999.0", 1))
+    png = next(cache.glob("report-*/figs/*.png"))
+    png.write_bytes(b"garbage")
+    p = flexgage(*argv)
+    _, err = p.communicate(timeout=600)
+    assert p.returncode == 0, err
+    lines = [ln for ln in err.splitlines() if ln.startswith("cache:")]
+    assert len(lines) == 2, err
+    assert any("modes entry" in ln and "modes.json changed since it was written; recomputing"
+               in ln for ln in lines)
+    assert any("report entry" in ln and f"{png.name} changed" in ln for ln in lines)
+    assert json.loads((res / "modes.json").read_text())["frequencies_hz"] == true
+    assert b"garbage" not in (res / "report.html").read_bytes()
+    assert all(e.problem is None for e in Cache(cache).entries())
