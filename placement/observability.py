@@ -81,17 +81,46 @@ def gramian(plant: ModalPlant, rows: np.ndarray, normalization: str = "oldham", 
     return Q
 
 
+def _unit_gramian_inverse(plant: ModalPlant) -> np.ndarray:
+    """(2n, 2n) inverse of the gramian of unit gage gains on every mode (``K`` below)."""
+    n = plant.n_modes
+    K = np.swapaxes(gramian_blocks(plant), 1, 2).reshape(2 * n, 2 * n)
+    Ki = np.linalg.inv(K)
+    return 0.5 * (Ki + Ki.T)
+
+
 def obs_min_eig(
     plant: ModalPlant, rows: np.ndarray, normalization: str = "oldham", multi: bool = False, chunk: int = 4096
 ) -> np.ndarray:
-    """Smallest eigenvalue of the gramian (eq. 26) of every candidate (to be maximized)."""
+    """Smallest eigenvalue of the gramian (eq. 26) of every candidate (to be maximized).
+
+    For a single gage the gramian is graded, ``Q = D K D`` with ``K`` the gramian of unit
+    gains (candidate independent, condition number ~30 for lightly damped modes) and
+    ``D = diag(c_i)`` (each mode's weighted gain on its two states).  On a real suspension
+    ``cond(Q)`` reaches 1e9 typically and 1e24 at the worst candidates, where an
+    eigensolver applied to ``Q`` (absolute error ``eps ||Q||``) returns ``lambda_min`` with no
+    correct digit.  So it is computed as ``1 / lambda_max(D^-1 K^-1 D^-1)``: the largest
+    eigenvalue of that matrix is obtained to a relative accuracy ~``n eps cond(K)``, and so is
+    ``lambda_min(Q)``.  A gage with a zero gain on some mode has ``lambda_min = 0`` exactly.
+    Gage sets (``multi``) have no such factorization and use the gramian directly.
+    """
     rows = np.asarray(rows, dtype=float)
     lead = rows.shape[:-2] if multi else rows.shape[:-1]
     flat = rows.reshape((-1,) + rows.shape[len(lead):])
     out = np.empty(flat.shape[0])
-    for s in range(0, flat.shape[0], chunk):
-        Q = gramian(plant, flat[s : s + chunk], normalization, multi)
-        out[s : s + chunk] = np.linalg.eigvalsh(Q)[..., 0]
+    if multi:
+        for s in range(0, flat.shape[0], chunk):
+            Q = gramian(plant, flat[s : s + chunk], normalization, multi)
+            out[s : s + chunk] = np.linalg.eigvalsh(Q)[..., 0]
+        return out.reshape(lead)
+    Ki = _unit_gramian_inverse(plant)
+    d = flat * mode_weights(plant, normalization)
+    for s in range(0, d.shape[0], chunk):
+        dc = d[s : s + chunk]
+        zero = np.any(dc == 0.0, axis=1)
+        inv = np.repeat(1.0 / np.where(zero[:, None], 1.0, dc), 2, axis=1)  # (B, 2n)
+        P = Ki * inv[:, :, None] * inv[:, None, :]
+        out[s : s + chunk] = np.where(zero, 0.0, 1.0 / np.linalg.eigvalsh(P)[:, -1])
     return out.reshape(lead)
 
 

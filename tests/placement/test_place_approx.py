@@ -122,3 +122,21 @@ def test_place_approx_fails_for_close_correlated_modes_even_when_28_small():
     om2 = 2 * np.pi * np.array([5e3, 13.4e3])
     p2 = ModalPlant(om2, [0.02, 0.02], [-1.5, 3.9], (om2**2)[:, None], w=1e-7, v=1e-6)
     assert abs(oldham_cost(p2, c)[0] / lqg_cost(p2, c).J[0] - 1) < 0.02
+
+
+def test_place_gramian_min_eig_graded_matches_80_digits():
+    # a gage that barely sees two of four modes: cond(Q) ~ 1e15, where an eigensolver on Q
+    # itself (absolute error eps ||Q||) is off by ~1e-3 relative in lambda_min; the graded
+    # formulation keeps ~1e-13 relative (reference: the same Q in 80-digit arithmetic)
+    import mpmath as mp
+
+    p = ModalPlant([3.0, 11.0, 30.0, 31.0], [0.01, 0.02, 0.01, 0.015], [1, 1, 1, 1], [[1.0], [2.0], [3.0], [1.0]], w=1.0, v=1.0)
+    rows = np.array([[1.0, 1e-7, 0.5, 1e-4], [0.3, -2.0, 1.0, 0.7], [1.0, 0.0, 0.5, 0.2]])
+    Q = gramian(p, rows, normalization="mass")
+    got = obs_min_eig(p, rows, normalization="mass")
+    mp.mp.dps = 80
+    for k in range(2):
+        ref = float(min(mp.eigsy(mp.matrix(Q[k].tolist()), eigvals_only=True)))
+        assert got[k] == pytest.approx(ref, rel=1e-12)
+    assert np.linalg.cond(Q[0]) > 1e14
+    assert got[2] == 0.0  # no gain on mode 2: the gramian is singular
