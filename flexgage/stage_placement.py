@@ -4,7 +4,8 @@ The design's ``[placement]`` table becomes a :class:`placement.config.PlacementC
 (validated by the library's own :func:`~placement.config.parse_config`); the library
 evaluates every criterion on every candidate (elements × surfaces × angles), ranks them,
 selects gages greedily and computes the sensor requirement with the gage-resolution tables
-(Oldham eqs. 39-44). Its writers produce ``placement.csv`` / ``placement.json`` and the
+(Oldham eqs. 39-44). Its writers produce ``placement.parquet`` / ``placement.csv`` /
+``placement.json`` and the
 figures, so the design run and ``flexgage place`` give the same files; the VTU carries the
 per-element fields on the real shell mesh (:func:`meshes.write_vtu`).
 
@@ -29,7 +30,7 @@ from .stages import _lib
 __all__ = ["PlacementValue", "compute_placement", "load_entry", "placement_figures", "FILES"]
 
 #: Files of a placement cache entry that are copied into the results folder.
-FILES = ("placement.csv", "placement.json", "placement.vtu")
+FILES = ("placement.parquet", "placement.csv", "placement.json", "placement.vtu")
 #: Figures of the library's writer, embedded in the report.
 FIGURES = {
     "placement_map": "Placement map: best-over-angle value of the ranking criterion per candidate "
@@ -214,6 +215,7 @@ def compute_placement(design, modes, prog, mesh_value=None) -> PlacementValue:
     run_placement = _lib("placement.run", "run_placement")
     parse_config = _lib("placement.config", "parse_config")
     from placement import report as prep
+    from placement import table as ptab
 
     modal = modes.modal
     pl = design["placement"]
@@ -226,11 +228,12 @@ def compute_placement(design, modes, prog, mesh_value=None) -> PlacementValue:
     with prog.ticker("writing the placement table and figures"), \
             tempfile.TemporaryDirectory() as tmp:
         t = Path(tmp)
-        prep.write_csv(res, t / "placement.csv")
+        ptab.write_table(res, t / ptab.TABLE)
+        ptab.write_best_csv(res, t / ptab.BEST_CSV)
         prep.write_json(res, t / "placement.json")
         for f in prep.write_figures(res, modal, t):
             files[f.name] = f.read_bytes()
-        for name in ("placement.csv", "placement.json"):
+        for name in (ptab.TABLE, ptab.BEST_CSV, "placement.json"):
             files[name] = (t / name).read_bytes()
         if mesh_value is not None:
             write_vtu = _lib("meshes", "write_vtu")

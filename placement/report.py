@@ -1,4 +1,5 @@
-"""Placement outputs: ``placement.csv``, ``placement.json``, figures and a VTU point file.
+"""Placement outputs: the candidate table (:mod:`placement.table`: ``placement.parquet``,
+``placement.csv``), ``placement.json``, figures and a VTU point file.
 
 Figures (matplotlib, Agg): heatmap of the best-over-angle cost on the element centroids
 (squares of the element area, log colour scale, best candidates marked, region outlines),
@@ -21,43 +22,7 @@ from fem.files import atomic_write
 from .config import CRITERIA
 from .run import PlacementResult
 
-__all__ = ["write_csv", "write_json", "write_figures", "write_vtu", "write_all"]
-
-
-def _columns(res: PlacementResult) -> list[str]:
-    cols = ["element", "region", "surface", "theta_deg"]
-    req = ["lqg_exact", "lqg_approx", "obs_min_eig"]
-    cols += [c for c in req if c in res.maps] + [c for c in res.maps if c not in req]
-    return cols + ["validity"]
-
-
-def write_csv(res: PlacementResult, path: Path) -> None:
-    """One row per candidate (surface x element x angle)."""
-    c = res.candidates
-    S, E, T = c.shape
-    cols = _columns(res)
-    crit = [k for k in cols[4:] if k != "validity"]
-
-    def write(tmp):
-        with open(tmp, "w") as f:
-            f.write(",".join(cols) + "\n")
-            th = np.char.mod("%g", c.theta_deg)
-            for s in range(S):
-                for e0 in range(0, E, 2000):  # vectorized formatting in blocks
-                    e1 = min(E, e0 + 2000)
-                    n = (e1 - e0) * T
-                    parts = [
-                        np.repeat(np.char.mod("%d", c.element_id[e0:e1]), T),
-                        np.repeat(c.region[e0:e1].astype(str), T),
-                        np.full(n, c.surfaces[s]),
-                        np.tile(th, e1 - e0),
-                    ]
-                    cols_ = [p.tolist() for p in parts]
-                    cols_ += [list(map("{:.8e}".format, res.maps[k][s, e0:e1].ravel().tolist())) for k in crit]
-                    cols_.append(list(map("{:.6e}".format, res.validity[s, e0:e1].ravel().tolist())))
-                    f.write("\n".join(map(",".join, zip(*cols_))) + "\n")
-
-    atomic_write(path, write)
+__all__ = ["write_json", "write_figures", "write_vtu", "write_all"]
 
 
 def _jsonable(obj: Any) -> Any:
@@ -105,7 +70,11 @@ def parameters(res: PlacementResult) -> dict[str, Any]:
 
 
 def write_json(res: PlacementResult, path: Path) -> None:
-    data = {"parameters": parameters(res), **res.summary}
+    from .table import BEST_CSV, TABLE, columns
+
+    table = {"file": TABLE, "rows": int(res.candidates.size), "columns": columns(res),
+             "best_per_element": BEST_CSV}
+    data = {"parameters": parameters(res), "table": table, **res.summary}
     text = json.dumps(_jsonable(data), indent=2, sort_keys=True) + "\n"
     atomic_write(path, lambda tmp: Path(tmp).write_text(text))
 
@@ -283,13 +252,17 @@ def write_vtu(res: PlacementResult, data, path: Path) -> None:
     atomic_write(Path(path), write)
 
 
-def write_all(res: PlacementResult, data, outdir: str | Path) -> list[Path]:
-    """Write every output into ``outdir``; returns the files written."""
+def write_all(res: PlacementResult, data, outdir: str | Path, full_csv: bool = False) -> list[Path]:
+    """Write every output into ``outdir`` (``full_csv``: also every candidate as text);
+    returns the files written."""
+    from .table import BEST_CSV, FULL_CSV, TABLE, write_best_csv, write_full_csv, write_table
+
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    files = [outdir / "placement.csv", outdir / "placement.json"]
-    write_csv(res, files[0])
-    write_json(res, files[1])
+    files = [write_table(res, outdir / TABLE), write_best_csv(res, outdir / BEST_CSV), outdir / "placement.json"]
+    write_json(res, files[-1])
+    if full_csv:
+        files.append(write_full_csv(res, outdir / FULL_CSV))
     if res.config.figures:
         files += write_figures(res, data, outdir)
     if res.config.vtu:

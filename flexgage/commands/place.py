@@ -2,7 +2,9 @@
 
 Reads modal data (``modal.npz`` + JSON sidecar, DESIGN.md "Modal data"), evaluates the
 placement criteria on every candidate (elements of the chosen regions x surface x angle)
-and writes ``placement.csv``, ``placement.json``, figures and ``placement.vtu`` into DIR.
+and writes ``placement.parquet`` (every candidate), ``placement.csv`` (the best candidate of
+every element), ``placement.json``, figures and ``placement.vtu`` into DIR; ``--full-csv``
+also writes every candidate as text (``placement_full.csv``).
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("modal", metavar="MODAL.npz", help="modal data file (fem.save_modal format)")
     parser.add_argument("--config", metavar="placement.toml", default=None, help="placement parameters (default: Oldham Table 1)")
     parser.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    parser.add_argument("--full-csv", action="store_true",
+                        help="also write every candidate as text (placement_full.csv; the full table is always in placement.parquet)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -41,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
             log.debug("placement: %d/%d candidate elements", done, total)
 
     res = run_placement(data, cfg, progress)
-    files = write_all(res, data, args.out)
+    files = write_all(res, data, args.out, full_csv=args.full_csv)
     b = res.summary["best"][0]
     log.info(
         "placement: %d candidates in %.1f s; best %s = %.4g at element %d (%s, %s surface, theta = %g deg)",

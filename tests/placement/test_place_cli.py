@@ -12,6 +12,7 @@ from flexgage.cli import main
 from placement.config import PlacementConfig, load_config, parse_config
 from placement.errors import PlacementError
 from placement.synthetic import synthetic_modal_data
+from placement.table import read_table
 
 
 @pytest.fixture(scope="module")
@@ -29,14 +30,30 @@ def test_place_cli_end_to_end(modal_file, tmp_path):
         'criteria = ["lqg_exact", "lqg_approx", "obs_min_eig", "h2"]\nn_gages = 2\nb = [1, 1, 1, 0.5, 0.1]\n'
     )
     out = tmp_path / "out"
-    assert main(["place", str(path), "--config", str(cfg), "--out", str(out)]) == 0
-    rows = list(csv.DictReader(open(out / "placement.csv")))
+    assert main(["place", str(path), "--config", str(cfg), "--out", str(out), "--full-csv"]) == 0
+    # every candidate: the Parquet table (surface x element x angle order) and, on request, text
+    tab = read_table(out / "placement.parquet")
     n_el = int(np.isin(md.element_region, ["hinge", "loadbeam"]).sum())
-    assert len(rows) == 2 * n_el * 18
-    for col in ("element", "surface", "theta_deg", "lqg_exact", "lqg_approx", "obs_min_eig", "validity", "h2"):
-        assert col in rows[0]
-    J = np.array([float(r["lqg_exact"]) for r in rows])
+    assert list(tab) == ["element", "region", "surface", "theta_deg", "lqg_exact", "lqg_approx", "obs_min_eig", "h2", "validity"]
+    assert tab["lqg_exact"].shape == (2 * n_el * 18,) and tab["lqg_exact"].dtype == np.float64
+    assert list(tab["surface"][:: n_el * 18]) == ["top", "bottom"] and list(tab["theta_deg"][:18]) == list(range(0, 180, 10))
+    full = list(csv.DictReader(open(out / "placement_full.csv")))
+    assert len(full) == 2 * n_el * 18 and list(full[0]) == list(tab)
+    assert [float(r["lqg_exact"]) for r in full] == tab["lqg_exact"].tolist()  # shortest round-trip text
+    assert [r["region"] for r in full] == tab["region"].tolist() and [int(r["element"]) for r in full] == tab["element"].tolist()
+    J = tab["lqg_exact"]
+    # placement.csv: the best candidate of every element, best first, naming the full table
+    lines = open(out / "placement.csv").read().splitlines()
+    assert lines[0].startswith("#") and "placement.parquet" in lines[0]
+    best = list(csv.DictReader(lines[1:]))
+    assert len(best) == n_el and [int(r["rank"]) for r in best] == list(range(1, n_el + 1))
+    Jb = np.array([float(r["lqg_exact"]) for r in best])
+    assert np.all(np.diff(Jb) >= 0)
+    per_element = J.reshape(2, n_el, 18).min(axis=(0, 2))
+    np.testing.assert_array_equal(np.sort(per_element), Jb)
     info = json.loads((out / "placement.json").read_text())
+    assert info["table"] == {"file": "placement.parquet", "rows": 2 * n_el * 18, "best_per_element": "placement.csv",
+                             "columns": list(tab)}
     p = info["parameters"]
     assert (p["w"], p["v"], p["k_sense"]) == (1e-7, 1e-15, 60.0)
     assert p["b"] == [[1.0], [1.0], [1.0], [0.5], [0.1]]
@@ -62,7 +79,9 @@ def test_place_cli_defaults_and_determinism(modal_file, tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     assert main(["place", str(path), "--config", str(cfg), "--out", str(a)]) == 0
     assert main(["place", str(path), "--config", str(cfg), "--out", str(b)]) == 0
-    assert (a / "placement.csv").read_bytes() == (b / "placement.csv").read_bytes()
+    for f in ("placement.csv", "placement.parquet"):
+        assert (a / f).read_bytes() == (b / f).read_bytes()
+    assert not (a / "placement_full.csv").exists()
     assert (a / "placement.json").read_bytes() == (b / "placement.json").read_bytes()
     info = json.loads((a / "placement.json").read_text())
     assert info["parameters"]["b"] == [[1.0]] * 5  # Oldham default: one disturbance, b_i = 1
