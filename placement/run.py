@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import logging
+import os
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -20,7 +22,10 @@ from .observability import obs_closed_form, obs_min_eig
 from .optima import axial_difference_deg, is_mirror_pair, mirror_theta_deg
 from .sensor import TABLE3, TABLE4, piezoelectric, piezoresistive, strain_per_nm
 
-__all__ = ["PlacementResult", "run_placement"]
+__all__ = ["PlacementResult", "run_placement", "default_workers"]
+
+#: Candidate elements per task of the map (x surfaces x angles candidates each).
+ELEMENT_CHUNK = 1024
 
 log = logging.getLogger(__name__)
 
@@ -75,8 +80,39 @@ def _plant(data, cfg: PlacementConfig) -> ModalPlant:
     return plant_from_modal(data, w=cfg.w, v=cfg.v, b=b, disturbances=cfg.disturbances)
 
 
-def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[int, int], None] | None = None) -> PlacementResult:
-    """Evaluate every configured criterion on every candidate of ``data`` (a ModalData)."""
+def default_workers() -> int:
+    """Threads for the candidate map: the CPUs this process may use, at most 8."""
+    try:
+        n = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        n = os.cpu_count() or 1
+    return max(1, min(8, n))
+
+
+@contextmanager
+def _blas_threads(n: int):
+    """BLAS limited to ``n`` threads inside the block (threadpoolctl)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=n, user_api="blas"):
+        yield
+
+
+def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[int, int], None] | None = None,
+                  workers: int | None = None) -> PlacementResult:
+    """Evaluate every configured criterion on every candidate of ``data`` (a ModalData).
+
+    Parameters
+    ----------
+    data : fem.ModalData
+    cfg : PlacementConfig, optional
+        Default: Oldham's Table 1 parameters, every element, both surfaces, 0..179 deg.
+    progress : callable, optional
+        ``progress(done, total)`` in candidate elements x surfaces, from the calling thread.
+    workers : int, optional
+        Threads evaluating element chunks (default :func:`default_workers`); the result does
+        not depend on it.
+    """
     cfg = cfg or PlacementConfig()
     data = _select(data, cfg)
     if data.offtrack is None:
@@ -90,31 +126,56 @@ def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[
     maps = {c: np.empty((S, E, T)) for c in cfg.criteria if c not in gaw}
     norms = {c: np.empty((S, E, T, n)) for c in gaw}
     val = np.empty((S, E, T))
-    chunk = max(1, 20000 // T)
+    continuation = T >= 4
+
+    def evaluate(si: int, sl: slice) -> int:
+        rows = cands.rows(data, cands.surfaces[si], sl)  # (e, T, n)
+        for c in maps:
+            if c == "lqg_exact":
+                maps[c][si, sl] = lqg_cost(eb, rows, continuation=continuation).J
+            elif c == "lqg_discrete":
+                maps[c][si, sl] = lqg_cost_discrete(plant, rows, cfg.dt).J
+            elif c == "lqg_approx":
+                maps[c][si, sl] = oldham_cost(plant, rows)
+            elif c == "obs_min_eig":
+                maps[c][si, sl] = obs_min_eig(plant, rows)
+            elif c == "obs_closed_form":
+                maps[c][si, sl] = obs_closed_form(plant, rows)
+            elif c == "obs_offtrack":
+                maps[c][si, sl] = obs_min_eig(plant, rows, normalization="offtrack")
+        for c in gaw:
+            norms[c][si, sl] = modal_norms(rows, plant.dist, plant.omega, plant.zeta, kind=c, dt=cfg.dt)
+        val[si, sl] = validity(plant, rows)
+        return sl.stop - sl.start
+
+    # Element chunks of ELEMENT_CHUNK: the LQG iteration runs angle by angle over a chunk, so
+    # smaller chunks are dominated by per-call overhead (2.3x slower at 111 elements).  Chunks
+    # are independent (disjoint slices of the maps) and run on ``workers`` threads: numpy
+    # releases the GIL in its kernels; BLAS is held to one thread per worker, its threaded
+    # path being slower for these skinny products.
+    tasks = [(si, slice(a, min(E, a + ELEMENT_CHUNK))) for si in range(S) for a in range(0, E, ELEMENT_CHUNK)]
+    workers = max(1, min(default_workers() if workers is None else int(workers), len(tasks)))
     done = 0
-    for si, surf in enumerate(cands.surfaces):
-        for start in range(0, E, chunk):
-            sl = slice(start, min(E, start + chunk))
-            rows = cands.rows(data, surf, sl)  # (e, T, n)
-            for c in maps:
-                if c == "lqg_exact":
-                    maps[c][si, sl] = lqg_cost(eb, rows, continuation=T >= 4).J
-                elif c == "lqg_discrete":
-                    maps[c][si, sl] = lqg_cost_discrete(plant, rows, cfg.dt).J
-                elif c == "lqg_approx":
-                    maps[c][si, sl] = oldham_cost(plant, rows)
-                elif c == "obs_min_eig":
-                    maps[c][si, sl] = obs_min_eig(plant, rows)
-                elif c == "obs_closed_form":
-                    maps[c][si, sl] = obs_closed_form(plant, rows)
-                elif c == "obs_offtrack":
-                    maps[c][si, sl] = obs_min_eig(plant, rows, normalization="offtrack")
-            for c in gaw:
-                norms[c][si, sl] = modal_norms(rows, plant.dist, plant.omega, plant.zeta, kind=c, dt=cfg.dt)
-            val[si, sl] = validity(plant, rows)
-            done += sl.stop - sl.start
-            if progress:
-                progress(done, S * E)
+    with _blas_threads(1):
+        if workers == 1:
+            for t in tasks:
+                done += evaluate(*t)
+                if progress:
+                    progress(done, S * E)
+        else:
+            from concurrent.futures import ThreadPoolExecutor, as_completed
+
+            with ThreadPoolExecutor(workers) as pool:
+                futures = [pool.submit(evaluate, *t) for t in tasks]
+                try:
+                    for f in as_completed(futures):
+                        done += f.result()
+                        if progress:
+                            progress(done, S * E)
+                except BaseException:
+                    for f in futures:
+                        f.cancel()
+                    raise
     for c in gaw:
         maps[c] = combine(placement_indices(norms[c], kind=c, normalization=cfg.gawronski_normalization), kind=c)
     maps = {c: maps[c] for c in cfg.criteria}
