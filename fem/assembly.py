@@ -22,8 +22,9 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from .beam import beam_matrices
-from .discrete import point_mass_triplets, spring_triplets
+from .beam import beam_matrices, offset_transform, principal_orientation
+from .constraints import reduction_map
+from .discrete import dof_spring_triplets, mass_matrix_triplets, point_mass_triplets, spring_triplets
 from .errors import FemError
 from .model import Model, Support
 from .shell import shell_matrices
@@ -43,6 +44,9 @@ class ShellTable:
     E: np.ndarray  # (E,) Pa
     nu: np.ndarray  # (E,)
     rho: np.ndarray  # (E,) kg/m^3
+    offset: np.ndarray  # (E,) mid-surface offset along the normal, m
+    bending_ratio: np.ndarray  # (E,) factor on the bending rigidity
+    nsm: np.ndarray  # (E,) non-structural mass, kg/m^2
 
 
 def _check_material(mat, where: str) -> None:
@@ -77,6 +81,7 @@ def shell_properties(model: Model) -> ShellTable:
     region = np.full(ne, "", dtype=object)
     t = np.full(ne, np.nan)
     Em, nu, rho = np.full(ne, np.nan), np.full(ne, np.nan), np.full(ne, np.nan)
+    off, ratio, nsm = np.zeros(ne), np.ones(ne), np.zeros(ne)
     count = np.zeros(ne, np.int64)
     for name, sec in model.shell_sections.items():
         where = f"{src}: shell section of region {name!r}"
@@ -86,13 +91,22 @@ def shell_properties(model: Model) -> ShellTable:
         if idx.size == 0:
             raise FemError(f"{where}: the region has no tri3/quad4 cells")
         thick = getattr(sec, "thickness", None)
-        if thick is None or not np.isfinite(thick) or thick <= 0:
-            raise FemError(f"{where}: thickness must be > 0, got {thick}")
+        if thick is None or np.ndim(thick) not in (0, 1) or (np.ndim(thick) == 1 and len(thick) != idx.size):
+            raise FemError(f"{where}: thickness must be a number or one per shell cell of the region")
+        if not np.all(np.isfinite(thick)) or np.any(np.asarray(thick) <= 0):
+            raise FemError(f"{where}: thickness must be > 0, got {thick if np.ndim(thick) == 0 else np.min(thick)}")
         _check_material(getattr(sec, "material", None), where)
         count[idx] += 1
         region[idx] = name
         t[idx] = thick
         Em[idx], nu[idx], rho[idx] = sec.material.E, sec.material.nu, sec.material.rho
+        for arr, key, default in ((off, "offset", 0.0), (ratio, "bending_ratio", 1.0), (nsm, "nsm", 0.0)):
+            v = np.asarray(getattr(sec, key, default), float)
+            if v.ndim not in (0, 1) or (v.ndim == 1 and v.size != idx.size) or not np.all(np.isfinite(v)):
+                raise FemError(f"{where}: {key} must be a finite number or one per shell cell of the region")
+            if key != "offset" and np.any(v < 0):
+                raise FemError(f"{where}: {key} must be >= 0")
+            arr[idx] = v
     if ne:
         missing = np.flatnonzero(count == 0)
         if missing.size:
@@ -121,7 +135,7 @@ def shell_properties(model: Model) -> ShellTable:
         bad = np.flatnonzero(~(area > 1e-12 * scale**2))
         if bad.size:
             raise FemError(f"{src}: degenerate (zero-area) shell element {ids[bad[:5]].tolist()}")
-    return ShellTable(conn, kind, ids, region.astype(str), t, Em, nu, rho)
+    return ShellTable(conn, kind, ids, region.astype(str), t, Em, nu, rho, off, ratio, nsm)
 
 
 def _facet_areas(nodes, conn, kind):
@@ -299,7 +313,10 @@ def full_matrices(model: Model) -> tuple[sp.csr_matrix, sp.csr_matrix, dict[str,
     N = mesh.n_nodes
     n6 = 6 * N
     parts = []
-    info: dict[str, Any] = {"n_full": n6}
+    info: dict[str, Any] = {"n_full": n6, "mass_matrix": model.mass}
+    if model.mass not in ("consistent", "lumped"):
+        raise FemError(f"model.mass must be 'consistent' or 'lumped', got {model.mass!r}")
+    lumped = model.mass == "lumped"
     tab = shell_properties(model)
     info["n_shell"] = int(len(tab.conn))
     for nn in (3, 4):
@@ -310,7 +327,14 @@ def full_matrices(model: Model) -> tuple[sp.csr_matrix, sp.csr_matrix, dict[str,
             cs = sel[c0:c0 + CHUNK]
             conn = tab.conn[cs, :nn]
             Xe = mesh.nodes[conn]
-            Ke, Me, Re = shell_matrices(Xe, tab.t[cs], tab.E[cs], tab.nu[cs], tab.rho[cs])
+            Ke, Me, Re = shell_matrices(Xe, tab.t[cs], tab.E[cs], tab.nu[cs], tab.rho[cs],
+                                        nsm=tab.nsm[cs], bending_ratio=tab.bending_ratio[cs],
+                                        lumped=lumped)
+            zo = tab.offset[cs]
+            if np.any(zo != 0):  # the mid-surface at node + offset e3, on rigid arms
+                T = offset_transform(np.broadcast_to((zo[:, None] * Re[:, 2])[:, None, :], (len(cs), nn, 3)))
+                Ke = np.einsum("eji,ejk,ekl->eil", T, Ke, T, optimize=True)
+                Me = np.einsum("eji,ejk,ekl->eil", T, Me, T, optimize=True)
             Ke = 0.5 * (Ke + Ke.transpose(0, 2, 1))
             Me = 0.5 * (Me + Me.transpose(0, 2, 1))
             parts.append(_element_blocks(conn, Ke, Me))
@@ -335,10 +359,15 @@ def full_matrices(model: Model) -> tuple[sp.csr_matrix, sp.csr_matrix, dict[str,
         if idx.size == 0:
             raise FemError(f"{where}: the region has no line2 cells")
         _check_material(getattr(sec, "material", None), where)
-        for p in ("A", "Iy", "Iz", "J"):
-            v = getattr(sec, p)
-            if not (np.isfinite(v) and v > 0):
-                raise FemError(f"{where}: {p} must be > 0, got {v}")
+        for p in ("A", "Iy", "Iz", "J", "Iyz", "nsm"):
+            v = getattr(sec, p, 0.0)
+            if not (np.isfinite(v) and (v > 0 if p == "A" else (v >= 0 or p == "Iyz"))):
+                raise FemError(f"{where}: {p} must be {'> 0' if p == 'A' else '>= 0'}, got {v}")
+        rod = sec.Iy == 0 and sec.Iz == 0
+        if (sec.Iy == 0) != (sec.Iz == 0) or (rod and sec.Iyz):
+            raise FemError(f"{where}: Iy and Iz must both be > 0 (a beam) or both 0 (a rod)")
+        if sec.Iyz and sec.Iy * sec.Iz <= sec.Iyz**2:
+            raise FemError(f"{where}: Iy Iz must exceed Iyz^2 (got {sec.Iy}, {sec.Iz}, {sec.Iyz})")
         if idx.max() >= len(lines) or idx.min() < 0:
             raise FemError(f"{where}: region lists line2 cells that do not exist")
         conn = lines[idx]
@@ -346,79 +375,55 @@ def full_matrices(model: Model) -> tuple[sp.csr_matrix, sp.csr_matrix, dict[str,
         if conn.max() >= N or conn.min() < 0:
             bad = eids[(conn >= N).any(axis=1) | (conn < 0).any(axis=1)]
             raise FemError(f"{where}: beam element {bad[:5].tolist()} references missing nodes")
+        ne = len(idx)
+        wa, wb = (_per_element(getattr(sec, k, None), ne, where, k) for k in ("offset_a", "offset_b"))
         Xa, Xb = mesh.nodes[conn[:, 0]], mesh.nodes[conn[:, 1]]
-        Ls = np.linalg.norm(Xb - Xa, axis=1)
+        Ls = np.linalg.norm((Xb + (0 if wb is None else wb)) - (Xa + (0 if wa is None else wa)), axis=1)
         if np.any(Ls <= 0):
             raise FemError(f"{where}: zero-length beam element {eids[Ls <= 0][:5].tolist()}")
-        ne = len(idx)
+        orient = _per_element(np.asarray(sec.orientation, float), ne, where, "orientation")
+        ea, eb = Xa + (0 if wa is None else wa), Xb + (0 if wb is None else wb)
+        if rod:  # any vector normal to the axis
+            ax = (eb - ea) / Ls[:, None]
+            orient = np.where(np.abs(ax[:, [0]]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
         mat = sec.material
         one = np.ones(ne)
+        Iy, Iz = sec.Iy * one, sec.Iz * one
         try:
+            if sec.Iyz:
+                orient, Iy, Iz = principal_orientation(ea, eb, orient, Iy, Iz, sec.Iyz * one)
             Ke, Me = beam_matrices(
-                Xa, Xb, np.asarray(sec.orientation, float), mat.E * one,
-                mat.E / (2 * (1 + mat.nu)) * one, mat.rho * one, sec.A * one, sec.Iy * one,
-                sec.Iz * one, sec.J * one,
+                Xa, Xb, orient, mat.E * one, mat.shear_modulus * one, mat.rho * one, sec.A * one,
+                Iy, Iz, sec.J * one, nsm=sec.nsm * one, lumped=lumped, offset_a=wa, offset_b=wb,
             )
         except ValueError as exc:
             bad = np.asarray(exc.args[0])
             raise FemError(
-                f"{where}: orientation {tuple(sec.orientation)} is parallel to beam element "
-                f"{eids[bad][:5].tolist()}"
+                f"{where}: orientation {tuple(np.atleast_2d(sec.orientation)[0])} is parallel to beam "
+                f"element {eids[bad][:5].tolist()}"
             ) from None
         parts.append(_element_blocks(conn, Ke, Me))
         nb += ne
     info["n_beam"] = nb
 
     parts.append(_triplet_blocks(*spring_triplets(model.springs, N), mass=False))
+    parts.append(_triplet_blocks(*dof_spring_triplets(model.dof_springs, N), mass=False))
     parts.append(_triplet_blocks(*point_mass_triplets(model.point_masses, N), mass=True))
+    parts.append(_triplet_blocks(*mass_matrix_triplets(model.mass_matrices, N), mass=True))
     K, M = _block_csr(parts, N)
     return K, M, info
 
 
-def _rigid_map(model: Model) -> tuple[sp.csr_matrix | None, np.ndarray]:
-    """Master-slave map R (6N, 6N) (None if no rigid bodies) and the slave-DOF mask."""
-    mesh = model.mesh
-    N = mesh.n_nodes
-    slave_of = np.full(N, -1, np.int64)
-    if not model.rigid_bodies:
-        return None, np.zeros(6 * N, bool)
-    masters = set()
-    for k, rb in enumerate(model.rigid_bodies):
-        m = int(rb.master)
-        if not 0 <= m < N:
-            raise FemError(f"rigid body #{k}: master node {rb.master} does not exist (model has {N} nodes)")
-        s = np.unique(np.asarray(rb.slaves, dtype=np.int64).reshape(-1))
-        if np.any((s < 0) | (s >= N)):
-            raise FemError(f"rigid body #{k}: slave node {s[(s < 0) | (s >= N)][:5].tolist()} does not exist")
-        s = s[s != m]
-        if np.any(slave_of[s] >= 0):
-            raise FemError(
-                f"rigid body #{k}: node {s[slave_of[s] >= 0][:5].tolist()} is already a slave of "
-                f"rigid body #{int(slave_of[s[slave_of[s] >= 0][0]])}"
-            )
-        slave_of[s] = m
-        masters.add(m)
-    for k, rb in enumerate(model.rigid_bodies):
-        if slave_of[int(rb.master)] >= 0:
-            raise FemError(f"rigid body #{k}: master node {rb.master} is a slave of another rigid body")
-    sl = np.flatnonzero(slave_of >= 0)
-    ms = slave_of[sl]
-    r = mesh.nodes[sl] - mesh.nodes[ms]  # (S, 3)
-    rows, cols, vals = [], [], []
-    keep = np.ones(6 * N, bool)
-    keep[(6 * sl[:, None] + np.arange(6)).ravel()] = False
-    ind = np.flatnonzero(keep)
-    rows.append(ind), cols.append(ind), vals.append(np.ones(ind.size))
-    for d in range(6):  # translations and rotations follow the master one-to-one
-        rows.append(6 * sl + d), cols.append(6 * ms + d), vals.append(np.ones(sl.size))
-    # u_s += theta_m x r :  C = [[0, rz, -ry], [-rz, 0, rx], [ry, -rx, 0]]
-    C = {(0, 1): r[:, 2], (0, 2): -r[:, 1], (1, 0): -r[:, 2], (1, 2): r[:, 0], (2, 0): r[:, 1], (2, 1): -r[:, 0]}
-    for (i, j), v in C.items():
-        rows.append(6 * sl + i), cols.append(6 * ms + 3 + j), vals.append(v)
-    R = sp.csr_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(6 * N, 6 * N)
-    )
-    return R, ~keep
+def _per_element(v, n: int, where: str, what: str) -> np.ndarray | None:
+    """A (3,) or (n, 3) section vector as (n, 3) (None stays None)."""
+    if v is None:
+        return None
+    a = np.asarray(v, float)
+    if a.shape == (3,):
+        a = np.broadcast_to(a, (n, 3))
+    if a.shape != (n, 3) or not np.all(np.isfinite(a)):
+        raise FemError(f"{where}: {what} must be 3 finite values or one (3,) row per line2 cell")
+    return a
 
 
 def assemble(model: Model) -> System:
@@ -449,27 +454,21 @@ def assemble(model: Model) -> System:
     N = mesh.n_nodes
     K, M, info = full_matrices(model)
     mass = float(M[0::6, 0::6].sum()) if N else 0.0
-    R, slave = _rigid_map(model)
-    fixed = np.zeros(6 * N, bool)
+    fixed_dofs = []
     for k, sup in enumerate(model.supports):
         nodes = support_nodes(model, k, sup)
         dofs = np.asarray(sup.dofs, dtype=np.int64).reshape(-1)
-        fd = (6 * nodes[:, None] + dofs[None, :]).ravel()
-        if np.any(slave[fd]):
-            bad = np.unique(fd[slave[fd]] // 6)
-            raise FemError(
-                f"support #{k}: node {bad[:5].tolist()} is a rigid-body slave; support the master instead"
-            )
-        fixed[fd] = True
-    cand = np.flatnonzero(~slave & ~fixed)
-    if R is None:
+        fixed_dofs.append((6 * nodes[:, None] + dofs[None, :]).ravel())
+    T, dependent, fixed, cinfo = reduction_map(model, N, fixed_dofs)
+    if T is None:
+        cand = np.flatnonzero(~fixed)
         Kc, Mc = K[cand][:, cand], M[cand][:, cand]
         T = sp.csr_matrix((np.ones(cand.size), (cand, np.arange(cand.size))), shape=(6 * N, cand.size))
     else:
-        T = R[:, cand].tocsr()
         Tt = T.T.tocsr()
         Kc, Mc = (Tt @ K @ T).tocsr(), (Tt @ M @ T).tocsr()
     del K, M
+    slave = dependent
     touched = np.asarray(abs(Kc).sum(axis=0)).ravel() > 0
     if not touched.all():
         keep = np.flatnonzero(touched)

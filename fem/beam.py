@@ -11,6 +11,14 @@ cubic-Hermite bending terms, rho A L / 6 (2, 1) axial and rho Ip L / 6 (2, 1) to
 polar moment Ip = Iy + Iz (Przemieniecki ch. 11). Rotary inertia of the cross-section in
 bending is neglected (Euler-Bernoulli).
 
+Options (all per element): ``nsm`` non-structural mass per length (kg/m, translational
+only); ``lumped``: half the translational mass of the element at each end, no rotary inertia
+(the consistent mass otherwise); ``offset_a``/``offset_b``: the beam's ends lie at
+``X + offset`` and are tied to their nodes by rigid arms, ``u_end = u_node + theta x offset``
+(K and M become ``T^T K T`` with ``T = [[I, -[w x]], [0, I]]`` per end, Przemieniecki ch. 5.7).
+An element with ``Iy = Iz = 0`` is a rod (axial and torsion only); its transverse consistent
+mass uses linear shape functions, ``rho A L / 6 [[2, 1], [1, 2]]``.
+
 DOF order per element: node a (ux uy uz rx ry rz), node b (same), in the model frame.
 """
 
@@ -18,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["beam_frames", "beam_matrices"]
+__all__ = ["beam_frames", "beam_matrices", "principal_orientation", "offset_transform"]
 
 
 def beam_frames(Xa: np.ndarray, Xb: np.ndarray, orient: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -42,6 +50,42 @@ def beam_frames(Xa: np.ndarray, Xb: np.ndarray, orient: np.ndarray) -> tuple[np.
     return np.stack([ex, ey, ez], axis=1), L
 
 
+def principal_orientation(Xa: np.ndarray, Xb: np.ndarray, orient: np.ndarray, Iy: np.ndarray,
+                          Iz: np.ndarray, Iyz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Orientation vectors along the principal axes of sections with a product of inertia.
+
+    ``Iz = int y'^2 dA``, ``Iy = int z'^2 dA``, ``Iyz = int y' z' dA`` in the frame of
+    ``orient``; returns (E, 3) vectors y* and the principal (Iy*, Iz*), so that the element
+    bends uncoupled in its principal planes (E,) arrays.
+    """
+    from meshes.sections import principal_axes
+
+    R, _ = beam_frames(Xa, Xb, orient)
+    out = np.array(R[:, 1])
+    Iy2, Iz2 = np.array(Iy, float), np.array(Iz, float)
+    for e in np.flatnonzero(np.asarray(Iyz) != 0):
+        Ia, Ib, phi = principal_axes(float(Iz[e]), float(Iy[e]), float(Iyz[e]))
+        out[e] = np.cos(phi) * R[e, 1] + np.sin(phi) * R[e, 2]
+        Iz2[e], Iy2[e] = Ia, Ib
+    return out, Iy2, Iz2
+
+
+def offset_transform(offsets: np.ndarray) -> np.ndarray:
+    """Rigid-arm transformations (E, 6 nn, 6 nn) from node DOFs to the DOFs of points at
+    ``node + offset``; ``offsets`` (E, nn, 3), m: ``u_p = u + theta x w``, ``theta_p = theta``."""
+    w = np.asarray(offsets, float)
+    ne, nn = w.shape[:2]
+    T = np.zeros((ne, nn, 6, nn, 6))
+    for a in range(nn):
+        T[:, a, np.arange(6), a, np.arange(6)] = 1.0
+        wx, wy, wz = w[:, a, 0], w[:, a, 1], w[:, a, 2]
+        # theta x w = -[w x] theta:  [[0, wz, -wy], [-wz, 0, wx], [wy, -wx, 0]]
+        T[:, a, 0, a, 4], T[:, a, 0, a, 5] = wz, -wy
+        T[:, a, 1, a, 3], T[:, a, 1, a, 5] = -wz, wx
+        T[:, a, 2, a, 3], T[:, a, 2, a, 4] = wy, -wx
+    return T.reshape(ne, 6 * nn, 6 * nn)
+
+
 def beam_matrices(
     Xa: np.ndarray,
     Xb: np.ndarray,
@@ -53,10 +97,16 @@ def beam_matrices(
     Iy: np.ndarray,
     Iz: np.ndarray,
     J: np.ndarray,
+    *,
+    nsm: np.ndarray | None = None,
+    lumped: bool = False,
+    offset_a: np.ndarray | None = None,
+    offset_b: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Stiffness and consistent mass (E, 12, 12) of 3-D beam elements in the model frame.
+    """Stiffness and mass (E, 12, 12) of 3-D beam elements in the model frame.
 
-    All section/material arguments are (E,) arrays in SI units.
+    All section/material arguments are (E,) arrays in SI units; ``orient`` (3,) or (E, 3);
+    ``offset_a``/``offset_b`` (E, 3) m (see the module docstring).
 
     Examples
     --------
@@ -67,10 +117,17 @@ def beam_matrices(
     >>> float(K[0, 0, 0]), float(K[0, 1, 1]), round(float(M[0, 0, 0]), 6)
     (0.5, 1.5, 0.666667)
     """
+    off = offset_a is not None or offset_b is not None
+    if off:
+        wa = np.zeros_like(Xa) if offset_a is None else np.broadcast_to(offset_a, Xa.shape)
+        wb = np.zeros_like(Xb) if offset_b is None else np.broadcast_to(offset_b, Xb.shape)
+        Xa, Xb = Xa + wa, Xb + wb
     R, L = beam_frames(Xa, Xb, orient)
     ne = len(L)
     k = np.zeros((ne, 12, 12))
     m = np.zeros((ne, 12, 12))
+    mass_l = rho * A + (0.0 if nsm is None else nsm)  # translational mass per length
+    rod = (np.asarray(Iy) == 0) & (np.asarray(Iz) == 0)
 
     def put(arr, idx, block):
         idx = np.asarray(idx)
@@ -82,37 +139,48 @@ def beam_matrices(
     put(k, [0, 6], ea[:, None, None] * bar)
     put(k, [3, 9], gj[:, None, None] * bar)
     cons = np.array([[2.0, 1.0], [1.0, 2.0]]) / 6.0
-    put(m, [0, 6], (rho * A * L)[:, None, None] * cons)
-    put(m, [3, 9], (rho * (Iy + Iz) * L)[:, None, None] * cons)
+    if lumped:
+        half = 0.5 * mass_l * L
+        for d in (0, 1, 2, 6, 7, 8):
+            m[:, d, d] = half
+    else:
+        put(m, [0, 6], (mass_l * L)[:, None, None] * cons)
+        put(m, [3, 9], (rho * (Iy + Iz) * L)[:, None, None] * cons)
 
     # bending: Hermite matrices for (w1, th1, w2, th2) with th = dw/dx
+    sc = np.array([1, 0, 1, 0])  # length powers: th entries carry L
+    pw = (1 - sc)[:, None] + (1 - sc)[None, :]
+
     def herm_k(EI):
-        c = EI / L**3
-        Ls = L
         out = np.empty((ne, 4, 4))
         out[:] = np.array([[12, 6, -12, 6], [6, 4, -6, 2], [-12, -6, 12, -6], [6, 2, -6, 4]], float)
-        sc = np.array([1, 0, 1, 0])  # length powers: th entries carry L
-        pw = (1 - sc)[:, None] + (1 - sc)[None, :]
-        return c[:, None, None] * out * Ls[:, None, None] ** pw
+        return (EI / L**3)[:, None, None] * out * L[:, None, None] ** pw
 
     def herm_m(mass):
         out = np.empty((ne, 4, 4))
         out[:] = np.array([[156, 22, 54, -13], [22, 4, 13, -3], [54, 13, 156, -22], [-13, -3, -22, 4]], float)
-        sc = np.array([1, 0, 1, 0])
-        pw = (1 - sc)[:, None] + (1 - sc)[None, :]
         return (mass / 420.0)[:, None, None] * out * L[:, None, None] ** pw
 
-    # x'-y' plane: v' with theta_z' = +dv/dx
-    put(k, [1, 5, 7, 11], herm_k(E * Iz))
-    put(m, [1, 5, 7, 11], herm_m(rho * A * L))
-    # x'-z' plane: w' with theta_y' = -dw/dx -> flip the sign of the rotation DOFs
+    # x'-y' plane: v' with theta_z' = +dv/dx; x'-z' plane: w' with theta_y' = -dw/dx
     S = np.diag([1.0, -1.0, 1.0, -1.0])
+    put(k, [1, 5, 7, 11], herm_k(E * Iz))
     put(k, [2, 4, 8, 10], S @ herm_k(E * Iy) @ S)
-    put(m, [2, 4, 8, 10], S @ herm_m(rho * A * L) @ S)
+    if not lumped:
+        mh = herm_m(mass_l * L)
+        if rod.any():  # rods: linear transverse interpolation, no rotations
+            mh[rod] = 0.0
+            lin = (mass_l * L)[rod][:, None, None] * cons
+            mh[np.ix_(np.flatnonzero(rod), [0, 2], [0, 2])] = lin
+        put(m, [1, 5, 7, 11], mh)
+        put(m, [2, 4, 8, 10], S @ mh @ S)
 
     # rotate: T = blockdiag(R, R, R, R)
     k5 = k.reshape(ne, 4, 3, 4, 3)
     m5 = m.reshape(ne, 4, 3, 4, 3)
     K = np.einsum("eki,eakbl,elj->eaibj", R, k5, R, optimize=True).reshape(ne, 12, 12)
     M = np.einsum("eki,eakbl,elj->eaibj", R, m5, R, optimize=True).reshape(ne, 12, 12)
+    if off:
+        T = offset_transform(np.stack([wa, wb], axis=1))
+        K = np.einsum("eji,ejk,ekl->eil", T, K, T, optimize=True)
+        M = np.einsum("eji,ejk,ekl->eil", T, M, T, optimize=True)
     return K, M

@@ -19,10 +19,12 @@ K_global = T^T K_local T. It is evaluated directly on the model-frame DOFs: the 
 and curvature operators are first mapped to global columns (:func:`_mem_to_global`,
 :func:`_bend_to_global`), then K = sum_g B^T D B detJ w (same result, fewer operations).
 
-Mass (consistent): rho t integral N^T N dA for (u', v') with the membrane (Allman)
+Mass (consistent): (rho t + nsm) integral N^T N dA for (u', v') with the membrane (Allman)
 interpolation, for w' with the corner (bi)linear functions, plus rotary inertia rho t^3/12
 integral N^T N dA on all three rotations with the (bi)linear functions (the theta_z' term is a
-small, physically sized regularization that keeps M positive definite).
+small, physically sized regularization that keeps M positive definite). Lumped (Nastran's
+default COUPMASS): the translational mass (rho t + nsm) integral N_a dA at each corner, no
+rotary inertia.
 
 Element DOFs in the model frame per node: ux uy uz rx ry rz (6 per node, 6 nn per element).
 """
@@ -137,8 +139,12 @@ def shell_matrices(
     nu: np.ndarray,
     rho: np.ndarray,
     want_mass: bool = True,
+    *,
+    nsm: np.ndarray | None = None,
+    bending_ratio: np.ndarray | None = None,
+    lumped: bool = False,
 ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
-    """Stiffness and consistent mass of flat shell facets in the model frame.
+    """Stiffness and mass of flat shell facets in the model frame.
 
     The local operators (membrane strain and drilling penalty, DKT/DKQ curvature, in-plane
     and transverse interpolation) are first expressed on the global DOFs (equivalent to
@@ -148,6 +154,10 @@ def shell_matrices(
     ----------
     X : (E, nn, 3) corner coordinates, m.
     t, E, nu, rho : (E,) thickness (m), Young's modulus (Pa), Poisson ratio, density (kg/m^3).
+    nsm : (E,) non-structural mass per area (kg/m^2), translational only; default 0.
+    bending_ratio : (E,) factor on the bending rigidity (Nastran 12I/T^3); default 1.
+    lumped : translational mass ``rho t int N_a dA`` (+ nsm) on each corner's three
+        translations, no rotary inertia (instead of the consistent mass).
 
     Returns
     -------
@@ -171,13 +181,26 @@ def shell_matrices(
     K += coef[:, None, None] * Wg[:, :, None] * Wg[:, None, :]
     # DKT / DKQ bending
     Bk, _, detJ = curvature_operator(xy, pts)
-    K += _btdb(_bend_to_global(Bk, R), bending_rigidity(E, nu, t), detJ * w[None, :])
+    Db = bending_rigidity(E, nu, t)
+    if bending_ratio is not None:
+        Db = Db * np.asarray(bending_ratio, float)[:, None, None]
+    K += _btdb(_bend_to_global(Bk, R), Db, detJ * w[None, :])
     if not want_mass:
         return K, None, R
+    mass_a = rho * t + (0.0 if nsm is None else np.asarray(nsm, float))  # kg/m^2, translations
+    if lumped:
+        pts, w = rule(nn, "mass")
+        _, _, _, detJ = membrane_field(xy, pts, need_strain=False)
+        N, _ = linear_shape(nn, pts)
+        share = np.einsum("pa,ep->ea", N, detJ * w[None, :]) * mass_a[:, None]  # (E, nn) kg
+        M = np.zeros((ne, nn, 6, nn, 6))
+        for d in range(3):
+            M[:, np.arange(nn), d, np.arange(nn), d] = share
+        return K, M.reshape(ne, 6 * nn, 6 * nn), R
     pts, w = rule(nn, "mass")
     Nu, _, _, detJ = membrane_field(xy, pts, need_strain=False)
     N, _ = linear_shape(nn, pts)
-    wdet = detJ * w[None, :] * (rho * t)[:, None]
+    wdet = detJ * w[None, :] * mass_a[:, None]
     Nug = _mem_to_global(Nu, R)  # (E, P, 2, 6nn): u', v' on global DOFs
     Nw = np.zeros((ne, len(pts), 1, 3 * nn))
     Nw[:, :, 0, 0::3] = N[None]

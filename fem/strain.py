@@ -8,7 +8,9 @@ DESIGN.md "Units, frames, conventions"): x' = projection of the model x axis ont
     eps_bottom = eps_m - (t/2) kappa,
 
 with eps_m = (eps_x, eps_y, gamma_xy) the membrane strain (Allman field of
-:mod:`fem.membrane`) and kappa the curvature of the DKT/DKQ field (:mod:`fem.plate`).
+:mod:`fem.membrane`) and kappa the curvature of the DKT/DKQ field (:mod:`fem.plate`). With a
+section offset the mid-surface lies at ``node + offset e3``: its DOFs are the node's carried
+over the rigid arm (:func:`fem.beam.offset_transform`), as in the stiffness.
 
 Bottom-surface frame: DESIGN.md measures a gage angle counter-clockwise about the *outward*
 normal of the chosen surface. For the bottom surface that normal is -e3, so its right-handed
@@ -25,6 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .assembly import shell_properties
+from .beam import offset_transform
 from .errors import FemError
 from .membrane import membrane_field
 from .model import Model
@@ -167,6 +170,10 @@ def surface_strain(
         ne = len(sel)
         Ct = (Bm + half * Bk).reshape(ne, P * 3, 6 * nn)
         Cb = (Bm - half * Bk).reshape(ne, P * 3, 6 * nn)
+        zo = tab.offset[sel]
+        if np.any(zo != 0):  # offset mid-surface: strains of the node-plane DOFs carried over
+            T = offset_transform(np.broadcast_to((zo[:, None] * R[:, 2])[:, None, :], (ne, nn, 3)))
+            Ct, Cb = Ct @ T, Cb @ T
         for m0 in range(0, m, _CHUNK):  # bounded memory for many modes
             m1 = min(m, m0 + _CHUNK)
             Ue = U[conn, :, m0:m1].reshape(ne, 6 * nn, m1 - m0)  # (e, 6nn, mc)

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from .cards import DeckCards, Material, ShellSectionCard, BoundaryCard  # noqa: F401  (re-exported)
 from .errors import MeshError
 
 #: Cell kinds understood by the project and their node counts.
@@ -18,52 +19,6 @@ CELL_KINDS: dict[str, int] = {"tri3": 3, "quad4": 4, "line2": 2, "vertex": 1}
 
 #: Shell kinds, in the order in which :meth:`Mesh.shell_cells` numbers them.
 SHELL_KINDS: tuple[str, ...] = ("tri3", "quad4")
-
-
-@dataclass
-class Material:
-    """Linear isotropic material (SI: Pa, -, kg/m^3)."""
-
-    name: str
-    E: float
-    nu: float
-    rho: float
-
-
-@dataclass
-class ShellSectionCard:
-    """A ``*SHELL SECTION`` card: thickness (m) and material for an element set."""
-
-    elset: str
-    material: str
-    thickness: float
-    offset: float = 0.0
-
-
-@dataclass
-class BoundaryCard:
-    """A ``*BOUNDARY`` line: DOFs ``first..last`` (1-based, 1-3 translations, 4-6 rotations)
-    of a node set (or single node, given as its set name ``"#<id>"``) fixed to ``value``."""
-
-    target: str
-    first_dof: int
-    last_dof: int
-    value: float = 0.0
-
-
-@dataclass
-class DeckCards:
-    """The non-geometric cards of an Abaqus/CalculiX deck that the solver needs.
-
-    ``frequency`` is the number of modes requested by ``*FREQUENCY`` (None if absent);
-    ``frequency_band`` the optional (f_min, f_max) in Hz of the same card.
-    """
-
-    materials: dict[str, Material] = field(default_factory=dict)
-    shell_sections: list[ShellSectionCard] = field(default_factory=list)
-    boundaries: list[BoundaryCard] = field(default_factory=list)
-    frequency: int | None = None
-    frequency_band: tuple[float | None, float | None] | None = None
 
 
 @dataclass

@@ -35,7 +35,7 @@ from .mesh import CELL_KINDS, Mesh
 from .surface import SURFACE_SUFFIXES, check_open, read_surface
 from .validate import validate
 
-__all__ = ["UNITS", "read"]
+__all__ = ["UNITS", "read", "deck_format"]
 
 #: Length units accepted by :func:`read` (metres per unit).
 UNITS: dict[str, float] = {
@@ -49,7 +49,7 @@ _HIGHER_ORDER = {"triangle6": ("tri3", 3), "triangle7": ("tri3", 3), "quad8": ("
                  "quad9": ("quad4", 4), "line3": ("line2", 2)}
 _VOLUME = {"tetra", "tetra10", "hexahedron", "hexahedron20", "hexahedron27", "wedge", "wedge15",
            "pyramid", "pyramid13"}
-_NASTRAN = (".bdf", ".nas", ".dat")
+_NASTRAN = (".bdf", ".nas", ".dat", ".blk")
 
 
 def read(
@@ -58,7 +58,7 @@ def read(
     *,
     merge_tolerance: float | None = None,
     fix_orientation: bool = False,
-    allow_nonmanifold: bool = False,
+    allow_nonmanifold: bool | None = None,
 ) -> Mesh:
     """Read a mesh file into a validated :class:`~meshes.mesh.Mesh` in metres.
 
@@ -68,7 +68,12 @@ def read(
     units : str
         Length unit of the file: one of :data:`UNITS` (``"m"``, ``"mm"``, ``"um"``, ``"in"``, ...).
     merge_tolerance, fix_orientation, allow_nonmanifold
-        Passed to :func:`meshes.validate.validate` (tolerance in metres).
+        Passed to :func:`meshes.validate.validate` (tolerance in metres). Decks (``.inp``,
+        Nastran) are solved as the code that wrote them would: coincident nodes are not
+        merged (default tolerance 0: a zero-length spring or rigid link joins them), T-joints
+        are accepted and element normals are kept as given (``info`` counts the elements
+        that disagree with their neighbours); meshes merge within 1e-6 x their size and
+        reject both unless asked.
 
     Returns
     -------
@@ -109,7 +114,8 @@ def _read(path: Path, units: str, merge_tolerance: float | None, fix_orientation
     scale = UNITS[units]
     scaled_by_reader = False
     surface = False
-    if suffix == ".inp":
+    fmt = deck_format(path)
+    if fmt == "abaqus":
         try:
             from .abaqus import read_abaqus  # written alongside fem; imported lazily
         except ImportError as e:
@@ -129,7 +135,7 @@ def _read(path: Path, units: str, merge_tolerance: float | None, fix_orientation
                 # in a deck of unknown unit system: refuse rather than scale them wrongly.
                 raise MeshError(f"{src}: deck has {', '.join(discrete)} cards, which are read only "
                                 f"in units 'm' or 'mm' (got {units!r})")
-    elif suffix in _NASTRAN:
+    elif fmt == "nastran":
         from .nastran import read_nastran
 
         mesh = read_nastran(path)
@@ -145,8 +151,13 @@ def _read(path: Path, units: str, merge_tolerance: float | None, fix_orientation
         _scale(mesh, units)
     mesh.source = src
     mesh.info.setdefault("units", units)
+    deck = fmt is not None
+    if deck and merge_tolerance is None:
+        merge_tolerance = 0.0
+    if allow_nonmanifold is None:
+        allow_nonmanifold = deck
     kw = dict(merge_tolerance=merge_tolerance, fix_orientation=fix_orientation,
-              allow_nonmanifold=allow_nonmanifold)
+              allow_nonmanifold=allow_nonmanifold, keep_orientation=deck and not fix_orientation)
     if surface:
         try:
             validate(mesh, **kw)
@@ -156,6 +167,32 @@ def _read(path: Path, units: str, merge_tolerance: float | None, fix_orientation
         check_open(mesh)
         return mesh
     return validate(mesh, **kw)
+
+
+def deck_format(path: Path) -> str | None:
+    """``"abaqus"``, ``"nastran"`` or None (not a deck), by extension and content: a ``.inp``,
+    ``.bdf``, ``.dat``, ``.nas`` or ``.blk`` file whose first statement is a ``*CARD`` is an
+    Abaqus/CalculiX deck, else (for those extensions) a Nastran deck."""
+    suffix = path.suffix.lower()
+    if suffix != ".inp" and suffix not in _NASTRAN:
+        return None
+    try:
+        with open(path, "rb") as f:
+            head = f.read(65536).decode("latin-1")
+    except OSError:
+        return "abaqus" if suffix == ".inp" else "nastran"
+    for line in head.splitlines():
+        t = line.strip()
+        if not t or t.startswith("**") or t.startswith("$"):
+            continue
+        if t.startswith("*"):
+            return "abaqus"
+        word = t.split(",")[0].split()[0].upper() if t.split() else ""
+        if word in ("SOL", "ID", "TIME", "CEND", "BEGIN", "GRID", "GRID*", "INIT", "ASSIGN", "NASTRAN",
+                    "INCLUDE", "CQUAD4", "CTRIA3", "PARAM", "TITLE", "SUBCASE"):
+            return "nastran"
+        break
+    return "abaqus" if suffix == ".inp" else "nastran"
 
 
 def _msh_precheck(path: Path) -> None:
@@ -301,15 +338,8 @@ def _scale(mesh: Mesh, units: str) -> None:
     L = UNITS[units]
     F = _FORCE.get(units, 1.0)
     mesh.nodes = mesh.nodes * L
-    d = mesh.deck
-    if d is None:
-        return
-    for s in d.shell_sections:
-        s.thickness *= L
-        s.offset *= 1.0  # offset is a fraction of the thickness
-    for m in d.materials.values():
-        m.E *= F / L**2
-        m.rho *= F / L**4
+    if mesh.deck is not None:
+        mesh.deck.scale(L, F)
 
 
 def _read_meshio(path: Path, fmt: str | None) -> Mesh:

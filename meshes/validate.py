@@ -54,6 +54,7 @@ def validate(
     merge_tolerance: float | None = None,
     fix_orientation: bool = False,
     allow_nonmanifold: bool = False,
+    keep_orientation: bool = False,
 ) -> Mesh:
     """Check and clean ``mesh`` in place; return it.
 
@@ -69,6 +70,12 @@ def validate(
     allow_nonmanifold : bool
         Accept edges shared by more than two shells (T-joints), reported in
         ``info["nonmanifold_edges"]``.
+    keep_orientation : bool
+        Accept shells whose normals disagree with their neighbours' as they are (decks: each
+        element's own normal defines its top surface, as in CalculiX and Nastran); counted in
+        ``info["inconsistent_orientation_cells"]`` (the minority of each connected sheet). Also
+        accepts cells on the same nodes (decks stack elements: offset layers, stiffeners),
+        counted in ``info["duplicate_cells"]``.
 
     Raises
     ------
@@ -158,8 +165,11 @@ def validate(
                             f"{mesh.node_ids[r]}{merged_note}")
         _, first, counts = np.unique(s, axis=0, return_index=True, return_counts=True)
         if (counts > 1).any():
-            dup = np.flatnonzero((s == s[first[counts > 1][0]]).all(axis=1))
-            raise MeshError(f"{src}: {kind} cells {_ids(ids[dup])} are duplicates (same nodes)")
+            if keep_orientation:  # decks: elements on the same nodes add up, as in their codes
+                mesh.info.setdefault("duplicate_cells", {})[kind] = int((counts - 1).sum())
+            else:
+                dup = np.flatnonzero((s == s[first[counts > 1][0]]).all(axis=1))
+                raise MeshError(f"{src}: {kind} cells {_ids(ids[dup])} are duplicates (same nodes)")
         p = x[conn]
         if kind == "line2":
             length = np.linalg.norm(p[:, 1] - p[:, 0], axis=1)
@@ -200,7 +210,8 @@ def validate(
                 raise MeshError(f"{src}: quad4 cells {_ids(ids[bad])} are strongly warped "
                                 f"(out-of-plane corner offset above 20 % of the edge length)")
 
-    _topology(mesh, fix_orientation=fix_orientation, allow_nonmanifold=allow_nonmanifold)
+    _topology(mesh, fix_orientation=fix_orientation, allow_nonmanifold=allow_nonmanifold,
+              keep_orientation=keep_orientation)
 
     # --- unused nodes ------------------------------------------------------------------------
     used = np.zeros(n, bool)
@@ -268,7 +279,7 @@ def shell_edges(mesh: Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return edges, cell, key
 
 
-def _topology(mesh: Mesh, *, fix_orientation: bool, allow_nonmanifold: bool) -> None:
+def _topology(mesh: Mesh, *, fix_orientation: bool, allow_nonmanifold: bool, keep_orientation: bool = False) -> None:
     import scipy.sparse as sp
     from scipy.sparse.csgraph import breadth_first_order, connected_components
 
@@ -341,6 +352,14 @@ def _topology(mesh: Mesh, *, fix_orientation: bool, allow_nonmanifold: bool) -> 
             o[v] = o[pv] * sv
     orient = np.asarray(o)
     ok = orient[ca] * orient[cb] * sign > 0
+    if keep_orientation:  # decks: every element keeps its own normal, as CalculiX and Nastran do
+        mesh.info["inconsistent_orientation_edges"] = int((sign < 0).sum())
+        if (sign < 0).any():
+            _, slab = connected_components(abs(g), directed=False)
+            votes = np.bincount(slab, weights=orient)
+            flip = orient != np.where(votes[slab] >= 0, 1.0, -1.0)
+            mesh.info["inconsistent_orientation_cells"] = int(flip.sum()) if ok.all() else int((~ok).sum())
+        return
     if not ok.all():
         j = int(np.flatnonzero(~ok)[0])
         raise MeshError(f"{src}: the shell surface is not orientable (Moebius-like) near cells "

@@ -1,8 +1,10 @@
-"""``flexgage modes DECK.inp [--units mm] [--n N] [--f-max HZ] [--json OUT] [--modal OUT.npz]``.
+"""``flexgage modes FILE [--units mm] [--n N] [--f-max HZ] [--json OUT] [--modal OUT.npz]``.
 
-Solves the natural modes of an Abaqus/CalculiX deck (the same deck ``ccx`` solves: nodes,
-S3/S4 shells, sets, materials, shell sections, boundaries, ``*FREQUENCY``) and prints one
-line per mode. ``--json`` writes ``{"frequencies_hz": [...], "n_rigid", "n_dof",
+Solves the natural modes of a deck (Abaqus/CalculiX ``.inp``, Nastran ``.bdf/.dat/.nas/.blk``:
+its sections, supports and mode request) or of a mesh (``.msh``, ``.vtu``, ``.stl``, ...) with
+``--thickness``, ``--material`` (preset or ``E,nu,rho``) and ``--clamp NODESET``
+(:func:`fem.file_model.model_from_file`), and prints the reader's notes and a frequency table
+in the layout of CalculiX's ``.dat``. ``--json`` writes ``{"frequencies_hz": [...], "n_rigid", "n_dof",
 "timings_s", "sturm_check", ...}``; ``--modal`` writes the :class:`fem.ModalData` (flexible
 modes, surface strains) as ``.npz`` + ``.json`` sidecar.
 
@@ -21,14 +23,24 @@ from pathlib import Path
 from fem.files import atomic_write_text
 
 NAME = "modes"
-HELP = "natural modes of a CalculiX/Abaqus deck (or of a design, up to the modes stage)"
+HELP = "natural modes of a deck or mesh file (or of a design, up to the modes stage)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", nargs="?", default=None,
-                        help="deck (.inp) to solve, or a design file (TOML); default: the bundled design")
-    parser.add_argument("--units", default="m", choices=("m", "mm"),
-                        help="unit system of the deck: m (SI) or mm (mm-tonne-s-MPa)")
+                        help="deck (.inp, .bdf, .dat, .nas, .blk) or mesh to solve, or a design file "
+                             "(TOML); default: the bundled design")
+    parser.add_argument("--units", default="m",
+                        help="length unit of the file (decks: their consistent system, e.g. mm-tonne-s-MPa)")
+    parser.add_argument("--thickness", type=float, default=None, help="shell thickness of a mesh, m")
+    parser.add_argument("--material", default=None,
+                        help="material of a mesh: stainless, steel, aluminium, titanium, copper, polyimide "
+                             "or E,nu,rho (SI)")
+    parser.add_argument("--clamp", action="append", default=None, metavar="NODESET",
+                        help="fix the six DOFs of a node set (repeatable)")
+    parser.add_argument("--mass", choices=("consistent", "lumped"), default=None,
+                        help="element mass (default: the deck's - Nastran lumped unless PARAM,COUPMASS - "
+                             "else consistent)")
     parser.add_argument("--n", type=int, default=None,
                         help="number of modes (default: the count of *FREQUENCY)")
     parser.add_argument("--f-max", type=float, default=None, dest="f_max",
@@ -42,7 +54,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.input is None or not str(args.input).lower().endswith(".inp"):
+    if args.input is None or str(args.input).lower().endswith(".toml"):
         from .run import execute
 
         args.design = args.input
@@ -54,41 +66,37 @@ def solve_deck(args: argparse.Namespace) -> int:
     import numpy as np
 
     from fem.damping import modal_damping
-    from fem.deck import model_from_deck
     from fem.errors import FemError
+    from fem.file_model import frequency_table, model_from_file
     from fem.modal_analysis import modal_analysis
     from fem.modal_data import file_sha256, save_modal
     from flexgage.errors import DesignError
 
-    try:
-        from meshes import read
-    except ImportError:  # pragma: no cover - meshes.read is part of the package
-        from meshes.abaqus import read_abaqus as read
     path = Path(args.input)
     t0 = time.perf_counter()
-    mesh = read(path, units=args.units)
+    model, n_deck, band, notes = model_from_file(path, args.units, thickness=args.thickness,
+                                                 material=args.material, clamp=args.clamp, mass=args.mass)
     t_read = time.perf_counter() - t0
-    model, n_deck = model_from_deck(mesh)
-    band = mesh.deck.frequency_band if mesh.deck else None
     n = args.n if args.n is not None else n_deck
     f_max = args.f_max if args.f_max is not None else (band[1] if band else None)
     f_min = band[0] if band and band[0] is not None and args.f_max is None else None
     if n is None and f_max is None:
-        raise DesignError(f"{path}: the deck has no *FREQUENCY step; give --n or --f-max")
+        raise DesignError(f"{path}: the file has no mode request (*FREQUENCY, EIGRL); give --n or --f-max")
     if args.zeta < 0:
         raise DesignError(f"--zeta must be >= 0, got {args.zeta}")
     modal_damping([1.0], args.zeta)
     ma = modal_analysis(model, n=n, f_max=f_max, damping=args.zeta, check=not args.no_sturm)
     f = ma.frequencies_hz
     shown = np.arange(f.size) if f_min is None else np.flatnonzero(f >= f_min)
-    flex = set(ma.flexible.tolist())
     quiet = bool(getattr(args, "quiet", False))
     if not quiet:
-        print(f"{path.name}: {model.mesh.n_nodes} nodes, {len(model.mesh.shell_cells()[0])} shells, "
-              f"{ma.system.n_free} DOFs; {ma.n_rigid} rigid-body mode(s)")
-        for i in shown:
-            tag = "" if i in flex else "  (rigid body)"
-            print(f"mode {i + 1:4d}  {f[i]:14.6f} Hz{tag}")
+        mesh = model.mesh
+        print(f"{path.name}: {mesh.n_nodes} nodes, {len(mesh.shell_cells()[0])} shells, "
+              f"{len(mesh.cells.get('line2', ()))} beams, {ma.system.n_free} DOFs, {model.mass} mass; "
+              f"{ma.n_rigid} rigid-body mode(s)")
+        for note in notes:
+            print(f"note: {note}")
+        print(frequency_table(f[shown], first_mode=int(shown[0]) + 1 if shown.size else 1))
     timings = {"read": t_read, **{k: float(v) for k, v in ma.timings.items()}}
     if args.modal:
         t = time.perf_counter()
@@ -111,6 +119,9 @@ def solve_deck(args: argparse.Namespace) -> int:
             "n_dof": int(ma.system.n_free),
             "n_nodes": int(model.mesh.n_nodes),
             "n_elements": int(len(model.mesh.shell_cells()[0])),
+            "n_beams": int(len(model.mesh.cells.get("line2", ()))),
+            "mass": model.mass,
+            "notes": notes,
             "request": {"n": n, "f_max": f_max, "f_min": f_min},
             "solver": ma.modes.method,
             "residual": float(ma.modes.residual),

@@ -1,4 +1,6 @@
-"""From the :class:`~.state.NastranState` of a read deck to a :class:`~meshes.mesh.Mesh`."""
+"""From the :class:`~.state.NastranState` of a read deck to a :class:`~meshes.mesh.Mesh` (deck
+units): grids in the basic system, shell and line cells by property, node output frames; the
+deck's sections, discrete items and constraints come from :mod:`.build_deck`."""
 
 from __future__ import annotations
 
@@ -6,94 +8,147 @@ import numpy as np
 
 from ..errors import MeshError
 from ..ids import IdIndex
-from ..mesh import BoundaryCard, DeckCards, Mesh, ShellSectionCard
+from ..mesh import Mesh
+from .build_deck import deck_cards
+from .control import Control
 from .state import NastranState
 
-__all__ = ["build_mesh"]
+__all__ = ["build_mesh", "Grids"]
+
+_SUPPORTED = ("CQUAD4, CTRIA3 (and CQUADR/CTRIAR), CBAR, CBEAM, CROD, CTUBE, CONROD, CELAS1/2, CBUSH, "
+              "CONM1/2, RBE2, RBAR, RBE3")
 
 
-def build_mesh(st: NastranState) -> Mesh:
-    """The mesh (deck units) of a fully read deck.
+class Grids:
+    """Grid ids, basic positions (n, 3) and output frames, with id lookups naming the card."""
+
+    def __init__(self, st: NastranState) -> None:
+        src = st.src
+        if not st.grid_ids:
+            raise MeshError(f"{src}: no GRID cards found (is this a Nastran bulk-data deck?)")
+        self.index = IdIndex(np.asarray(st.grid_ids, dtype=np.int64))
+        dup = self.index.duplicates()
+        if len(dup):
+            k = int(dup[0])
+            raise MeshError(f"{st.grid_where[k]}: GRID {self.index.ids[k]} is defined twice")
+        self.ids = self.index.ids
+        self.cp = np.asarray(st.grid_cp, dtype=np.int64)
+        self.cd = np.asarray(st.grid_cd, dtype=np.int64)
+        self.raw = np.asarray(st.grid_x, dtype=float).reshape(-1, 3)
+        self.where = st.grid_where
+        self.coords = st.coords
+        self.xyz = np.full_like(self.raw, np.nan)
+        self._done = self.cp == 0
+        self.xyz[self._done] = self.raw[self._done]
+        self._busy: set[int] = set()
+        st.coords.grid_position = self.position
+        for cp in np.unique(self.cp[~self._done]):
+            sel = np.flatnonzero(self.cp == cp)
+            self.xyz[sel] = st.coords.to_basic(int(cp), self.raw[sel], self.where[int(sel[0])])
+            self._done[sel] = True
+        self.frames: dict[int, np.ndarray] = {}
+        for cd in np.unique(self.cd[self.cd != 0]):
+            sel = np.flatnonzero(self.cd == cd)
+            F = st.coords.frames(int(cd), self.xyz[sel], self.where[int(sel[0])])
+            for k, f in zip(sel.tolist(), F):
+                self.frames[int(self.ids[k])] = f
+
+    def position(self, gid: int, where: str) -> np.ndarray:
+        """Basic position of grid ``gid`` (resolving its CP on demand, for CORD1 systems)."""
+        k = int(self.index.find(np.array([gid]))[0])
+        if k < 0:
+            raise MeshError(f"{where}: grid {gid} is not defined")
+        if not self._done[k]:
+            if k in self._busy:
+                raise MeshError(f"{self.where[k]}: the position of grid {gid} depends on itself (CORD1)")
+            self._busy.add(k)
+            try:
+                self.xyz[k] = self.coords.to_basic(int(self.cp[k]), self.raw[k], self.where[k])[0]
+            finally:
+                self._busy.discard(k)
+            self._done[k] = True
+        return self.xyz[k]
+
+    def rows(self, ids, where: str, what: str = "grid") -> np.ndarray:
+        """Rows of grid ids (any shape); an undefined one is an error at ``where``."""
+        a = np.asarray(ids, dtype=np.int64)
+        r = self.index.find(a)
+        if (r < 0).any():
+            bad = int(a[r < 0].ravel()[0])
+            raise MeshError(f"{where}: {what} {bad} is not defined")
+        return r
+
+    def frame(self, gid: int) -> np.ndarray:
+        """Output (CD) frame of grid ``gid`` (identity for the basic system)."""
+        return self.frames.get(int(gid), np.eye(3))
+
+
+def build_mesh(st: NastranState, control: Control, has_case_control: bool) -> Mesh:
+    """The mesh (deck units) of a fully read deck, ``mesh.deck`` its cards.
 
     Raises
     ------
     MeshError
-        No grids or elements, ids defined twice, references to undefined grids, properties or
-        materials, bad SPC components.
+        Element families that are not supported (counted), no grids or elements, ids defined
+        twice, references to undefined grids, properties, materials or sets.
     """
     src = st.src
-    if not st.grid_ids:
-        raise MeshError(f"{src}: no GRID cards found (is this a Nastran bulk-data deck?)")
-    grids = IdIndex(np.asarray(st.grid_ids, dtype=np.int64))
-    dup = grids.duplicates()
-    if len(dup):
-        ids = np.unique(grids.ids[dup])
-        raise MeshError(f"{src}: GRID ids {', '.join(map(str, ids[:10]))} are defined twice")
-
-    def lookup(g: list[list[int]], eids: list[int], kind: str) -> np.ndarray:
-        a = np.asarray(g, dtype=np.int64)
-        rows = grids.find(a)
-        bad = rows < 0
-        if bad.any():
-            r, c = np.argwhere(bad)[0]
-            raise MeshError(f"{src}: {kind} element {eids[r]} refers to grid {a[r, c]}, which is not defined")
-        return rows
-
+    if st.refused:
+        parts = [f"{name} x{n} ({first})" for name, (n, first) in sorted(st.refused.items())]
+        total = sum(n for n, _ in st.refused.values())
+        raise MeshError(f"{src}: {total} element(s) that flexgage does not solve: {'; '.join(parts)}; "
+                        f"supported: {_SUPPORTED}")
+    grids = Grids(st)
     cells: dict[str, np.ndarray] = {}
     cell_ids: dict[str, np.ndarray] = {}
     regions: dict[str, dict[str, np.ndarray]] = {}
-    all_eids: list[int] = []
-    for kind, rows in st.elements.items():
+    shell_rows: dict[str, list] = {}
+    for kind, rows in st.shells.items():
         if not rows:
             continue
-        eids = [r[0] for r in rows]
-        pids = np.array([r[1] for r in rows])
-        cells[kind] = lookup([r[2] for r in rows], eids, kind)
-        cell_ids[kind] = np.asarray(eids, dtype=np.int64)
-        all_eids += eids
+        conn = np.array([r.grids for r in rows], dtype=np.int64)
+        rr = grids.index.find(conn)
+        if (rr < 0).any():
+            e = int(np.flatnonzero((rr < 0).any(axis=1))[0])
+            g = int(conn[e][rr[e] < 0][0])
+            raise MeshError(f"{rows[e].where}: element {rows[e].eid} refers to grid {g}, which is not defined")
+        cells[kind] = rr
+        cell_ids[kind] = np.array([r.eid for r in rows], dtype=np.int64)
+        pids = np.array([r.pid for r in rows], dtype=np.int64)
         for pid in np.unique(pids):
-            pname = "PSHELL" if kind != "line2" else st.line_property.get(int(pid), "PBAR")
-            regions.setdefault(f"{pname}_{pid}", {})[kind] = np.flatnonzero(pids == pid)
-    if not cells:
-        raise MeshError(f"{src}: no CTRIA3/CQUAD4/CBAR elements found")
-    ae = np.sort(np.asarray(all_eids))
-    if (ae[1:] == ae[:-1]).any():
-        raise MeshError(f"{src}: element id {int(ae[1:][ae[1:] == ae[:-1]][0])} is used twice")
-
-    deck = DeckCards()
-    deck.materials = {m.name: m for m in st.mat1.values()}
-    used_pids = {int(n.split("_")[1]) for n in regions if n.startswith("PSHELL_")}
-    for pid in sorted(used_pids):
-        if pid not in st.pshell:
-            raise MeshError(f"{src}: shell elements refer to property {pid}, but there is no PSHELL {pid}")
-        mid, t = st.pshell[pid]
-        if mid not in st.mat1:
-            raise MeshError(f"{src}: PSHELL {pid} refers to material {mid}, but there is no MAT1 {mid}")
-        deck.shell_sections.append(ShellSectionCard(f"PSHELL_{pid}", f"MAT1_{mid}", float(t)))
-    node_sets: dict[str, np.ndarray] = {}
-    for sid, comp, nodes in st.spcs:
-        if not comp or not comp.isdigit() or not set(comp) <= set("123456"):
-            raise MeshError(f"{src}: SPC set {sid}: component {comp!r} is not a combination of 1-6")
-        name = f"SPC_{sid}_{comp}"
-        idx = lookup([[n] for n in nodes], [sid] * len(nodes), "SPC").ravel()
-        node_sets[name] = np.unique(np.concatenate([node_sets.get(name, np.zeros(0, np.int64)), idx]))
-    for name in node_sets:
-        comp = sorted(set(name.split("_")[2]))
-        run = [int(comp[0])]  # contiguous runs of components -> BoundaryCard(first, last)
-        for c in map(int, comp[1:]):
-            if c == run[-1] + 1:
-                run.append(c)
-            else:
-                deck.boundaries.append(BoundaryCard(name, run[0], run[-1]))
-                run = [c]
-        deck.boundaries.append(BoundaryCard(name, run[0], run[-1]))
-    if st.eigrl is not None:
-        deck.frequency = st.eigrl[0]
-        if st.eigrl[1] is not None or st.eigrl[2] is not None:
-            deck.frequency_band = (st.eigrl[1], st.eigrl[2])
-    info = {}
-    if st.ignored:
-        info["ignored_cards"] = dict(sorted(st.ignored.items()))
-    return Mesh(nodes=np.asarray(st.xyz, dtype=float).reshape(-1, 3), cells=cells, regions=regions,
-                node_sets=node_sets, node_ids=grids.ids, cell_ids=cell_ids, source=src, deck=deck,
-                info=info)
+            sel = np.flatnonzero(pids == pid)
+            regions.setdefault(f"PSHELL_{pid}", {})[kind] = sel
+            shell_rows.setdefault(f"PSHELL_{pid}", []).extend(rows[i] for i in sel)
+    line_regions: dict[str, list[int]] = {}
+    if st.lines:
+        conn = np.array([r.grids for r in st.lines], dtype=np.int64)
+        rr = grids.index.find(conn)
+        if (rr < 0).any():
+            e = int(np.flatnonzero((rr < 0).any(axis=1))[0])
+            g = int(conn[e][rr[e] < 0][0])
+            raise MeshError(f"{st.lines[e].where}: element {st.lines[e].eid} refers to grid {g}, which is "
+                            "not defined")
+        cells["line2"] = rr
+        cell_ids["line2"] = np.array([r.eid for r in st.lines], dtype=np.int64)
+        for k, r in enumerate(st.lines):
+            if r.pid not in st.properties:
+                raise MeshError(f"{r.where}: element {r.eid} refers to property {r.pid}, which is not defined")
+            card = st.properties[r.pid][0]
+            name = f"CONROD_{r.eid}" if card == "CONROD" else f"{card}_{r.pid}"
+            line_regions.setdefault(name, []).append(k)
+        for name, rows_ in line_regions.items():
+            regions[name] = {"line2": np.asarray(rows_, dtype=np.int64)}
+    discrete = st.conm2 or st.conm1 or st.celas or st.cbush or st.rigid or st.rbe3
+    if not cells and not discrete:
+        raise MeshError(f"{src}: no elements found (supported: {_SUPPORTED})")
+    if not cells:  # a spring-mass deck: its grids as vertex cells
+        used = [v["grid"] for v, _ in st.conm2 + st.conm1] + [g for v, _ in st.celas for g, _ in v["ends"]]
+        used += [g for v, _ in st.cbush for g in (v["ga"], v["gb"]) if g is not None]
+        used += [g for v, _ in st.rigid for g in (v["master"], *v["slaves"])]
+        used += [g for v, _ in st.rbe3 for g in [v["ref"]] + [x for grp in v["groups"] for x in grp[2]]]
+        cells["vertex"] = grids.rows(np.unique(used), src).reshape(-1, 1)
+        cell_ids["vertex"] = grids.ids[cells["vertex"][:, 0]]
+    deck, node_sets, notes = deck_cards(st, control, has_case_control, grids, shell_rows, line_regions)
+    info: dict = {"notes": notes} if notes else {}
+    return Mesh(nodes=grids.xyz, cells=cells, regions=regions, node_sets=node_sets, node_ids=grids.ids,
+                cell_ids=cell_ids, source=src, deck=deck, info=info)

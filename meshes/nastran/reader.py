@@ -1,4 +1,5 @@
-"""``read_nastran``: the bulk section, one handler per card, the mesh."""
+"""``read_nastran``: the deck's parts (includes), its control, one handler per bulk card, the
+mesh."""
 
 from __future__ import annotations
 
@@ -8,6 +9,8 @@ from ..errors import MeshError
 from ..mesh import Mesh
 from .build import build_mesh
 from .cards import dispatch
+from .control import parse_control
+from .deckfile import read_deck_text
 from .state import NastranState
 from .tokens import bulk_cards
 
@@ -15,7 +18,8 @@ __all__ = ["read_nastran"]
 
 
 def read_nastran(path: str | Path) -> Mesh:
-    """Read a Nastran bulk-data deck (``.bdf``, ``.nas``, ``.dat``).
+    """Read a Nastran deck (``.bdf``, ``.nas``, ``.dat``, ``.blk``): executive and case control
+    (optional), bulk data with ``INCLUDE`` files.
 
     Parameters
     ----------
@@ -24,29 +28,27 @@ def read_nastran(path: str | Path) -> Mesh:
     Returns
     -------
     Mesh
-        With ``deck`` holding the PSHELL/MAT1/SPC/EIGRL cards, in the deck's units.
+        In the deck's units (:func:`meshes.read` converts to SI), ``deck`` holding its
+        materials, sections, masses, springs, rigid elements, the selected SPC/MPC sets and
+        eigenvalue request; ``info["notes"]`` what was skipped and why.
 
     Raises
     ------
     MeshError
-        Unreadable file, malformed card (file, line and card named), unknown grid in an
-        element (element and grid ids named), duplicate ids, unsupported coordinate systems.
+        ``file, line n, CARD``: a card that cannot be honoured, malformed fields, undefined
+        references; element families that are not supported, with their counts.
     """
+    path = Path(path)
     src = str(path)
-    try:
-        text = Path(path).read_bytes().decode("latin-1")
-    except OSError as e:
-        raise MeshError(f"{src}: cannot read: {e}") from None
-    lines = text.splitlines()
-    up = [ln.strip().upper() for ln in lines]
-    heads = [u[:10] for u in up]
-    start = heads.index("BEGIN BULK") + 1 if "BEGIN BULK" in heads else 0
-    body = lines[start:]
-    for i, u in enumerate(up[start:]):
-        if u.startswith("ENDDATA"):
-            body = lines[start:start + i]
-            break
+    if not path.is_file():
+        raise MeshError(f"{src}: no such file")
+    text = read_deck_text(path)
+    control = parse_control(text.executive, text.case)
     st = NastranState(src)
-    for card in bulk_cards(body, src, start + 1):
+    for card in bulk_cards((c.file, c.line, c.text) for c in text.bulk):
+        if card.name == "ENDDATA":
+            break
         dispatch(st, card)
-    return build_mesh(st)
+    if not text.enddata and text.begin_bulk is not None:
+        st.notes.append(f"{src}: no ENDDATA (read to the end of the file)")
+    return build_mesh(st, control, bool(text.executive or text.case))

@@ -7,9 +7,11 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..errors import MeshError
 
-__all__ = ["BulkCard", "bulk_cards", "number"]
+__all__ = ["BulkCard", "bulk_cards", "number", "is_real", "components"]
 
 _REAL = re.compile(r"^([+-]?(?:\d+\.?\d*|\.\d+))([+-]\d+)$")
 
@@ -47,44 +49,74 @@ def number(text: str, where: str, kind: type = float, blank: float | int | None 
         return blank
     try:
         if kind is int:
-            return int(t)
+            v = int(t)
+            if abs(v) > 2**53:
+                raise MeshError(f"{where}: {t!r} is out of range")
+            return v
         t = t.upper().replace("D", "E")
         m = _REAL.match(t)
         if m:
             t = f"{m.group(1)}E{m.group(2)}"
         v = float(t)
+        if not np.isfinite(v):
+            raise MeshError(f"{where}: {text.strip()!r} is not finite")
     except ValueError:
         raise MeshError(f"{where}: {text.strip()!r} is not a {'integer' if kind is int else 'number'}") from None
     return v
 
 
-def bulk_cards(lines: list[str], src: str, first_line: int = 1) -> list[BulkCard]:
-    """Join continuation lines into logical cards (``lines[0]`` is line ``first_line``)."""
+def is_real(text: str) -> bool:
+    """Whether a field holds a real (a '.' or an exponent), as Nastran tells reals from integers."""
+    t = text.strip().upper()
+    return bool(t) and ("." in t or ("E" in t[1:] and t[0] != "E")) and not t.isalpha()
+
+
+def components(text: str, where: str, allow_zero: bool = False) -> str:
+    """A Nastran component list (``123456``, digits 1-6 each once), '' if blank."""
+    t = text.strip()
+    if not t or (allow_zero and t == "0"):
+        return ""
+    if not t.isdigit() or not set(t) <= set("123456") or len(set(t)) != len(t):
+        raise MeshError(f"{where}: component {t!r} is not a combination of 1-6")
+    return "".join(sorted(t))
+
+
+def _fields(line: str, where: str) -> tuple[str, list[str]]:
+    """The name/continuation field of one bulk line and its data fields (8; 4 in large field)."""
+    if "," in line:  # free field
+        fields = [f.strip() for f in line.split(",")]
+        if len(fields) > 10 and any(f for f in fields[10:]):
+            raise MeshError(f"{where}: free-field line with more than 10 fields")
+        fields = (fields + [""] * 10)[:10]
+        if fields[0].endswith("*"):  # large field in free format: 4 data fields per line
+            return fields[0], fields[1:5]
+        return fields[0], fields[1:9]
+    h8 = line[:8].strip()
+    large = h8.endswith("*") or h8.startswith("*")
+    width = 16 if large else 8
+    body = line[8:72].ljust(64)
+    return h8, [body[i:i + width].strip() for i in range(0, 64, width)]
+
+
+def bulk_cards(chunks, max_line: int = 200 * 8) -> list[BulkCard]:
+    """Join continuation lines into logical cards; ``chunks`` (file, first line, text)."""
     cards: list[BulkCard] = []
-    for lineno, raw in enumerate(lines, first_line):
-        line = raw.rstrip("\r\n").expandtabs(8)
-        if "$" in line:
-            line = line[: line.index("$")]
-        if not line.strip():
-            continue
-        if len(line) > 200 * 8:
-            raise MeshError(f"{src}, line {lineno}: line too long")
-        if "," in line:
-            # free field: name or continuation marker, 8 data fields, continuation marker
-            fields = [f.strip() for f in line.split(",")][:9]
-            fields += [""] * (9 - len(fields))
-        else:
-            h8 = line[:8].strip()
-            large = h8.endswith("*") or h8.startswith("*")
-            width = 16 if large else 8
-            fields = [line[:8].strip()]
-            body = line[8:72].ljust(64)
-            fields += [body[i:i + width].strip() for i in range(0, len(body), width)]
-        head = fields[0]
-        if head.startswith("+") or head.startswith("*") or head == "":
-            if not cards:
-                raise MeshError(f"{src}, line {lineno}: continuation line without a card")
-            cards[-1].fields.extend(fields[1:])
-        else:
-            cards.append(BulkCard(head.upper().rstrip("*"), fields[1:], src, lineno))
+    for src, first, text in chunks:
+        last_file = None
+        for lineno, raw in enumerate(text.split("\n"), first):
+            line = raw.rstrip("\r\n").expandtabs(8)
+            if "$" in line:
+                line = line[: line.index("$")]
+            if not line.strip():
+                continue
+            if len(line) > max_line:
+                raise MeshError(f"{src}, line {lineno}: line too long")
+            head, data = _fields(line, f"{src}, line {lineno}")
+            if head.startswith("+") or head.startswith("*") or head == "":
+                if not cards or last_file != src:
+                    raise MeshError(f"{src}, line {lineno}: continuation line without a card")
+                cards[-1].fields.extend(data)
+            else:
+                cards.append(BulkCard(head.upper().rstrip("*"), data, src, lineno))
+                last_file = src
     return cards

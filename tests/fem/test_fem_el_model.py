@@ -79,9 +79,13 @@ def test_bad_supports_and_rigid_bodies():
     m.rigid_bodies = [RigidBody(4, np.array([3, 5])), RigidBody(0, np.array([5]))]
     with pytest.raises(FemError, match=r"rigid body #1: node \[5\] is already a slave"):
         assemble(m)
-    m.rigid_bodies = [RigidBody(4, np.array([3, 5])), RigidBody(5 * 0 + 3 * 0 + 1, np.array([4]))]
-    with pytest.raises(FemError, match=r"is a slave of another rigid body|already a slave"):
-        assemble(m)
+    # a chain (master 4 is a slave of node 1) is one rigid body, as Nastran resolves RBE2 chains
+    m.rigid_bodies = [RigidBody(4, np.array([3, 5])), RigidBody(1, np.array([4]))]
+    chained = assemble(m)
+    m.rigid_bodies = [RigidBody(1, np.array([3, 4, 5]))]
+    merged = assemble(m)
+    assert abs(chained.K - merged.K).max() < 1e-9 * abs(merged.K).max()
+    assert abs(chained.M - merged.M).max() < 1e-9 * abs(merged.M).max()
     m.rigid_bodies = [RigidBody(100, np.array([3]))]
     with pytest.raises(FemError, match=r"master node 100 does not exist"):
         assemble(m)

@@ -171,10 +171,11 @@ def test_write_read_roundtrip_folded(tmp_path):
 def test_model_from_deck_errors(tmp_path):
     base = "*NODE\n1,0,0,0\n2,1,0,0\n3,1,1,0\n4,0,1,0\n*ELEMENT, TYPE=S4, ELSET=P\n1,1,2,3,4\n"
     mat = "*MATERIAL, NAME=M\n*ELASTIC\n2e11, .3\n*DENSITY\n7800\n"
-    with pytest.raises(FemError, match=r"shell elements \[1\] have no \*SHELL SECTION"):
+    with pytest.raises(FemError, match=r"shell elements \[1\] have no shell section \(\*SHELL SECTION"):
         model_from_deck(read_abaqus(_write(tmp_path, base + mat)))
-    with pytest.raises(FemError, match="OFFSET"):
-        model_from_deck(read_abaqus(_write(tmp_path, base + mat + "*SHELL SECTION, ELSET=P, MATERIAL=M, OFFSET=SPOS\n0.01\n")))
+    # OFFSET=SPOS: the nodes on the top surface, the mid-surface half a thickness below them
+    model, _ = model_from_deck(read_abaqus(_write(tmp_path, base + mat + "*SHELL SECTION, ELSET=P, MATERIAL=M, OFFSET=SPOS\n0.01\n")))
+    assert model.shell_sections["P"].offset == pytest.approx(-0.005)
 
 
 def test_modes_command_on_bundled_deck(tmp_path, capsys):
@@ -183,7 +184,9 @@ def test_modes_command_on_bundled_deck(tmp_path, capsys):
     deck = files("meshes") / "data" / "cantilever_plate.inp"
     out, npz = tmp_path / "o.json", tmp_path / "modal.npz"
     assert main(["modes", str(deck), "--json", str(out), "--modal", str(npz), "--zeta", "0.02"]) == 0
-    lines = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("mode")]
+    out_text = capsys.readouterr().out
+    assert "E I G E N V A L U E   O U T P U T" in out_text  # CalculiX .dat layout
+    lines = [ln for ln in out_text.splitlines() if ln[:7].strip().isdigit() and "E+" in ln]
     assert len(lines) == 6
     res = json.loads(out.read_text())
     f = np.array(res["frequencies_hz"])
@@ -207,4 +210,4 @@ def test_modes_command_errors_are_one_line(tmp_path, capsys):
     assert len(err) == 1 and "d.inp:3: unsupported card *AMPLITUDE" in err[0]
     nofreq = write_abaqus(plate_model(2, 2), tmp_path / "nf.inp", n_modes=None)
     assert main(["modes", str(nofreq)]) == 2
-    assert "no *FREQUENCY" in capsys.readouterr().err
+    assert "no mode request (*FREQUENCY, EIGRL)" in capsys.readouterr().err

@@ -103,7 +103,7 @@ GRID    6               2.      1.      0.1
 CQUAD4  11      1       1       2       5       4
 CTRIA3  12      1       2       3       6
 CTRIA3  13      1       2       6       5
-PSHELL  1       7       .076
+PSHELL  1       7       .076    7
 MAT1    7       1.93+5          .29     8.-9
 SPC1    1       123456  1       THRU    4
 ENDDATA

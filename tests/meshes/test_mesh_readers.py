@@ -151,6 +151,8 @@ _BDF_SMALL = """\
 $ a 2 x 1 plate, small-field format
 SOL 103
 CEND
+SPC = 1
+METHOD = 1
 BEGIN BULK
 EIGRL   1                       6
 GRID    1               0.      0.      0.
@@ -162,8 +164,8 @@ GRID    6               2.      1.      0.
 CQUAD4  11      1       1       2       5       4
 CTRIA3  12      2       2       3       6
 CTRIA3  13      2       2       6       5
-PSHELL  1       7       .076
-PSHELL  2       7       5.1-2
+PSHELL  1       7       .076    7
+PSHELL  2       7       5.1-2   7
 MAT1    7       1.93+5          .29     8.-9
 SPC1    1       123456  1       THRU    4
 ENDDATA
@@ -182,8 +184,8 @@ GRID,6,,2.,1.,0.
 CQUAD4,11,1,1,2,5,4
 CTRIA3,12,2,2,3,6
 CTRIA3,13,2,2,6,5
-PSHELL,1,7,.076
-PSHELL,2,7,5.1-2
+PSHELL,1,7,.076,7
+PSHELL,2,7,5.1-2,7
 MAT1,7,1.93+5,,.29,8.-9
 SPC1,1,123456,1,THRU,4
 ENDDATA
@@ -228,12 +230,12 @@ def test_mesh_bdf_free_and_large_field_agree(tmp_path):
     (("CQUAD4  11      1       1       2       5       4",
       "CQUAD4  11      1       1       2       5       99"), r"element 11 refers to grid 99"),
     (("GRID    6               2.      1.      0.", "GRID    5               2.      1.      0."),
-     r"GRID ids 5 are defined twice"),
-    (("PSHELL  2       7       5.1-2", "PSHELL  2       8       5.1-2"), r"PSHELL 2 refers to material 8"),
+     r"line 13, GRID: GRID 5 is defined twice"),
+    (("PSHELL  2       7       5.1-2", "PSHELL  2       8       5.1-2"), r"line 18, PSHELL: material 8 is not defined"),
     (("GRID    3               2.      0.      0.", "GRID    3       5       2.      0.      0."),
-     r"coordinate system 5 is not supported"),
-    (("MAT1    7       1.93+5", "MAT1    7       abc"), r"'abc' is not a number"),
-    (("PSHELL  1       7       .076", "PSHELL  1       7       -.076"), r"thickness must be positive"),
+     r"line 10, GRID: coordinate system 5 is not defined"),
+    (("MAT1    7       1.93+5", "MAT1    7       abc"), r"line 19, MAT1 7 E: 'abc' is not a number"),
+    (("PSHELL  1       7       .076", "PSHELL  1       7       -.076"), r"line 17, PSHELL: PSHELL 1 thickness must be > 0"),
 ])
 def test_mesh_bdf_errors_name_ids(tmp_path, edit, match):
     p = tmp_path / "bad.bdf"
