@@ -40,6 +40,24 @@ def _fmt(x):
     return str(x)
 
 
+def _counts_text(c: dict) -> str:
+    """``"12 reproduced, 1 approximate, 0 missed; analogues 3 agree, 1 differ; 5 not counted"``."""
+    txt = f"{c.get('reproduced', 0)} reproduced, {c.get('approximate', 0)} approximate, " \
+          f"{c.get('missed', 0)} missed"
+    if c.get("agrees", 0) or c.get("differs", 0):
+        txt += f"; analogues {c.get('agrees', 0)} agree, {c.get('differs', 0)} differ"
+    return txt + f"; {c.get('not counted', 0)} not counted"
+
+
+def _per_seed(summary: dict) -> dict:
+    out: dict[str, dict] = {}
+    for s in summary.values():
+        tot = out.setdefault(s["seed"], {})
+        for k, n in s["counts"].items():
+            tot[k] = tot.get(k, 0) + n
+    return dict(sorted(out.items()))
+
+
 def run(args: argparse.Namespace) -> int:
     from .. import examples
 
@@ -54,16 +72,21 @@ def run(args: argparse.Namespace) -> int:
         summary = {}
         for n in names:
             res = examples.run_example(n, Path(out) / n)
-            errs = [v["rel_error"] for v in res["values"] if v.get("rel_error") is not None]
+            errs = [v["rel_error"] for v in res["values"]
+                    if v.get("rel_error") is not None and v.get("kind", "seed") == "seed"]
             flat = [e for x in errs for e in (x if isinstance(x, list) else [x])]
-            summary[n] = {"title": res.get("title", n), "values": len(res["values"]),
+            counts = res.get("counts") or examples.count(res["values"])
+            summary[n] = {"title": res.get("title", n), "seed": res.get("seed", n.split("_")[0]),
+                          "values": len(res["values"]), "counts": counts,
                           "max_rel_error": max(flat) if flat else None}
-            mx = summary[n]["max_rel_error"]
-            print(f"{n:24s} {len(res['values']):3d} values  max rel. error "
-                  f"{'-' if mx is None else f'{mx:.2e}'}")
+            print(f"{n:24s} {len(res['values']):3d} values  {_counts_text(counts)}")
+        per_seed = _per_seed(summary)
+        print("per seed (values the seed prints; analogues and non-seed values apart):")
+        for seed, c in per_seed.items():
+            print(f"  {seed:10s} {_counts_text(c)}")
         fd, tmp = tempfile.mkstemp(dir=out, prefix=".summary.", suffix=".json")
         with os.fdopen(fd, "w") as fh:
-            json.dump({"examples": summary}, fh, indent=2)
+            json.dump({"examples": summary, "per_seed": per_seed}, fh, indent=2)
             fh.write("\n")
         os.replace(tmp, Path(out) / "summary.json")
         print(f"wrote {Path(out) / 'summary.json'}")
@@ -80,7 +103,9 @@ def run(args: argparse.Namespace) -> int:
     for v in res["values"]:
         rel = v.get("rel_error")
         rels = "" if rel is None else f"  rel.err {_fmt(rel)}"
-        print(f"  {v['key']}: computed {_fmt(v['computed'])}  published "
-              f"{_fmt(v['published'])}{rels}")
+        rec = "" if v.get("recomputed") is None else f"  recomputed {_fmt(v['recomputed'])}"
+        print(f"  {v['key']}: published {_fmt(v['published'])}{rec}  flexgage "
+              f"{_fmt(v['computed'])}{rels}  [{v.get('kind', 'seed')}: {v.get('status', '-')}]")
+    print(_counts_text(res.get("counts") or examples.count(res["values"])))
     print(f"wrote {Path(out) / 'results.json'}")
     return 0

@@ -1,18 +1,55 @@
-"""Worked examples of the seed textbooks, reproduced with the ``synthesis`` tools.
+"""Worked examples of the seeds, reproduced with flexgage's tools and labelled honestly.
 
 Every module in this package defines::
 
-    NAME: str                           # the example's command-line name
+    NAME: str                           # the example's command-line name (= module name)
     TITLE: str                          # one line for ``flexgage example --list``
+    SEED: str                           # key of :data:`SEEDS` (default: the name's prefix)
     def run(out_dir: pathlib.Path) -> dict
 
 ``run`` computes the example, writes ``results.json`` into ``out_dir`` (via
-:func:`write_results`) and returns the same dictionary: ``{"name", "title", "values":
-[{"key", "computed", "published", "rel_error", "source", "note"}, ...]}``.  Modules are
-discovered with :mod:`pkgutil` and must do no work at import time.
+:func:`write_results`) and returns the same dictionary.  Modules are discovered with
+:mod:`pkgutil` and must do no work at import time.
+
+The labelling convention (every example, including new ones)
+-------------------------------------------------------------
+``results.json`` holds ``{"name", "title", "seed", "values": [record, ...], "counts", ...}``;
+each record is made by :func:`value` and has the columns
+
+``published``
+    the value **exactly as the seed prints it** (never a corrected or re-derived number;
+    None when the seed prints none); given as the printed strings (``"0.0039"``) it is also
+    compared to its printed digits;
+``recomputed`` and ``recomputed_reason``
+    the corrected reference where the printed value is wrong, garbled or inconsistent with
+    the seed's own data (the errata of REFERENCES.md, or new ones found while reproducing),
+    with the reason; when present, the status compares with it;
+``computed``
+    flexgage's value, with ``note`` saying how (assumptions, reconstructed inputs);
+``tolerance``
+    the relative (and absolute) tolerance of "reproduced", default 1 % (approximate: 5 %),
+    with its reason when it is not the default (e.g. half a unit of the last printed digit,
+    reconstructed table entries);
+``kind`` and ``status``
+    ``kind`` is ``seed`` for a printed result of the seed: status ``reproduced`` /
+    ``approximate`` / ``missed``.  ``analogue`` marks a seed's claim tested on a different
+    structure (Oldham's study on the bundled suspension): ``agrees`` / ``differs``.  Values
+    that are not seed results — ``input`` (a printed parameter used as input),
+    ``round_trip``, ``self_check``, ``figure_reading``, ``code_parameter``, ``derived`` —
+    are listed with status ``not counted`` and never counted as reproductions.
+
+``counts`` tallies the statuses; ``flexgage example --all`` ends with these counts per seed.
+An example may also write a report page (:func:`write_report`: the table above plus the
+example's own sections and figures).
 
 >>> "gawronski_modal" in example_names()
 True
+>>> value("x", 1.004, 1.0)["status"], value("x", 1.03, 1.0)["status"]
+('reproduced', 'approximate')
+>>> value("zeta", 0.003854, "0.0039")["status"]    # printed digits: |c - p| <= 5e-5
+'reproduced'
+>>> value("x", 2.0, kind="self_check")["status"]
+'not counted'
 """
 
 from __future__ import annotations
@@ -26,7 +63,18 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["example_names", "load_example", "run_example", "value", "write_results"]
+from ._records import COUNTED, KINDS, count, plain, value
+
+__all__ = ["SEEDS", "KINDS", "COUNTED", "count", "example_names", "load_example", "run_example",
+           "plain", "seed_of", "value", "write_report", "write_results"]
+
+#: The seeds (``/work/shared/seeds`` index) an example can belong to.
+SEEDS = {
+    "oldham": "Oldham, Kon & Horowitz 2003: optimal strain sensor placement (seed 000)",
+    "chen": "Chen, Lee & Venkataramanan: Hard Disk Drive Servo Systems (seed 001)",
+    "gawronski": "Gawronski 2004: Advanced Structural Dynamics and Active Control (seed 002)",
+    "conway": "Conway & Horowitz: guaranteed-cost track following (seed 003)",
+}
 
 
 def _modules() -> dict[str, str]:
@@ -57,37 +105,19 @@ def example_names() -> list[str]:
     return sorted(_modules())
 
 
-def value(key: str, computed, published=None, source: str = "", note: str = "") -> dict:
-    """One computed-vs-published entry; ``rel_error`` = |c − p|/|p| (None if unpublished)."""
-    def _plain(x):
-        if x is None:
-            return None
-        if hasattr(x, "tolist"):
-            x = x.tolist()
-        if isinstance(x, (list, tuple)):
-            return [_plain(v) for v in x]
-        if isinstance(x, (bool, str)):
-            return x
-        return float(x)
-
-    c, p = _plain(computed), _plain(published)
-    rel = None
-    if p is not None and not isinstance(p, str):
-        ca = c if isinstance(c, list) else [c]
-        pa = p if isinstance(p, list) else [p]
-        if len(ca) == len(pa) and all(isinstance(v, float) for v in ca + pa):
-            rel = [abs(a - b) / abs(b) if b != 0 else abs(a - b) for a, b in zip(ca, pa)]
-            rel = rel if isinstance(c, list) else rel[0]
-    return {"key": key, "computed": c, "published": p, "rel_error": rel, "source": source,
-            "note": note}
+def seed_of(mod) -> str:
+    """The seed key of an example module: its ``SEED``, else the prefix of its name."""
+    return getattr(mod, "SEED", None) or str(getattr(mod, "NAME", "")).split("_")[0]
 
 
 def write_results(out_dir: Path, name: str, title: str, values: list[dict],
                   extra: dict[str, Any] | None = None) -> dict:
-    """Write ``results.json`` atomically into ``out_dir`` and return the dictionary."""
+    """Write ``results.json`` atomically into ``out_dir`` and return the dictionary
+    (``name, title, seed, values, counts`` and the ``extra`` keys)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    res = {"name": name, "title": title, "values": values}
+    seed = seed_of(load_example(name)) if name in _modules() else name.split("_")[0]
+    res = {"name": name, "title": title, "seed": seed, "values": values, "counts": count(values)}
     if extra:
         res.update(extra)
 
@@ -107,5 +137,47 @@ def write_results(out_dir: Path, name: str, title: str, values: list[dict],
 
 
 def run_example(name: str, out_dir: Path) -> dict:
-    """Run example ``name`` writing into ``out_dir``; returns its results dictionary."""
-    return load_example(name).run(Path(out_dir))
+    """Run example ``name`` writing into ``out_dir`` (``results.json`` and, unless the example
+    wrote its own, a plain ``report.html`` of its values); returns its results dictionary."""
+    res = load_example(name).run(Path(out_dir))
+    if not (Path(out_dir) / "report.html").exists():
+        write_report(Path(out_dir), res)
+    return res
+
+
+def _fmt(x, digits: int = 5) -> str:
+    if x is None:
+        return ""
+    if isinstance(x, list):
+        if len(x) > 12:
+            return "[" + ", ".join(_fmt(v, digits) for v in x[:12]) + f", … ({len(x)})]"
+        return "[" + ", ".join(_fmt(v, digits) for v in x) + "]"
+    if isinstance(x, bool) or isinstance(x, str):
+        return str(x)
+    if isinstance(x, int):
+        return str(x)
+    return f"{x:.{digits}g}"
+
+
+def write_report(out_dir: Path, res: dict, sections: list[dict] | None = None) -> Path:
+    """Write ``report.html`` next to ``results.json``: the example's ``sections`` (each
+    ``{"heading", "paragraphs": [...], "table": {"header", "rows"}, "figures": [{"file",
+    "caption"}]}``, all optional but the heading), then every labelled value.  Returns the
+    path."""
+    from importlib import resources
+
+    import jinja2
+
+    env = jinja2.Environment(autoescape=True, undefined=jinja2.StrictUndefined)
+    tpl = env.from_string(resources.files("flexgage").joinpath("templates/example.html")
+                          .read_text("utf-8"))
+    html = tpl.render(name=res["name"], title=res["title"],
+                      seed_title=SEEDS.get(res.get("seed", ""), res.get("seed", "")),
+                      counts=res.get("counts") or count(res["values"]), values=res["values"],
+                      sections=sections or [], fmt=_fmt)
+    out = Path(out_dir) / "report.html"
+    fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=".report.", suffix=".html")
+    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        fh.write(html)
+    os.replace(tmp, out)
+    return out

@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 NAME = "chen_dual"
+SEED = "chen"
 TITLE = "Chen ch. 9: dual-stage MSC/CNF vs single stage (Tables 9.1, 9.2 simulation)"
 
 TABLE_9_1 = {1: (1.15, 1.05), 10: (3.83, 3.65), 20: (4.43, 4.35)}

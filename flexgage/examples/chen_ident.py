@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 NAME = "chen_ident"
+SEED = "chen"
 TITLE = "Chen ch. 2: LS identification recovers the VCM (6.4) and microactuator (9.2) models"
 
 
@@ -33,9 +34,13 @@ def run(out_dir: Path) -> dict:
     w2, H2 = read_frf_csv(csv)
     num, den = fit_frf(w2, H2 * (1j * w2) ** 2, 0, 2, sk_iter=5)
     den_m = den / den[0]
-    vals.append(value("(6.4) gain k_v k_y", num[0] / den[-1], 6.4013e7, "(6.4)"))
-    vals.append(value("(6.4) resonance 2 zeta wn", den_m[1], 2513.0, "(6.4)"))
-    vals.append(value("(6.4) resonance wn^2", den_m[2], 2.467e8, "(6.4)"))
+    rt = ("round trip: synthetic FRF of the printed model (6.4) with 1 % noise, identified "
+          "back by (2.32)-(2.48); the book identifies (6.4) from measured data")
+    vals.append(value("(6.4) gain k_v k_y", num[0] / den[-1], 6.4013e7, "(6.4)", rt,
+                      kind="round_trip"))
+    vals.append(value("(6.4) resonance 2 zeta wn", den_m[1], 2513.0, "(6.4)", rt,
+                      kind="round_trip"))
+    vals.append(value("(6.4) resonance wn^2", den_m[2], 2.467e8, "(6.4)", rt, kind="round_trip"))
     gm = control.tf(0.722 * np.array([1.593e9, 1.708e12, 2.512e18]),
                     [1.0, 4256.0, 3.506e9, 7.496e12, 2.512e18])
     wm = 2 * np.pi * np.logspace(2, 4.3, 400)
@@ -43,7 +48,10 @@ def run(out_dir: Path) -> dict:
                                      + 1j * rng.standard_normal(wm.size)))
     num, den = fit_frf(wm, Hm, 2, 4, sk_iter=5)
     p = np.sort(np.abs(np.roots(den))) / (2 * np.pi)
-    vals.append(value("(9.2) pole frequencies (Hz)", p[::2], [5050.0, 7950.0], "(9.2)",
-                      "REFERENCES: poles ≈5.05 kHz and 7.95 kHz"))
-    vals.append(value("(9.2) DC gain", num[-1] / den[-1], 0.722, "(9.2)"))
+    rt9 = ("round trip: synthetic FRF of the printed model (9.2) with 1 % noise, identified "
+           "back; pole frequencies of (9.2) per REFERENCES.md ≈ 5.05 and 7.95 kHz")
+    vals.append(value("(9.2) pole frequencies (Hz)", p[::2], [5050.0, 7950.0], "(9.2)", rt9,
+                      kind="round_trip"))
+    vals.append(value("(9.2) DC gain", num[-1] / den[-1], 0.722, "(9.2)", rt9,
+                      kind="round_trip"))
     return write_results(out_dir, NAME, TITLE, vals)

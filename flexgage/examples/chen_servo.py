@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 NAME = "chen_servo"
+SEED = "chen"
 TITLE = "Chen ch. 7: PTOS gains (7.6), Table 7.2 settling times for PTOS / MSC / CNF"
 
 #: absolute settling bands of §7.5.1 (µm) and published simulated settling times (ms)
@@ -43,20 +44,20 @@ def run(out_dir: Path) -> dict:
 
     vals = []
     g = ptos_gains_from_poles([-959.19 + 469.98j, -959.19 - 469.98j], 6.4013e7, 3.0)
-    vals.append(value("(7.6) k1", g["k1"], 0.0178, "(7.6)"))
-    vals.append(value("(7.6) k2", g["k2"], 2.997e-5, "(7.6)"))
-    vals.append(value("(7.10) y_l (um)", g["y_l"], 168.32, "(7.10)"))
-    vals.append(value("(5.32) PTOS time penalty", g["penalty"], 0.135, "§7.2"))
+    vals.append(value("(7.6) k1", g["k1"], "0.0178", "(7.6)"))
+    vals.append(value("(7.6) k2", g["k2"], "2.997e-5", "(7.6)"))
+    vals.append(value("(7.10) y_l (um)", g["y_l"], "168.32", "(7.10)"))
+    vals.append(value("(5.32) PTOS time penalty", g["penalty"], "0.135", "§7.2", "'about 13.5 %'"))
     for method, row in TABLE_7_2.items():
         for SL, pub in row.items():
             ts, os_, _ = seek(method, SL)
             note = "" if method != "CNF" else "(eps, alpha) from (7.18) + Table 7.1; "
-            vals.append(value(f"Table 7.2 {method} SL={SL} um settling (ms)", ts * 1e3, pub,
+            vals.append(value(f"Table 7.2 {method} SL={SL} um settling (ms)", ts * 1e3, f"{pub:.2f}",
                               "Table 7.2 (simulation)", note + f"overshoot {os_:.4f}"))
     for SL, pub in TABLE_7_2["CNF"].items():
         ts, os_, _ = seek("CNF", SL, tuning="fits")
         vals.append(value(f"Table 7.2 CNF SL={SL} um settling (ms), printed fits (7.18)-(7.19)",
-                          ts * 1e3, pub, "Table 7.2 (simulation)",
+                          ts * 1e3, f"{pub:.2f}", "Table 7.2 (simulation)",
                           "does not reproduce: (7.19) contradicts Table 7.1 (errata); "
-                          f"overshoot {os_:.4f}"))
+                          f"overshoot {os_:.4f}", kind="alternative"))
     return write_results(out_dir, NAME, TITLE, vals)

@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 NAME = "conway"
+SEED = "conway"
 TITLE = "Conway & Horowitz: periodic guaranteed-cost dual-stage track following (Tables 2, 3)"
 
 #: Fraction of the printed uncertainty ranges m of Table 1 used for the design (see

@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 NAME = "gawronski_control"
+SEED = "gawronski"
 TITLE = "Gawronski Ex 11.13.1, 12.13.1, 12.13.2: LQG/H-inf balanced and reduced controllers"
 
 
@@ -109,29 +110,31 @@ def run(out_dir: Path) -> dict:
     A, B, C, poles = simple_lqg_plant()
     pp = poles[poles.imag > 0]
     pp = pp[np.argsort(pp.imag)]
-    vals.append(value("Ex11.13.1 open-loop poles (imag)", pp.imag, [0.9851, 2.9197, 3.8084],
+    vals.append(value("Ex11.13.1 open-loop poles (imag)", pp.imag, ["0.9851", "2.9197", "3.8084"],
                       "Ex 11.13.1", "k4 = 0 as in code B.10 (the text says k4 = 3)"))
-    vals.append(value("Ex11.13.1 open-loop poles (real)", pp.real, [-0.0024, -0.0175, -0.0295],
+    vals.append(value("Ex11.13.1 open-loop poles (real)", pp.real, ["-0.0024", "-0.0175", "-0.0295"],
                       "Ex 11.13.1"))
     Q = np.diag([0.5, 0.5, 1, 1, 2.5, 2.5])
     ri = lqg_reduction_index(A, B, C, Q, Q)
-    vals.append(value("Ex11.13.1 HSV per mode", ri["gamma"][::2], [64.60, 1.71, 0.063],
+    vals.append(value("Ex11.13.1 HSV per mode", ri["gamma"][::2], ["64.60", "1.71", "0.063"],
                       "Ex 11.13.1"))
     d = lqg_modal(A, B, C, Q, Q)
     book = list(BOOK_STATE_ORDER)
     why = ("states in the book's in-block order (mode 1's two states swapped: code B.10 sorts "
            "states by HSVs that are equal within a mode up to round-off)")
     vals.append(value("Ex11.13.1 diag Sc", np.diag(d.Sc)[book],
-                      [1.83, 1.91, 4.45, 4.35, 20.01, 19.81], "Ex 11.13.1", why))
+                      ["1.83", "1.91", "4.45", "4.35", "20.01", "19.81"], "Ex 11.13.1", why))
     vals.append(value("Ex11.13.1 diag Se", np.diag(d.Se)[book],
-                      [1.12, 0.94, 3.75, 3.95, 20.56, 20.87], "Ex 11.13.1", why))
+                      ["1.12", "0.94", "3.75", "3.95", "20.56", "20.87"], "Ex 11.13.1", why))
     bal = lqg_balance(A, B, C, Q, Q)
     vals.append(value("Ex11.13.1 exact LQG singular values", np.sort(bal["mu"]),
-                      [1.09, 1.60, 3.93, 4.17, 20.17, 20.37], "Ex 11.13.1"))
+                      ["1.09", "1.60", "3.93", "4.17", "20.17", "20.37"], "Ex 11.13.1"))
     vals.append(value("Ex11.13.1 reduction index sigma (approx, sorted)",
-                      np.sort(ri["sigma"])[::-1], [92.38, 86.56, 7.10, 6.99, 1.28, 1.28],
+                      np.sort(ri["sigma"])[::-1], ["92.38", "86.56", "7.10", "6.99", "1.28", "1.28"],
                       "Ex 11.13.1", "Σ = MΓ from (11.66)-(11.67); the mode with the largest "
-                      "LQG singular value has the smallest index and is truncated"))
+                      "LQG singular value has the smallest index and is truncated; the book "
+                      "multiplies the rounded μ (92.38 = 64.60 × 1.43), flexgage the unrounded "
+                      "(64.603 × 1.4333 = 92.60)"))
     keep = np.sort(np.argsort(-ri["sigma"], kind="stable")[:4])
     clr = lqg_reduced_closed_loop(d, keep)
     clf = d.closed_loop
@@ -143,11 +146,11 @@ def run(out_dir: Path) -> dict:
 
     A, B1, B2, C1, C2 = simple_hinf_plant()
     rho1 = hinf_rho_opt(A, B1, B2, C1, C2)
-    vals.append(value("Ex12.13.1 rho_opt", rho1, 7.55, "Ex 12.13.1",
+    vals.append(value("Ex12.13.1 rho_opt", rho1, "7.55", "Ex 12.13.1",
                       "printed matrices used (the prose describing the outputs contradicts them)"))
     A, B1, B2, C1, C2, D12, D21 = truss_hinf_plant()
     rho2 = hinf_rho_opt(A, B1, B2, C1, C2)
-    vals.append(value("Ex12.13.2 rho_opt", rho2, 125.1, "Ex 12.13.2",
+    vals.append(value("Ex12.13.2 rho_opt", rho2, "125.1", "Ex 12.13.2",
                       "corrected Appendix C.1 stiffness"))
     rho = 125.1 if rho2 < 125.1 else rho2 * (1 + 1e-6)
     hri = hinf_reduction_index(A, B1, B2, C1, C2, rho)
@@ -156,7 +159,8 @@ def run(out_dir: Path) -> dict:
     vals.append(value("Ex12.13.2 reduced 5-mode (10-state) H-inf closed loop stable", stab, True,
                       "Ex 12.13.2"))
     mu = hri["mu"]
-    vals.append(value("Ex12.13.2 max H-inf singular value < rho (12.22)", float(mu[0] < rho),
-                      1.0, "(12.22)"))
+    vals.append(value("Ex12.13.2 max H-inf singular value < rho (12.22)", bool(mu[0] < rho),
+                      None, "(12.22)", "a property of the balanced central controller, not a "
+                      "printed result", kind="self_check"))
     return write_results(out_dir, NAME, TITLE, vals,
                          {"hinf_singular_values": mu, "hinf_reduction_index": hri["sigma"]})

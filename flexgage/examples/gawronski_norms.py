@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 NAME = "gawronski_norms"
+SEED = "gawronski"
 TITLE = "Gawronski Ex 5.1, 5.3/6.2: modal norms, 2D truss H-inf norm and modal reduction"
 
 
@@ -24,17 +25,25 @@ def run(out_dir: Path) -> dict:
     sys, om, ze, Phi = modal_from_nodal(M, D, K, np.array([1.0, 2.0, -5.0]),
                                         np.array([[2.0, -2.0, 3.0]]), None, form=2)
     mn = modal_norms(sys)
-    vals.append(value("Ex5.1 modal H2 norms", mn["h2"], [1.9399, 0.3152, 0.4405], "Ex 5.1",
-                      "exact per-mode norms (modes in ascending frequency)"))
-    vals.append(value("Ex5.1 system H2 norm", h2norm(sys), 2.0141, "Ex 5.1"))
-    vals.append(value("Ex5.2 mode-1 H-inf norm", mn["hinf"][0], None, "Ex 5.2",
-                      "printed 18.92 comes from a coarse frequency grid; REFERENCES: ≈31.4"))
+    vals.append(value("Ex5.1 modal H2 norms", mn["h2"], ["1.9399", "0.3152", "0.4405"], "Ex 5.1",
+                      "exact per-mode norms by Lyapunov equations (modes in ascending "
+                      "frequency; the closed form (5.21) agrees to 1e-15). The book determines "
+                      "them 'from the transfer function', i.e. numerically, as its Ex 5.2 "
+                      "H-inf values (coarse frequency grid, REFERENCES.md); its modes 2-3 are "
+                      "1.7 % and 0.8 % off the exact values, and its check of (5.25) prints "
+                      "2.0141² for 1.9399²"))
+    vals.append(value("Ex5.1 system H2 norm", h2norm(sys), "2.0141", "Ex 5.1"))
+    vals.append(value("Ex5.2 mode-1 H-inf norm", mn["hinf"][0], "18.9229", "Ex 5.2",
+                      "peak of the mode's transfer function (exact)", recomputed=31.4,
+                      recomputed_reason="erratum (REFERENCES.md): the printed value comes from "
+                      "a coarse frequency grid that misses the resonance peak; ≈31.4"))
     vals.append(value("(5.24 corrected) exact hinf_i*sqrt(zeta_i*omega_i)/h2_i", mn["hinf"] *
-                      np.sqrt(mn["zeta"] * mn["omega"]) / mn["h2"], [1.0, 1.0, 1.0],
-                      "(5.24) errata", "‖Gi‖∞ ≅ ‖Gi‖₂/√(ζiωi), exact modal norms"))
+                      np.sqrt(mn["zeta"] * mn["omega"]) / mn["h2"], None,
+                      "(5.24) errata", "‖Gi‖∞ ≅ ‖Gi‖₂/√(ζiωi) with exact modal norms: ≈ 1 for "
+                      "light damping", kind="self_check"))
     ma = modal_norms_approx(sys)
-    vals.append(value("Ex5.1 closed-form modal H2 (5.21)", ma["h2"], mn["h2"], "(5.21)",
-                      "published column here = exact modal norms"))
+    vals.append(value("Ex5.1 closed-form modal H2 (5.21) / exact", ma["h2"] / mn["h2"], None,
+                      "(5.21)", "closed form vs Lyapunov, same system", kind="self_check"))
     # Ex 6.3-6.6: reduction over limited time / frequency intervals (same system as Ex 5.1)
     from synthesis.reduction import modal_hsv_limited
 
@@ -43,8 +52,8 @@ def run(out_dir: Path) -> dict:
     lam = np.linalg.eigvals(np.asarray(s1.A))
     lam = lam[lam.imag > 0]
     lam = lam[np.argsort(lam.imag)]
-    vals.append(value("Ex6.3 poles (real)", lam.real, [-0.0038, -0.0297, -0.1313], "Ex 6.3"))
-    vals.append(value("Ex6.3 poles (imag)", lam.imag, [0.8738, 2.4374, 5.1217], "Ex 6.3"))
+    vals.append(value("Ex6.3 poles (real)", lam.real, ["-0.0038", "-0.0297", "-0.1313"], "Ex 6.3"))
+    vals.append(value("Ex6.3 poles (imag)", lam.imag, ["0.8738", "2.4374", "5.1217"], "Ex 6.3"))
     cases = [("Ex6.3 T=[0,8]: modes kept (of 2)", dict(t=(0, 8)), 2, [1, 3]),
              ("Ex6.3 T=[10,18]: modes kept (of 2)", dict(t=(10, 18)), 2, [1, 2]),
              ("Ex6.5 W=[0,3.2]: modes kept (of 2)", dict(band=(0, 3.2)), 2, [1, 2]),
@@ -62,7 +71,7 @@ def run(out_dir: Path) -> dict:
     lam = np.linalg.eigvals(np.asarray(su.A))
     lam = lam[lam.imag > 0]
     lam = lam[np.argsort(lam.imag)]
-    vals.append(value("Ex6.4 unstable poles (real)", lam.real, [0.0023, 0.0178, 0.0787], "Ex 6.4",
+    vals.append(value("Ex6.4 unstable poles (real)", lam.real, ["0.0023", "0.0178", "0.0787"], "Ex 6.4",
                       "time-limited grammians exist for the unstable plant (Van Loan)"))
     vals.append(value("Ex6.4 T=[0,8] limited HSVs finite", bool(np.all(np.isfinite(
         modal_hsv_limited(su, t=(0, 8))))), True, "Ex 6.4"))
@@ -75,13 +84,23 @@ def run(out_dir: Path) -> dict:
     Cov[1, truss_2d_dof(5, "x")] = 1.0
     sys, om, ze, Phi = modal_from_nodal(M, 1e-5 * K, K, Bo, None, Cov, form=2)
     g = hinfnorm(sys)
-    vals.append(value("Ex6.2 truss ||G||inf", g, 1.6185, "Ex 6.2 / 5.3"))
+    vals.append(value("Ex6.2 truss ||G||inf", g, "1.6185", "Ex 6.2 / 5.3"))
     sr, info = modal_truncation(sys, threshold=0.01, norm="hinf")
-    vals.append(value("Ex6.2 modes with ||Gi||inf > 0.01", len(info["kept"]), 3.0, "Ex 6.2"))
+    vals.append(value("Ex6.2 modes with ||Gi||inf > 0.01", len(info["kept"]), 3, "Ex 6.2"))
     err = reduction_error(sys, sr)
-    vals.append(value("Ex6.2 relative reduction error ||G-Gr||inf/||G||inf",
-                      err["hinf"] / g, 0.0040, "Ex 6.2",
-                      "the book quotes ‖G4‖∞/‖G‖∞ (largest truncated mode, (6.12))"))
-    vals.append(value("Ex6.2 estimate max truncated ||Gi||inf / ||G||inf",
-                      info["err_hinf_est"] / g, 0.0040, "Ex 6.2 (6.12)"))
+    gr = hinfnorm(sr)
+    ratio = info["err_hinf_est"] / g
+    vals.append(value("Ex6.2 reduction error ||G4||inf/||G||inf (largest truncated mode)",
+                      ratio, "0.0040", "Ex 6.2 (6.12)",
+                      f"exact and approximate modal norms agree to 4 digits; ‖G‖∞ reproduces to 5 "
+                      f"digits, so the model is the book's. No reading gives 0.0040: the actual "
+                      f"error ‖G−Gr‖∞/‖G‖∞ = {err['hinf'] / g:.5f}, the literal "
+                      f"(‖G‖∞−‖Gr‖∞)/‖G‖∞ = {(g - gr) / g:.1e}, the (2,2) channel of Fig. 6.2 "
+                      f"gives 0.0049; the book takes the norms 'from this figure' (Fig. 6.1, "
+                      f"log scale 1e-4..10)", approx=0.10,
+                      tol_reason="the book reads the value off the log-scale Fig. 6.1 (two "
+                      "digits): approximate within 10 %"))
+    vals.append(value("Ex6.2 actual relative reduction error ||G-Gr||inf/||G||inf",
+                      err["hinf"] / g, None, "Ex 6.2", "not printed (the book quotes the "
+                      "estimate (6.12))", kind="derived"))
     return write_results(out_dir, NAME, TITLE, vals)

@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 NAME = "gawronski_placement"
+SEED = "gawronski"
 TITLE = "Gawronski Ex 7.1/7.2: H2 and H-inf placement indices (beam lobes, truss accelerometers)"
 
 
