@@ -20,7 +20,8 @@ from .deck import model_from_deck
 from .errors import FemError
 from .model import Model, ShellSection, Support
 
-__all__ = ["FileModel", "model_from_file", "material_from_text", "frequency_table", "MATERIAL_PRESETS"]
+__all__ = ["FileModel", "model_from_file", "model_from_mesh", "material_from_text", "frequency_table",
+           "MATERIAL_PRESETS"]
 
 #: Handbook values (SI: Pa, -, kg/m^3) of sheet metals and films used in flexures.
 MATERIAL_PRESETS: dict[str, tuple[float, float, float]] = {
@@ -121,6 +122,29 @@ def model_from_file(path: str | Path, units: str = "m", *, thickness: float | No
     if mesh.info.get("nonmanifold_edges"):
         notes.append(f"{mesh.info['nonmanifold_edges']} edge(s) joined by three or more shells (T-joints)")
     return FileModel(model, n, band, notes)
+
+
+def model_from_mesh(mesh: Mesh, sections: dict[str, ShellSection] | None = None,
+                    supports: list[Support] | None = None) -> Model:
+    """The model of a mesh with the given shell sections and supports; a deck's mesh starts from
+    its whole deck model (beams, masses, springs, rigid elements, node frames, mass option) and
+    the given sections / supports replace the deck's (a design's ``geometry.file``).
+
+    Raises
+    ------
+    FemError
+        A mesh without a deck and without sections.
+    """
+    if mesh.deck is not None:
+        model, _ = model_from_deck(mesh)
+        if sections:
+            model.shell_sections = dict(sections)
+        if supports:
+            model.supports = list(supports)
+        return model
+    if not sections:
+        raise FemError(f"{mesh.source or 'mesh'}: no shell sections")
+    return Model(mesh, dict(sections), supports=list(supports or []))
 
 
 def frequency_table(frequencies_hz: np.ndarray, first_mode: int = 1) -> str:

@@ -39,6 +39,7 @@ import scipy.sparse.linalg as spla
 from .assembly import System, assemble, full_matrices
 from .damping import modal_damping
 from .errors import FemError
+from .facets import merge_facets
 from .modal import ModalResult, solve_modes
 from .modal_data import ModalData
 from .model import Model
@@ -207,6 +208,10 @@ class ModalAnalysis:
         U = self.system.expand(phi)  # (N, 6, m)
         top, bot = surface_strain(self.model, U, at=at)
         geo = shell_geometry(self.model)
+        if len(np.unique(geo.ids)) != len(geo.ids):  # facets of split elements: per element
+            if at != "centroid":
+                raise FemError("to_modal_data: elements split into facets report centroid strains only")
+            top, bot, geo = merge_facets(top, bot, geo)
         offtrack = None
         head = self._head()
         names: list[str] = []

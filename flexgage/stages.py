@@ -200,14 +200,8 @@ def build_model(design: Design, g: Geometry):
                     dofs=tuple(_DOFS.index(d) for d in s["dofs"]))
         for s in design["supports"]
     ]
-    deck = mesh.deck
-    if deck is not None and (not sections or not supports):
-        base = _lib("fem", "model_from_deck", "fem.deck:model_from_deck")(mesh)
-        if isinstance(base, tuple):  # (Model, *FREQUENCY count)
-            base = base[0]
-        sections = sections or base.shell_sections
-        supports = supports or base.supports
-    model = fem.Model(mesh=mesh, shell_sections=sections, supports=supports)
+    # a deck keeps its own beams, masses, springs, rigid elements, frames and mass option
+    model = _lib("fem.file_model", "model_from_mesh")(mesh, sections or None, supports or None)
     if geo["head_point"]:
         hp = np.asarray(geo["head_point"], float)
         if geo["head_node_set"]:

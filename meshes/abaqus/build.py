@@ -8,8 +8,11 @@ import numpy as np
 from ..errors import MeshError
 from ..ids import IdIndex
 from ..mesh import Mesh
+from ..cards import BeamSectionCard
+from ..sections import SectionError, abaqus_section
+from ..split import split_elements
 from .discrete import NORMAL_TOL_DEG, check_normals, resolve_discrete
-from .state import CELL_NODES, DeckState
+from .state import CELL_NODES, DeckState, ElementBlock
 
 __all__ = ["build_mesh"]
 
@@ -47,7 +50,9 @@ def build_mesh(st: DeckState) -> Mesh:
     dup = nodes.duplicates()
     if dup.size:
         raise MeshError(f"{src}: node id(s) {sorted(set(nid[dup].tolist()))[:10]} defined twice")
-    elements = _element_index(st)
+    _element_index(st)  # ids unique over all (parent) elements
+    nid, coords, nodes = _split(st, nid, coords, nodes)
+    elements = _Elements(st)
     resolve_discrete(deck, st.discrete, st.discrete_props, st.elsets, nodes, st.units, st.length)
 
     cells: dict[str, np.ndarray] = {}
@@ -81,7 +86,13 @@ def build_mesh(st: DeckState) -> Mesh:
             raise MeshError(f"{src}: node set {name!r} refers to undefined node {int(ids[rows < 0][0])}")
         node_sets[name] = rows
     regions = _regions(st, elements)
+    _boundaries(st)
     _canonical_names(st, nodes)
+    _beam_sections(st, regions, cells, coords, elsets)
+    _transforms(st, node_sets, coords)
+    if st.skipped:
+        st.notes.append("cards that do not change the modes of the *FREQUENCY step, skipped: "
+                        + ", ".join(f"{k} x{v}" if v > 1 else k for k, v in sorted(st.skipped.items())))
     info = {"units": st.units}
     if st.notes:
         info["notes"] = st.notes
@@ -90,7 +101,8 @@ def build_mesh(st: DeckState) -> Mesh:
 
 
 class _Elements:
-    """Shell and beam elements over all ``*ELEMENT`` cards: deck id -> (kind, row of kind)."""
+    """Shell and beam elements over all ``*ELEMENT`` cards: deck id -> (kind, row of kind) rows;
+    a split quadratic element has several rows (its facets) under its id."""
 
     def __init__(self, st: DeckState) -> None:
         kinds = list(CELL_NODES)
@@ -108,8 +120,20 @@ class _Elements:
         self.index = IdIndex(self.ids)
         self.st = st
 
+    def rows_of(self, members: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """All element rows (positions in :attr:`ids`) of the member ids, in member order, and
+        the members that are not defined."""
+        s = self.index.sorted
+        lo = np.searchsorted(s, members, "left")
+        hi = np.searchsorted(s, members, "right")
+        missing = members[hi == lo]
+        counts = hi - lo
+        starts = np.repeat(lo, counts)
+        within = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+        return self.index.order[starts + within], missing
+
     def element_of(self, eid: int):
-        """(kind, deck node ids) of element ``eid`` or None."""
+        """(kind, deck node ids) of element ``eid`` (its first facet) or None."""
         k = int(self.index.find(np.array([eid]))[0])
         if k < 0:
             return None
@@ -123,9 +147,9 @@ class _Elements:
         return None  # pragma: no cover - rows are consistent by construction
 
 
-def _element_index(st: DeckState) -> _Elements:
-    """All shell/beam elements; an id used twice (also by a discrete element) is an error
-    at the line of its second definition."""
+def _element_index(st: DeckState) -> None:
+    """An element id used twice (also by a discrete element) is an error at the line of its
+    second definition."""
     el = _Elements(st)
     dup = el.index.duplicates()
     disc = np.fromiter(st.discrete, dtype=np.int64, count=len(st.discrete))
@@ -138,7 +162,6 @@ def _element_index(st: DeckState) -> _Elements:
             if n < len(b.ids):
                 raise MeshError(f"{b.card.where(int(b.rows[n]))}: element {int(el.ids[k])} defined twice")
             n -= len(b.ids)
-    return el
 
 
 def _regions(st: DeckState, elements: _Elements) -> dict[str, dict[str, np.ndarray]]:
@@ -151,10 +174,9 @@ def _regions(st: DeckState, elements: _Elements) -> dict[str, dict[str, np.ndarr
         members = members[~np.isin(members, disc)]
         if not members.size and listed:
             continue
-        k = elements.index.find(members)
-        if (k < 0).any():
-            raise MeshError(f"{st.src}: element set {name!r} refers to undefined element "
-                            f"{int(members[k < 0][0])}")
+        k, missing = elements.rows_of(members)
+        if missing.size:
+            raise MeshError(f"{st.src}: element set {name!r} refers to undefined element {int(missing[0])}")
         per: dict[str, np.ndarray] = {}
         kind, row = elements.kind[k], elements.row[k]
         for code in dict.fromkeys(kind.tolist()):
@@ -183,3 +205,129 @@ def _canonical_names(st: DeckState, nodes: IdIndex) -> None:
             if b.target.upper() not in nsets.names:
                 raise MeshError(f"{src}: *BOUNDARY on undefined node set {b.target!r}")
             b.target = nsets.names[b.target.upper()]
+
+
+def _split(st: DeckState, nid: np.ndarray, coords: np.ndarray, nodes: IdIndex):
+    """Quadratic elements -> linear facets (new centre nodes for 8-node quadrilaterals)."""
+    if not any(b.split for b in st.elements):
+        return nid, coords, nodes
+    next_id = int(nid.max()) + 1
+    new_ids, new_xyz, counts = [], [], {}
+    blocks = []
+
+    def at(ids):
+        rows = nodes.find(ids)
+        if (rows < 0).any():
+            raise MeshError(f"{st.src}: an element refers to undefined node {int(ids[rows < 0][0])}")
+        return coords[rows]
+
+    for b in st.elements:
+        if not b.split:
+            blocks.append(b)
+            continue
+        kind, facets, parent, ids, xyz = split_elements(b.split, b.conn, at, next_id)
+        next_id += len(ids)
+        new_ids.append(ids)
+        new_xyz.append(xyz)
+        name = b.card.params.get("TYPE", "").upper()
+        counts[name] = counts.get(name, 0) + len(b.ids)
+        blocks.append(ElementBlock(kind, b.ids[parent], facets, b.card, b.rows[parent]))
+    st.elements = blocks
+    for name, n in counts.items():
+        into = "two B31" if name.startswith("B32") else "four linear facets"
+        st.notes.append(f"{n} {name} element(s) split into {into} each through their mid-side nodes"
+                        + (" (and a centre node)" if name in ("S8", "S8R", "S8R5") else "")
+                        + ("" if name.startswith("B32") else "; strains are reported per original element"))
+    if new_ids:
+        nid = np.concatenate([nid, *new_ids])
+        coords = np.vstack([coords, *new_xyz])
+        st.node_ids.append(np.concatenate(new_ids))
+        nodes = IdIndex(nid)
+    return nid, coords, nodes
+
+
+def _boundaries(st: DeckState) -> None:
+    """``*BOUNDARY`` lines of the model data, of earlier steps (they persist) and of the
+    frequency step apply; those of later steps cannot act on it (noted)."""
+    freq = st.frequency_step
+    later = [w for b, k, w in st.boundaries if freq is not None and k > freq]
+    st.deck.boundaries = [b for b, k, w in st.boundaries if freq is None or k <= freq]
+    if later:
+        st.notes.append(f"{len(later)} *BOUNDARY line(s) in steps after the *FREQUENCY step ignored "
+                        f"(first at {later[0]})")
+    if st.general_steps and freq is not None:
+        st.notes.append(f"the *FREQUENCY step's modes are solved; {len(st.general_steps)} other step(s) "
+                        "(loads, responses) do not change them")
+
+
+def _beam_sections(st: DeckState, regions: dict, cells: dict, coords: np.ndarray, elsets) -> None:
+    """``*BEAM SECTION`` / ``*BEAM GENERAL SECTION`` -> :class:`BeamSectionCard` (n1 = local 1 =
+    the beam's y axis; a section origin off its centroid becomes a rigid offset)."""
+    deck = st.deck
+    for rec in st.beam_sections:
+        key = rec["elset"].upper()
+        if key not in elsets.names or elsets.names[key] not in regions or "line2" not in regions[elsets.names[key]]:
+            raise MeshError(f"{rec['where']}: beam section on {rec['elset']!r}, which has no beam elements")
+        elset = elsets.names[key]
+        if "material" in rec:
+            mat = rec["material"]
+            deck.materials[mat.name] = mat
+        else:
+            by_key = {m.name.upper(): m for m in deck.materials.values()}
+            if rec["material_name"].upper() not in by_key:
+                raise MeshError(f"{rec['where']}: beam section refers to undefined material {rec['material_name']!r}")
+            mat = by_key[rec["material_name"].upper()]
+        L = st.length
+        if rec["shape"] == "GENERAL":
+            A, I11, I12, I22, J = rec["dims"]
+            cy = cz = 0.0
+            A, Iz, Iy, Iyz, J = A * L**2, I22 * L**4, I11 * L**4, I12 * L**4, J * L**4
+        else:
+            try:
+                c = abaqus_section(rec["shape"], rec["dims"])
+            except SectionError as e:
+                raise MeshError(f"{rec['where']}: {e}") from None
+            A, Iz, Iy, Iyz, J = c.A * L**2, c.I1 * L**4, c.I2 * L**4, c.I12 * L**4, c.J * L**4
+            cy, cz = c.centroid[0] * L, c.centroid[1] * L
+        rows = np.asarray(regions[elset]["line2"], dtype=np.int64)
+        n1 = np.asarray(rec["n1"], float)
+        off = None
+        if cy or cz:  # the nodes on the section origin, the beam axis through the centroid
+            X = coords[cells["line2"][rows]] * L
+            t = X[:, 1] - X[:, 0]
+            t /= np.linalg.norm(t, axis=1, keepdims=True)
+            y = n1 - (t @ n1)[:, None] * t
+            y /= np.linalg.norm(y, axis=1, keepdims=True)
+            off = cy * y + cz * np.cross(t, y)
+        deck.beam_sections.append(BeamSectionCard(elset, mat.name, A, Iy, Iz, J, n1, Iyz=Iyz,
+                                                  offset_a=off, offset_b=off, where=rec["where"]))
+    if st.beam_sections:
+        st.notes.append("beams: Euler-Bernoulli (B31's transverse shear flexibility neglected: slender beams)")
+
+
+def _transforms(st: DeckState, node_sets: dict, coords: np.ndarray) -> None:
+    """``*TRANSFORM`` -> the node output frames (supports act in them)."""
+    ids = np.concatenate(st.node_ids)
+    for tr in st.transforms:
+        names = {k.upper(): k for k in node_sets}
+        if tr["nset"].upper() not in names:
+            raise MeshError(f"{tr['where']}: *TRANSFORM on undefined node set {tr['nset']!r}")
+        rows = node_sets[names[tr["nset"].upper()]]
+        a, b = tr["a"], tr["b"]
+        for r in np.asarray(rows).tolist():
+            if tr["type"] == "R":
+                x = a / np.linalg.norm(a)
+                y = b - (b @ x) * x
+                if not np.linalg.norm(x) > 0 or not np.linalg.norm(y) > 1e-12 * np.linalg.norm(b):
+                    raise MeshError(f"{tr['where']}: *TRANSFORM points a and b are zero or parallel")
+                y /= np.linalg.norm(y)
+                F = np.stack([x, y, np.cross(x, y)], axis=1)
+            else:
+                z = (b - a) / np.linalg.norm(b - a)
+                d = coords[r] - a
+                rad = d - (d @ z) * z
+                if np.linalg.norm(rad) <= 1e-12 * max(np.linalg.norm(d), 1e-300):
+                    raise MeshError(f"{tr['where']}: node {int(ids[r])} lies on the *TRANSFORM cylinder axis")
+                rad /= np.linalg.norm(rad)
+                F = np.stack([rad, np.cross(z, rad), z], axis=1)
+            st.deck.node_frames[int(ids[r])] = F

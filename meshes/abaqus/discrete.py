@@ -16,9 +16,10 @@ import numpy as np
 from ..errors import MeshError
 from ..ids import IdIndex
 from ..mesh import DeckCards
+from .tokens import Card, to_float, to_int
 
 __all__ = ["MassCard", "SpringCard", "RigidBodyCard", "AbaqusDeckCards", "DISCRETE_TYPES",
-           "DISCRETE_UNITS", "NORMAL_TOL_DEG", "resolve_discrete", "check_normals"]
+           "DISCRETE_UNITS", "NORMAL_TOL_DEG", "resolve_discrete", "check_normals", "HANDLERS"]
 
 #: discrete element types -> number of nodes
 DISCRETE_TYPES = {"MASS": 1, "SPRING1": 1, "SPRING2": 2}
@@ -156,3 +157,109 @@ def check_normals(normals: list, element_of, coords: np.ndarray, nodes: IdIndex)
             raise MeshError(f"{where}: *NORMAL of element {e} at node {n} is {ang:.2f} deg off the "
                             f"element normal; only tilts up to {NORMAL_TOL_DEG} deg (CalculiX knots) "
                             "are accepted")
+
+
+# -- card handlers (state: meshes.abaqus.state.DeckState) -----------------------------------
+def discrete_elements(st, card: Card, et: str) -> None:
+    nn = DISCRETE_TYPES[et]
+    ids_here = []
+    for k, row in enumerate(card.data):
+        toks = [t for t in row if t != ""]
+        if len(toks) != nn + 1:
+            raise MeshError(f"{card.where(k)}: *ELEMENT TYPE={et}: expected id and {nn} node(s)")
+        eid = to_int(toks[0], card, k, "element id")
+        if eid in st.discrete:
+            raise MeshError(f"{card.where(k)}: element {eid} defined twice")
+        st.discrete[eid] = (et, [to_int(t, card, k, "node id") for t in toks[1:]], card.where(k))
+        ids_here.append(eid)
+    if "ELSET" in card.params:
+        st.elsets.add(card.params["ELSET"], ids_here)
+
+
+def mass_or_spring(st, card: Card) -> None:
+    """``*MASS, ELSET=`` (mass) / ``*SPRING, ELSET=`` (DOF line, stiffness line)."""
+    nm = card.name
+    bad = set(card.params) - {"ELSET"}
+    if bad:
+        raise MeshError(f"{card.where()}: *{nm} parameter(s) {sorted(bad)} not supported "
+                        "(linear, global-frame properties only)")
+    if not card.params.get("ELSET"):
+        raise MeshError(f"{card.where()}: *{nm} without ELSET=")
+    rows = [[t for t in r if t] for r in card.data]
+    if nm == "MASS":
+        if len(rows) != 1 or len(rows[0]) != 1:
+            raise MeshError(f"{card.where()}: *MASS: expected one data line 'mass'")
+        vals = [to_float(rows[0][0], card, 0, "mass")]
+    else:
+        if len(rows) != 2 or not 1 <= len(rows[0]) <= 2 or len(rows[1]) not in (1, 2):
+            raise MeshError(f"{card.where()}: *SPRING: expected a DOF line and one "
+                            "'stiffness' line (temperature-dependent data is not supported)")
+        dofs = [to_int(t, card, 0, "DOF") for t in rows[0]]
+        if any(not 1 <= d <= 3 for d in dofs):
+            raise MeshError(f"{card.where(0)}: *SPRING: DOFs {dofs} not within 1..3 (CalculiX "
+                            "springs act on translations; a rotation is a ROT NODE's translation)")
+        vals = [dofs, to_float(rows[1][0], card, 1, "stiffness")]
+    st.discrete_props.append((card, card.params["ELSET"], vals))
+
+
+def equation(st, card: Card) -> None:
+    """``*EQUATION``: number of terms, then ``node, dof, coefficient`` triples."""
+    if card.params:
+        raise MeshError(f"{card.where()}: *EQUATION parameter(s) {sorted(card.params)} not supported")
+    k = 0
+    while k < len(card.data):
+        toks = [t for t in card.data[k] if t]
+        if len(toks) != 1:
+            raise MeshError(f"{card.where(k)}: *EQUATION: expected the number of terms")
+        nt, start = to_int(toks[0], card, k, "number of terms"), k
+        if nt < 2:
+            raise MeshError(f"{card.where(k)}: *EQUATION needs at least 2 terms")
+        vals: list[str] = []
+        k += 1
+        while len(vals) < 3 * nt and k < len(card.data):
+            vals += [t for t in card.data[k] if t]
+            k += 1
+        if len(vals) != 3 * nt:
+            raise MeshError(f"{card.where(start)}: *EQUATION: expected {nt} terms 'node, dof, coefficient'")
+        terms = [(to_int(vals[3 * j], card, start, "node id"), to_int(vals[3 * j + 1], card, start, "DOF"),
+                  to_float(vals[3 * j + 2], card, start, "coefficient")) for j in range(nt)]
+        for _, d_, _ in terms:
+            if not 1 <= d_ <= 6:
+                raise MeshError(f"{card.where(start)}: *EQUATION: DOF {d_} not within 1..6")
+        st.deck.equations.append((terms, card.where(start)))
+
+
+def normal(st, card: Card) -> None:
+    """``*NORMAL``: ``element, node, nx, ny, nz`` (checked against the facets later)."""
+    if card.params:
+        raise MeshError(f"{card.where()}: *NORMAL parameter(s) {sorted(card.params)} not supported")
+    for k, row in enumerate(card.data):
+        toks = [t for t in row if t]
+        if len(toks) != 5:
+            raise MeshError(f"{card.where(k)}: *NORMAL: expected 'element, node, nx, ny, nz'")
+        st.normals.append((to_int(toks[0], card, k, "element id"), to_int(toks[1], card, k, "node id"),
+                           np.array([to_float(t, card, k, "normal component") for t in toks[2:]]),
+                           card.where(k)))
+
+
+def rigid_body(st, card: Card) -> None:
+    """``*RIGID BODY, NSET=, REF NODE= [, ROT NODE=]``."""
+    bad = set(card.params) - {"NSET", "REF NODE", "ROT NODE"}
+    if bad:
+        raise MeshError(f"{card.where()}: *RIGID BODY parameter(s) {sorted(bad)} not supported "
+                        "(use NSET=, REF NODE=, ROT NODE=)")
+    if not card.params.get("NSET") or not card.params.get("REF NODE"):
+        raise MeshError(f"{card.where()}: *RIGID BODY needs NSET= and REF NODE=")
+    members = st.nsets.get(card.params["NSET"])
+    if members is None:
+        raise MeshError(f"{card.where()}: *RIGID BODY: unknown node set {card.params['NSET']!r}")
+    ref = to_int(card.params["REF NODE"], card, None, "REF NODE")
+    rot = to_int(card.params["ROT NODE"], card, None, "ROT NODE") if card.params.get("ROT NODE") else None
+    st.deck.rigid_bodies.append(RigidBodyCard([i for i in dict.fromkeys(members) if i != ref], ref, rot,
+                                              card.where()))
+
+
+
+
+HANDLERS = {"MASS": mass_or_spring, "SPRING": mass_or_spring, "EQUATION": equation, "NORMAL": normal,
+            "RIGID BODY": rigid_body}

@@ -37,6 +37,6 @@ def read_abaqus(path: str | os.PathLike, units: str = "m") -> Mesh:
     if not path.is_file():
         raise MeshError(f"{src}: no such file")
     st = DeckState(src=src, units=units)
-    for card in read_cards(path):
+    for card in read_cards(path, warnings=st.notes):
         dispatch(st, card)
     return build_mesh(st)

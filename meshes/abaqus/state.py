@@ -5,6 +5,7 @@ order, :mod:`.build` turns it into a :class:`~meshes.mesh.Mesh`)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -31,6 +32,7 @@ class ElementBlock:
     conn: np.ndarray
     card: Card
     rows: np.ndarray
+    split: str | None = None  # quadratic element: how it splits into linear ones (meshes.split)
 
 
 @dataclass
@@ -56,6 +58,21 @@ class DeckState:
     in_step: bool = False
     n_frequency: int = 0
     notes: list[str] = field(default_factory=list)
+    #: analysis history: current step (0 = model data), the *FREQUENCY step, loaded general steps
+    step: int = 0
+    step_card: Card | None = None
+    frequency_step: int | None = None
+    loaded_steps: list[str] = field(default_factory=list)
+    general_steps: list[str] = field(default_factory=list)
+    #: *BOUNDARY lines with the step they are given in and where
+    boundaries: list[tuple[Any, int, str]] = field(default_factory=list)
+    beam_sections: list[dict] = field(default_factory=list)
+    transforms: list[dict] = field(default_factory=list)
+    skipped: dict[str, int] = field(default_factory=dict)
+
+    def note_skip(self, what: str) -> None:
+        """Count a card skipped because it cannot change the modes (one note lists them)."""
+        self.skipped[what] = self.skipped.get(what, 0) + 1
 
     @property
     def length(self) -> float:

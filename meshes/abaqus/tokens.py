@@ -88,14 +88,16 @@ def _parse_star_line(line: str) -> tuple[str, dict[str, str]]:
     return name, params
 
 
-def read_cards(path: Path, depth: int = 0) -> list[Card]:
+def read_cards(path: Path, depth: int = 0, warnings: list[str] | None = None) -> list[Card]:
     """The cards of ``path`` with ``*INCLUDE, INPUT=`` files spliced in.
+
+    Text before a file's first card is ignored, as CalculiX does, with a line in ``warnings``.
 
     Raises
     ------
     MeshError
         Unreadable file, includes nested deeper than 10, ``*INCLUDE`` without ``INPUT=``,
-        a data line before the first card.
+        a data line right after an ``*INCLUDE``.
     """
     if depth > 10:
         raise MeshError(f"{path}: *INCLUDE nested too deeply")
@@ -113,9 +115,15 @@ def read_cards(path: Path, depth: int = 0) -> list[Card]:
         chunk = text[pos:end]
         if not chunk.strip():
             return
+        k = next(i for i, s in enumerate(chunk.split("\n")) if s.strip())
+        if not cards:
+            if warnings is not None:
+                text1 = chunk.split("\n")[k].strip()
+                warnings.append(f"{src}:{line + k}: text before the first card ignored (as CalculiX "
+                                f"does): {text1[:40]!r}")
+            return
         if cur is None:
-            k = next(i for i, s in enumerate(chunk.split("\n")) if s.strip())
-            raise MeshError(f"{src}:{line + k}: data line before the first card")
+            raise MeshError(f"{src}:{line + k}: data line after an *INCLUDE (no card to belong to)")
         cur.blocks.append((line, chunk))
 
     for m in _STAR_LINE.finditer(text):
@@ -132,7 +140,7 @@ def read_cards(path: Path, depth: int = 0) -> list[Card]:
             inc = params.get("INPUT")
             if not inc:
                 raise MeshError(f"{src}:{here}: *INCLUDE without INPUT=")
-            cards.extend(read_cards((path.parent / inc.strip('"')).resolve(), depth + 1))
+            cards.extend(read_cards((path.parent / inc.strip('"')).resolve(), depth + 1, warnings))
             cur = None
             continue
         cur = Card(name, params, src, here)

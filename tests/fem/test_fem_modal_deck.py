@@ -117,9 +117,9 @@ def test_include_and_b31_lines(tmp_path):
 @pytest.mark.parametrize(
     "text, match",
     [
-        ("*NODE\n1, 0, 0, 0\n*CLOAD\n1, 3, 1.0\n", r"d\.inp:3: unsupported card \*CLOAD"),
-        ("*NODE\n1, 0, 0, 0\n*ELEMENT, TYPE=S8R\n1, 1, 1, 1, 1, 1, 1, 1, 1\n", r"d\.inp:3: element type S8R \(8-node shell\)"),
-        ("*NODE\n1, 0, 0, 0\n*ELEMENT, TYPE=S6\n1, 1, 1, 1, 1, 1, 1\n", r"d\.inp:3: element type S6"),
+        ("*NODE\n1, 0, 0, 0\n*FOO\n1, 3, 1.0\n", r"d\.inp:3: unsupported card \*FOO"),
+        ("*NODE\n1, 0, 0, 0\n*ELEMENT, TYPE=C3D8\n1, 1, 1, 1, 1, 1, 1, 1, 1\n", r"d\.inp:3: element type C3D8 \(solid\)"),
+        ("*NODE\n1, 0, 0, 0\n*TIE, NAME=T\nA, B\n", r"d\.inp:3: \*TIE: tied surfaces are not supported"),
         ("*NODE\n1, 0, 0, 0\n2, 1, x, 0\n", r"d\.inp:3: \*NODE: coordinate 'x' is not a number"),
         ("*NODE\n1, 0, 0, 0\n*ELEMENT, TYPE=S3\n1, 1, 2, 3\n", "undefined node 2"),
         ("*NODE\n1, 0, 0, 0\n*NSET, NSET=A\nB\n", r"d\.inp:4: \*NSET: unknown node set 'B'"),
@@ -129,7 +129,11 @@ def test_include_and_b31_lines(tmp_path):
         ("*NODE\n1, 0, 0, 0\n*SHELL SECTION, ELSET=X, MATERIAL=M\n1\n", "undefined element set 'X'"),
         ("*NODE\n1, 0, 0, 0\n*BOUNDARY\n2, 1, 3\n", "undefined node 2"),
         ("*NODE\n1, 0, 0, 0\n*BOUNDARY\n1, 1, 7\n", r"d\.inp:4: \*BOUNDARY: DOFs 1\.\.7"),
-        ("*NODE\n1, 0, 0, 0\n*STEP\n*STATIC\n*END STEP\n", r"d\.inp:4: unsupported card \*STATIC"),
+        ("*NODE\n1, 0, 0, 0\n*STEP\n*STATIC\n*CLOAD\n1, 3, 1.\n*END STEP\n*STEP, PERTURBATION\n*FREQUENCY\n3\n"
+         "*END STEP\n", r"d\.inp:8: \*FREQUENCY step with PERTURBATION after a loaded step \(.*d\.inp:5\)"),
+        ("*NODE\n1, 0, 0, 0\n*PART, NAME=P\n", r"d\.inp:3: \*PART: parts and instances"),
+        ("*NODE\n1, 0, 0, 0\n*BEAM SECTION, ELSET=B, MATERIAL=M, SECTION=ARBITRARY\n1\n",
+         r"d\.inp:3: \*BEAM SECTION, SECTION=ARBITRARY is not supported"),
         ("*NODE\n1, 0, 0, 0\n*STEP\n*FREQUENCY\n3\n", r"\*STEP without \*END STEP"),
         ("*NODE\n1, 0, 0, 0\n1, 1, 0, 0\n", r"node id\(s\) \[1\] defined twice"),
         ("*NODE\nnan, 0, 0, 0\n", r"d\.inp:2: \*NODE: node id 'nan' is not an integer"),
@@ -204,10 +208,10 @@ def test_modes_command_on_bundled_deck(tmp_path, capsys):
 
 
 def test_modes_command_errors_are_one_line(tmp_path, capsys):
-    p = _write(tmp_path, "*NODE\n1, 0, 0, 0\n*AMPLITUDE, NAME=A\n0, 0\n")
+    p = _write(tmp_path, "*NODE\n1, 0, 0, 0\n*SOLID SECTION, ELSET=A, MATERIAL=M\n\n")
     assert main(["modes", str(p)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "d.inp:3: unsupported card *AMPLITUDE" in err[0]
+    assert len(err) == 1 and "d.inp:3: *SOLID SECTION: solid elements are not supported" in err[0]
     nofreq = write_abaqus(plate_model(2, 2), tmp_path / "nf.inp", n_modes=None)
     assert main(["modes", str(nofreq)]) == 2
     assert "no mode request (*FREQUENCY, EIGRL)" in capsys.readouterr().err

@@ -1,0 +1,154 @@
+"""Abaqus/CalculiX decks of ``tests/meshes/decks/abaqus`` solved by flexgage and by CalculiX
+(``ccx``) on the same deck, and against analytic answers.
+
+Tolerances (measured on these meshes): ccx expands S8R shells into C3D20R bricks and B31/B32
+beams into C3D20R bricks of their section, flexgage solves Kirchhoff facets (each S8R split into
+four) and Euler-Bernoulli beams: the first six modes of the S8R plate agree to 0.8 %, of the
+stiffened T-joint panel to 1.6 % (ccx's rigid knot at the T-junction against shared rotations;
+both converge towards each other under refinement), the strip's first four to 1.3 %; all
+within the 2 % of issue 10. With element normals that disagree, ccx's expansion puts knots at
+every flip and stiffens the plate by up to 12 % (measured), so the flipped deck is checked
+against the consistently oriented one instead: it is the same structure, and flexgage gives
+the same modes to round-off.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from external_tools import require_tool
+
+from fem.deck import model_from_deck
+from fem.modal_analysis import modal_analysis
+from meshes import MeshError, read
+
+DECKS = Path(__file__).parent / "decks" / "abaqus"
+
+
+def _ccx(deck: Path, tmp_path: Path) -> np.ndarray:
+    exe = require_tool("ccx", "calculix-ccx")
+    shutil.copy(deck, tmp_path / deck.name)
+    proc = subprocess.run([exe, "-i", deck.stem], cwd=tmp_path, capture_output=True, text=True,
+                          env={"OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"}, timeout=300)
+    dat = tmp_path / f"{deck.stem}.dat"
+    assert proc.returncode == 0 and dat.is_file(), proc.stdout[-2000:]
+    block = dat.read_text().split("E I G E N V A L U E   O U T P U T")[1].split("P A R T I C I P")[0]
+    rows = [ln.split() for ln in block.splitlines() if re.match(r"\s+\d+\s+[-+\d.]+E[-+]\d+", ln)]
+    return np.array([float(r[3]) for r in rows])
+
+
+def _solve(path, n=None, **read_kw):
+    mesh = read(path, **read_kw)
+    model, n_deck = model_from_deck(mesh)
+    return modal_analysis(model, n=n or n_deck, check=False), mesh
+
+
+def test_s8r_plate_with_a_static_step_agrees_with_ccx(tmp_path):
+    ma, mesh = _solve(DECKS / "plate_s8r.inp")
+    notes = "\n".join(mesh.info["notes"])
+    assert "plate_s8r.inp:1: text before the first card ignored (as CalculiX does): 'x'" in notes
+    assert "36 S8R element(s) split into four linear facets" in notes
+    assert "*CLOAD, *DAMPING, *EL FILE, *NODE FILE, *NODE PRINT, *STATIC step" in notes
+    f_ccx = _ccx(DECKS / "plate_s8r.inp", tmp_path)
+    np.testing.assert_allclose(ma.frequencies_hz, f_ccx, rtol=0.02)
+    md = ma.to_modal_data()  # strains per original S8R element
+    assert md.element_id.tolist() == list(range(1, 37))
+    np.testing.assert_allclose(md.element_area.sum(), 0.06 * 0.012, rtol=1e-12)
+
+
+def test_b31_and_b32_strip_agrees_with_ccx_and_euler_bernoulli(tmp_path):
+    ma, mesh = _solve(DECKS / "beam_b31_b32.inp")
+    assert any("6 B32 element(s) split into two B31" in n for n in mesh.info["notes"])
+    E, rho, a, b, L = 2.1e11, 7850.0, 0.004, 0.001, 0.1
+    f_z = 1.8751041**2 / (2 * np.pi) * np.sqrt(E * a * b**3 / 12 / (rho * a * b * L**4))
+    np.testing.assert_allclose(ma.frequencies_hz[:2], [f_z, 4 * f_z], rtol=1e-4)  # n1 = y: a along y
+    np.testing.assert_allclose(ma.frequencies_hz, _ccx(DECKS / "beam_b31_b32.inp", tmp_path), rtol=0.02)
+
+
+def test_beam_general_section_and_transform(tmp_path):
+    text = (DECKS / "beam_b31_b32.inp").read_text()
+    a, b = 0.004, 0.001
+    A, I11, I22 = a * b, a * b**3 / 12, b * a**3 / 12  # I11 about local 1 (n1 = y)
+    gen = text.replace("*BEAM SECTION, ELSET=STRIP, MATERIAL=STEEL, SECTION=RECT\n0.004, 0.001\n0., 1., 0.",
+                       f"*BEAM GENERAL SECTION, ELSET=STRIP, SECTION=GENERAL, DENSITY=7850.\n"
+                       f"{A!r}, {I11!r}, 0., {I22!r}, 1e-12\n0., 1., 0.\n2.1e11, 8.0769230769e10")
+    (tmp_path / "gen.inp").write_text(gen)
+    ma_gen, _ = _solve(tmp_path / "gen.inp")
+    ma_rect, _ = _solve(DECKS / "beam_b31_b32.inp")
+    np.testing.assert_allclose(ma_gen.frequencies_hz[:3], ma_rect.frequencies_hz[:3], rtol=1e-9)
+    # a tip support in a *TRANSFORM frame whose local y is the global z: a propped cantilever
+    tip = text.replace("*NSET, NSET=ROOT\n1", "*NSET, NSET=ROOT\n1\n*NSET, NSET=TIP\n25\n"
+                       "*TRANSFORM, NSET=TIP\n0., 1., 0., 0., 0., 1.").replace(
+        "ROOT, 1, 6", "ROOT, 1, 6\nTIP, 2, 2")
+    (tmp_path / "tip.inp").write_text(tip)
+    ma, _ = _solve(tmp_path / "tip.inp")
+    E, rho, L = 2.1e11, 7850.0, 0.1
+    f_prop = 3.9266023**2 / (2 * np.pi) * np.sqrt(E * I11 / (rho * A * L**4))
+    assert min(abs(ma.frequencies_hz / f_prop - 1)) < 1e-4
+
+
+def test_tjoint_panel_agrees_with_ccx(tmp_path):
+    ma, mesh = _solve(DECKS / "panel_tjoint.inp")
+    assert mesh.info["nonmanifold_edges"] == 36  # the web's root edge (18 S8R edges, split in two)
+    np.testing.assert_allclose(ma.frequencies_hz, _ccx(DECKS / "panel_tjoint.inp", tmp_path), rtol=0.02)
+
+
+def test_disagreeing_normals_are_solved_and_keep_their_own_top():
+    ref, _ = _solve(DECKS / "panel_tjoint.inp")
+    flipped, mesh = _solve(DECKS / "panel_tjoint_flipped.inp")
+    assert mesh.info["inconsistent_orientation_cells"] > 0
+    np.testing.assert_allclose(flipped.frequencies_hz, ref.frequencies_hz, rtol=1e-9)
+    a, b = ref.to_modal_data(), flipped.to_modal_data()
+    assert a.element_id.tolist() == b.element_id.tolist()
+    flip = np.einsum("ek,ek->e", a.element_normal, b.element_normal) < 0
+    assert flip.sum() == 108  # every other of the 216 plate elements
+    # the mode shapes' signs may differ between the two solves: fix them on the unflipped elements
+    s = np.sign(np.einsum("mek,mek->m", b.strain_top[:, ~flip], a.strain_top[:, ~flip]))[:, None, None]
+    tol = 1e-7 * np.abs(a.strain_top).max()
+    np.testing.assert_allclose(s * b.strain_top[:, ~flip], a.strain_top[:, ~flip], atol=tol)
+    # the top of a reversed element is the bottom of the element as oriented in the other deck
+    # (outward frame): each element keeps its own normal's side as top, like Abaqus' SPOS
+    np.testing.assert_allclose(s * b.strain_top[:, flip], a.strain_bottom[:, flip], atol=tol)
+
+
+@pytest.mark.parametrize("edit,match", [
+    (("*STEP\n*STATIC", "*STEP, PERTURBATION\n*STATIC"), None),  # a perturbation static step: fine
+    (("*STEP\n*FREQUENCY", "*STEP, PERTURBATION\n*FREQUENCY"),
+     r"plate_s8r\.inp:\d+: \*FREQUENCY step with PERTURBATION after a loaded step"),
+    (("*SHELL SECTION, ELSET=SHEET, MATERIAL=AISI304", "*SHELL SECTION, ELSET=SHEET, MATERIAL=AISI304, COMPOSITE"),
+     r"plate_s8r\.inp:\d+: \*SHELL SECTION parameter\(s\) \['COMPOSITE'\] not supported"),
+])
+def test_steps_and_sections_honoured_or_refused(tmp_path, edit, match):
+    text = (DECKS / "plate_s8r.inp").read_text()
+    assert edit[0] in text
+    p = tmp_path / "plate_s8r.inp"
+    p.write_text(text.replace(edit[0], edit[1]))
+    if match is None:
+        read(p)
+    else:
+        with pytest.raises(MeshError, match=match):
+            read(p)
+
+
+@pytest.mark.parametrize("etype,per_line", [("S6", 6), ("STRI65", 6), ("S9R5", 9)])
+def test_other_quadratic_shells_split_with_area_and_orientation(tmp_path, etype, per_line):
+    """S6/STRI65 (four triangles) and S9R5 (four quads around node 9) on a 2 x 1 rectangle."""
+    nodes = {1: (0, 0), 2: (2, 0), 3: (2, 1), 4: (0, 1), 5: (1, 0), 6: (2, .5), 7: (1, 1), 8: (0, .5), 9: (1, .5)}
+    conn = [[1, 2, 3, 5, 6, 9], [1, 3, 4, 9, 7, 8]] if per_line == 6 else [[1, 2, 3, 4, 5, 6, 7, 8, 9]]
+    text = "*NODE\n" + "".join(f"{k}, {x}, {y}, 0\n" for k, (x, y) in nodes.items())
+    text += f"*ELEMENT, TYPE={etype}, ELSET=P\n" + "".join(f"{e + 1}, " + ", ".join(map(str, c)) + "\n"
+                                                         for e, c in enumerate(conn))
+    (tmp_path / "q.inp").write_text(text)
+    m = read(tmp_path / "q.inp")
+    kind = "tri3" if per_line == 6 else "quad4"
+    assert len(m.cells[kind]) == 4 * len(conn) and sorted(set(m.cell_ids[kind].tolist())) == list(range(1, len(conn) + 1))
+    X = m.nodes[m.cells[kind]]
+    n = np.cross(X[:, 1] - X[:, 0], X[:, 2] - X[:, 0])
+    assert np.all(n[:, 2] > 0)  # every facet keeps the parent's normal
+    area = 0.5 * np.abs(n[:, 2]).sum() if kind == "tri3" else np.abs(np.cross(X[:, 2] - X[:, 0], X[:, 3] - X[:, 1])[:, 2]).sum() / 2
+    assert area == pytest.approx(2.0)
