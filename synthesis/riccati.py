@@ -80,8 +80,53 @@ def _solve_scaled(solver, A, B, Q, R, S, name: str) -> np.ndarray:
     try:
         X = c * solver(A, Bs, Q / c, Rs / c, s=Ss / c)
     except (np.linalg.LinAlgError, ValueError) as exc:
-        raise SynthesisError(f"{name}: no stabilizing solution ({exc})") from None
+        if solver is not sla.solve_discrete_are:
+            raise SynthesisError(f"{name}: no stabilizing solution ({exc})") from None
+        # SciPy refuses pencils with eigenvalues within ~sqrt(eps) of the unit circle, which
+        # stable but very lightly damped *uncontrollable* modes (disturbance generators of a
+        # servo plant) produce; the ordered QZ of the same pencil is still accurate there,
+        # and the caller checks the residual and the closed loop
+        X = _dare_pencil(A, Bs, Q / c, Rs / c, Ss / c)
+        if X is None:
+            raise SynthesisError(f"{name}: no stabilizing solution ({exc})") from None
+        X = c * X
     return (X + X.T) / 2
+
+
+def _dare_pencil(A, B, Q, R, S):
+    """Stabilizing DARE solution from the ordered QZ of the extended symplectic pencil
+    ``[[A, 0, B], [-Q, I, -S], [S', 0, R]] - λ [[I, 0, 0], [0, A', 0], [0, -B', 0]]`` (Van
+    Dooren 1981), without SciPy's unit-circle guard (None if the stable subspace is not n)."""
+    n, m = B.shape
+    Z0 = np.zeros
+    M = np.block([[A, Z0((n, n)), B], [-Q, np.eye(n), -S], [S.T, Z0((m, n)), R]])
+    N = np.block([[np.eye(n), Z0((n, n)), Z0((n, m))], [Z0((n, n)), A.T, Z0((n, m))],
+                  [Z0((m, n)), -B.T, Z0((m, m))]])
+    try:
+        _, _, alpha, beta, _, Zq = sla.ordqz(M, N, sort="iuc", output="real")
+        if int(np.sum(np.abs(alpha) < np.abs(beta))) != n:
+            return None
+        U1, U2 = Zq[:n, :n], Zq[n:2 * n, :n]
+    except (ValueError, np.linalg.LinAlgError):
+        # QZ reordering can fail on badly scaled pencils; with A - B R^-1 S' invertible the
+        # symplectic matrix of the DARE has an ordinary (and reliably reorderable) Schur form
+        try:
+            RiS = np.linalg.solve(R, S.T)
+            As = A - B @ RiS
+            Qs = Q - S @ RiS
+            G = B @ np.linalg.solve(R, B.T)
+            Ait = np.linalg.inv(As).T
+            Zs = np.block([[As + G @ Ait @ Qs, -G @ Ait], [-Ait @ Qs, Ait]])
+            _, U, sdim = sla.schur(Zs, output="real", sort="iuc")
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        if sdim != n:
+            return None
+        U1, U2 = U[:n, :n], U[n:, :n]
+    try:
+        return np.linalg.solve(U1.T, U2.T).T
+    except np.linalg.LinAlgError:
+        return None
 
 
 def solve_care(A, B, Q, R, S=None, *, rtol: float = 1e-7, name: str = "CARE") -> np.ndarray:
