@@ -3,9 +3,9 @@
 Each entry is a folder ``<root>/<stage>-<key[:20]>/`` holding the stage's files and an
 ``entry.json`` with the full key. Entries are written into a temporary folder and renamed
 into place, so an interrupted stage never leaves a half entry that a later run would trust.
-The key of a stage is the SHA-256 of its inputs: the design tables it reads, the keys of
-the stages it consumes, the bytes of input files and the source code of the libraries it
-runs (:func:`code_fingerprint`), so editing any of them invalidates the entry.
+The key of a stage is computed by the stage registry (:func:`flexgage.stages.base.stage_key`:
+the SHA-256 of the stage's resolved inputs, the keys of the stages it consumes, its source
+code and the library versions), so editing any of them invalidates the entry.
 
 Only ``.npz`` (loaded with ``allow_pickle=False``), JSON, CSV, VTU and PNG files are stored.
 
@@ -20,9 +20,6 @@ True
 
 from __future__ import annotations
 
-import functools
-import hashlib
-import importlib.util
 import json
 import os
 import shutil
@@ -30,32 +27,10 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["Cache", "code_fingerprint"]
+__all__ = ["Cache"]
 
 #: Entries kept per stage after pruning (the most recently used ones).
 KEEP_PER_STAGE = 2
-
-
-@functools.lru_cache(maxsize=None)
-def code_fingerprint(*packages: str) -> str:
-    """SHA-256 over the source files (``*.py`` and package data) of ``packages``.
-
-    >>> len(code_fingerprint("fem")) == 64
-    True
-    """
-    h = hashlib.sha256()
-    for name in packages:
-        spec = importlib.util.find_spec(name)
-        if spec is None or not spec.submodule_search_locations:
-            h.update(f"{name}:missing".encode())
-            continue
-        for root in spec.submodule_search_locations:
-            for p in sorted(Path(root).rglob("*")):
-                if not p.is_file() or "__pycache__" in p.parts or p.suffix == ".pyc":
-                    continue
-                h.update(p.relative_to(root).as_posix().encode() + b"\0")
-                h.update(hashlib.sha256(p.read_bytes()).digest())
-    return h.hexdigest()
 
 
 class Cache:

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import copy
 import hashlib
-import inspect
 import json
 import math
 import tomllib
@@ -605,56 +604,6 @@ def default_design() -> Design:
 # ----------------------------------------------------------------------------------------
 # checks against the libraries and the geometry (still before any heavy work)
 # ----------------------------------------------------------------------------------------
-def suspension_parameters() -> dict[str, inspect.Parameter] | None:
-    """Keyword parameters of :func:`meshes.suspension` (None while it does not exist)."""
-    try:
-        import meshes
-    except ImportError:  # pragma: no cover
-        return None
-    fn = getattr(meshes, "suspension", None)
-    if fn is None:
-        return None
-    sig = inspect.signature(fn)
-    return {
-        k: p for k, p in sig.parameters.items()
-        if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)
-    }
-
-
-def check_suspension_parameters(design: Design) -> None:
-    """Unknown or mistyped ``geometry.suspension`` parameters -> DesignError."""
-    params = design["geometry"]["suspension"]
-    if not params:
-        return
-    known = suspension_parameters()
-    if known is None:
-        raise DesignError("geometry.suspension: the suspension generator (meshes.suspension) "
-                          "is not available in this installation")
-    for k, v in params.items():
-        if k not in known:
-            raise DesignError(f"unknown key geometry.suspension.{k}; allowed are "
-                              + ", ".join(sorted(known)))
-        default = known[k].default
-        if default is inspect.Parameter.empty or default is None:
-            continue
-        if isinstance(default, bool):
-            if not isinstance(v, bool):
-                raise DesignError(f"geometry.suspension.{k} = {_show(v)}: expected true or false")
-        elif isinstance(default, (int, float)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise DesignError(f"geometry.suspension.{k} = {_show(v)}: expected a number, "
-                                  f"got {_typename(v)}")
-            if isinstance(default, int) and not isinstance(v, int):
-                raise DesignError(f"geometry.suspension.{k} = {_show(v)}: expected an integer")
-        elif isinstance(default, str):
-            if not isinstance(v, str):
-                raise DesignError(f"geometry.suspension.{k} = {_show(v)}: expected a string")
-        elif isinstance(default, (tuple, list)):
-            if not isinstance(v, list) or len(v) != len(default):
-                raise DesignError(f"geometry.suspension.{k} = {_show(v)}: expected an array of "
-                                  f"{len(default)} values")
-
-
 def check_against_mesh(design: Design, regions: list[str], node_sets: list[str],
                        has_deck_sections: bool = False, has_deck_supports: bool = False) -> None:
     """Region and node-set references of the design against the mesh's names.

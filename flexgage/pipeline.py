@@ -1,43 +1,46 @@
 """The geometry-in design run: mesh -> modes -> placement -> synthesis -> report.
 
-:func:`run_design` executes the stages of a validated :class:`~flexgage.design.Design`.
-Each stage's result is cached by a content hash of its inputs in
+:func:`run_design` is a loop over the stage registry (:mod:`flexgage.stages`): it plans the
+tasks (:func:`flexgage.stages.tasks.plan`), and for each stage either loads the cache entry of
+its key or computes the stage and stores it (:func:`obtain`). Entries live in
 ``<out>/.flexgage-cache/`` (see :mod:`flexgage.cache`), so a rerun redoes only the stages
 whose inputs changed; ``force=True`` ignores the cache. ``stop_after`` ends the run after a
-stage (the stage commands ``flexgage mesh`` and ``flexgage run --stage``);
-``cache_only=True`` renders from cached results only (``flexgage report``).
+stage (``flexgage mesh``, ``flexgage run --stage``); ``cache_only=True`` renders from cached
+results only (``flexgage report``).
 
 The results folder (:mod:`flexgage.outputs`) is written only when every requested stage has
 succeeded, atomically; a failure or Ctrl-C leaves the previous results untouched.
-
-The stage functions themselves live in :mod:`flexgage.stages`; this module orders them,
-computes keys, talks to the cache and writes the results.
 """
 
 from __future__ import annotations
 
-import json
+import copy
 import logging
 import sys
 import time
 import tracemalloc
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
-from . import stages
-from .cache import Cache, code_fingerprint
-from .design import Design, canonical_json, sha256_text
+from .cache import Cache
+from .design import Design, to_toml
 from .errors import DesignError
 from .outputs import CACHE_DIR, ResultsFolder, check_output_dir
 from .progress import Progress
+from .stages import NAMES
+from .stages.base import Stage, stage_key
 
-__all__ = ["STAGES", "StageRecord", "RunResult", "run_design", "output_dir"]
+__all__ = ["STAGES", "RESULTS_READS", "StageRecord", "RunResult", "run_design", "obtain", "output_dir"]
 
 log = logging.getLogger("flexgage")
 
 #: Stage names in execution order.
-STAGES: tuple[str, ...] = ("mesh", "modes", "placement", "synthesis", "report")
+STAGES: tuple[str, ...] = NAMES
+
+#: Design keys read when the results folder is written, by no stage (they change no key).
+RESULTS_READS: tuple[str, ...] = ("output.dir", "output.vtu")
 
 
 @dataclass
@@ -61,6 +64,7 @@ class RunResult:
     report: Path | None
     records: list[StageRecord]
     summary: dict[str, Any] = field(default_factory=dict)
+    values: dict[str, Any] = field(default_factory=dict)
 
     def record(self, name: str) -> StageRecord:
         return next(r for r in self.records if r.name == name)
@@ -73,19 +77,57 @@ def output_dir(design: Design, out: str | Path | None) -> Path:
     return design.resolve(design["output"]["dir"]).absolute()
 
 
-def _src(*modules: str) -> str:
-    """SHA-256 of flexgage's own stage modules (their wiring is part of a stage's result)."""
-    import hashlib
+def obtain(stage: Stage, inputs: Mapping[str, Any], upstream: Mapping[str, Any],
+           upstream_keys: Mapping[str, str], cache: Cache, *, force: bool = False,
+           progress: Progress | None = None, measure_memory: bool = False,
+           ) -> tuple[Any, StageRecord]:
+    """The value of ``stage``: loaded from ``cache`` under its key, or computed from
+    ``inputs`` and the ``upstream`` values, stored, and loaded back (so that a fresh and a
+    cached run continue with the same data).
 
-    h = hashlib.sha256()
-    here = Path(__file__).parent
-    for m in modules:
-        h.update((here / f"{m}.py").read_bytes())
-    return h.hexdigest()
+    Parameters
+    ----------
+    stage : Stage
+    inputs : mapping
+        ``stage.inputs(view)`` (see :func:`flexgage.stages.tasks.plan`).
+    upstream : mapping
+        Values of the stages in ``stage.needs`` (required) and ``stage.uses`` (``None`` or
+        absent when not run).
+    upstream_keys : mapping
+        Keys of the upstream stages that have a value.
+    cache : Cache
+    force : bool
+        Recompute even on a hit (the entry is replaced).
 
-
-def _key(stage: str, *parts: Any) -> str:
-    return sha256_text(stage, *[p if isinstance(p, str) else canonical_json(p) for p in parts])
+    Returns
+    -------
+    value, StageRecord
+        ``record.status`` is ``cached`` or ``ran``.
+    """
+    prog = progress or Progress(stage.name, quiet=True)
+    key = stage_key(stage, inputs, upstream_keys)
+    entry = None if force else cache.get(stage.name, key)
+    log.debug("%s: input hash %s, cache %s", stage.name, key[:16],
+              "ignored (--force)" if force else ("hit" if entry else "miss"))
+    t0 = time.perf_counter()
+    if entry is not None:
+        value = stage.load(entry)
+        prog.message(f"cached ({key[:12]})")
+        return value, StageRecord(stage.name, "cached", key, time.perf_counter() - t0)
+    ups = {n: upstream.get(n) for n in stage.upstream}
+    peak = None
+    if measure_memory:
+        tracemalloc.start()
+    try:
+        fresh = stage.compute(inputs, ups, prog)
+    finally:
+        if measure_memory:
+            peak = tracemalloc.get_traced_memory()[1] / 2**20
+            tracemalloc.stop()
+    value = stage.load(cache.put(stage.name, key, lambda d: stage.save(fresh, d)))
+    rec = StageRecord(stage.name, "ran", key, time.perf_counter() - t0, peak)
+    prog.done(f"{rec.seconds:.1f} s")
+    return value, rec
 
 
 def run_design(
@@ -106,153 +148,106 @@ def run_design(
     DesignError, MeshError, FemError, PlacementError, SynthesisError, OSError
         Every failure names its input; nothing is written to the results folder.
     """
-    if stop_after not in STAGES:
-        raise DesignError(f"--stage {stop_after!r}: allowed are {', '.join(STAGES)}")
+    from .stages.tasks import plan
+
     stream = stream if stream is not None else sys.stderr
     outp = output_dir(design, out)
     check_output_dir(outp)
-    stages.precheck(design)  # cheap checks of the inputs (files, suspension parameters)
+    tasks = plan(design, stop_after)  # resolves every stage's inputs: cheap checks first
     cache = Cache(outp / CACHE_DIR)
-    last = STAGES.index(stop_after)
     records: list[StageRecord] = []
-    ctx: dict[str, Any] = {"design": design}
-
-    def want(name: str) -> bool:
-        return STAGES.index(name) <= last
-
-    def run_stage(name: str, key: str, compute, load) -> Any:
-        prog = Progress(name, stream=stream, quiet=quiet)
-        entry = None if force else cache.get(name, key)
-        log.debug("%s: input hash %s, cache %s", name, key[:16],
-                  "ignored (--force)" if force else ("hit" if entry else "miss"))
-        t0 = time.perf_counter()
-        if entry is not None:
-            value = load(entry)
-            rec = StageRecord(name, "cached", key, time.perf_counter() - t0)
-            prog.message(f"cached ({key[:12]})")
-        else:
-            if cache_only and name == "mesh":
-                raise DesignError(
-                    f"{design.name} has no cached results in {outp}; run `flexgage run` first"
-                )
-            if cache_only and name != "report":
+    values: dict[str, Any] = {}
+    keys: dict[str, str] = {}
+    for task in tasks:
+        stage = task.stage
+        if task.status != "run":
+            records.append(StageRecord(task.name, task.status, note=task.note))
+            continue
+        missing = [n for n in stage.needs if n not in values]
+        if missing:
+            records.append(StageRecord(task.name, "not run",
+                                       note=f"needs the {missing[0]} stage"))
+            continue
+        prog = Progress(task.name, stream=stream, quiet=quiet)
+        if cache_only and stage.name != "report":
+            key = stage_key(stage, task.inputs, keys)
+            entry = cache.get(stage.name, key)
+            if entry is None:
+                if stage.name == "mesh":
+                    raise DesignError(f"{design.name} has no cached results in {outp}; run "
+                                      "`flexgage run` first")
                 prog.message("no cached result")
-                records.append(StageRecord(name, "not run", key,
+                records.append(StageRecord(task.name, "not run", key,
                                            note="no cached result; run `flexgage run`"))
-                return stages.Unavailable("no cached result")
-            if measure_memory:
-                tracemalloc.start()
-            peak = None
-            try:
-                value = compute(prog)
-            except stages.StageUnavailable as exc:
-                if name == "mesh":
-                    raise DesignError(str(exc)) from None
-                prog.message(f"unavailable: {exc}")
-                log.warning("%s stage unavailable: %s", name, exc)
-                records.append(StageRecord(name, "unavailable", key, note=str(exc)))
-                return stages.Unavailable(str(exc))
-            finally:
-                if measure_memory:
-                    peak = tracemalloc.get_traced_memory()[1] / 2**20
-                    tracemalloc.stop()
-            cache.put(name, key, value.save)
-            value = load(cache.get(name, key))  # exactly what later runs will see
-            rec = StageRecord(name, "ran", key, time.perf_counter() - t0, peak)
-            prog.done(f"{rec.seconds:.1f} s")
+                continue
+        value, rec = obtain(stage, task.inputs, values, keys, cache, force=force, progress=prog,
+                            measure_memory=measure_memory)
+        if stage.check is not None:
+            stage.check(design, value)
+        values[stage.name], keys[stage.name] = value, rec.key
         records.append(rec)
-        return value
 
-    # -- mesh -------------------------------------------------------------------------------
-    geo = design["geometry"]
-    mesh_key = _key("mesh", geo, stages.input_file_hash(design), code_fingerprint("meshes"),
-                    _src("stages", "meshstore"))
-    built: dict[str, Any] = {}
-
-    def compute_mesh(prog: Progress):
-        with prog.ticker("building the geometry" if geo["kind"] == "suspension" else
-                         f"reading {design.mesh_file}"):
-            g = stages.build_geometry(design)
-        built["geometry"] = g
-        return g
-
-    ctx["mesh"] = run_stage("mesh", mesh_key, compute_mesh, stages.load_mesh_entry)
-    stages.check_design_against_mesh(design, ctx["mesh"])
-
-    # -- modes ------------------------------------------------------------------------------
-    modes_key = _key("modes", mesh_key, design["materials"], design["supports"],
-                     design["modes"], {k: geo[k] for k in ("sections", "head_point",
-                                                          "head_node_set", "pivot")},
-                     code_fingerprint("meshes", "fem"), _src("stages"))
-    if want("modes"):
-        def compute_modes(prog: Progress):
-            g = built.get("geometry")
-            if g is None:  # the mesh came from the cache: rebuild the model's inputs
-                g = stages.build_geometry(design)
-            return stages.compute_modes(design, g, prog)
-
-        ctx["modes"] = run_stage("modes", modes_key, compute_modes, stages.load_modes_entry)
-
-    # -- placement --------------------------------------------------------------------------
-    pl = design["placement"]
-    place_key = _key("placement", modes_key, pl, code_fingerprint("fem", "placement"),
-                     _src("stage_placement"))
-    have_modes = getattr(ctx.get("modes"), "available", True) and "modes" in ctx
-    if want("placement"):
-        if pl["enabled"] and not have_modes:
-            records.append(StageRecord("placement", "not run", note="needs the modes stage"))
-        elif pl["enabled"]:
-            ctx["placement"] = run_stage(
-                "placement", place_key,
-                lambda prog: stages.compute_placement(design, ctx["modes"], prog, ctx["mesh"]),
-                stages.load_placement_entry)
-        else:
-            records.append(StageRecord("placement", "disabled"))
-
-    # -- synthesis --------------------------------------------------------------------------
-    sy = design["synthesis"]
-    synth_key = _key("synthesis", modes_key, place_key if pl["enabled"] else "", sy,
-                     code_fingerprint("fem", "synthesis"), _src("stage_synthesis"))
-    if want("synthesis"):
-        if sy["enabled"] and not have_modes:
-            records.append(StageRecord("synthesis", "not run", note="needs the modes stage"))
-        elif sy["enabled"]:
-            ctx["synthesis"] = run_stage(
-                "synthesis", synth_key,
-                lambda prog: stages.compute_synthesis(design, ctx["modes"], ctx.get("placement"), prog),
-                stages.load_synthesis_entry)
-        else:
-            records.append(StageRecord("synthesis", "disabled"))
-
-    # -- report (figures are cached too: they only depend on the stage keys) ---------------
-    done = [r.name for r in records if r.status in ("ran", "cached")]
-    fig_key = _key("report", mesh_key, modes_key if "modes" in done else "",
-                   place_key if "placement" in done else "", synth_key if "synthesis" in done else "",
-                   design["output"], done, code_fingerprint("flexgage"))
-    for name in STAGES[last + 1:-1]:
-        records.append(StageRecord(name, "not run", note=f"stopped after {stop_after}"))
-    if True:  # the report is always rendered, with whatever stages ran
-        ctx["figures"] = run_stage("report", fig_key,
-                                   lambda prog: stages.compute_figures(design, ctx, prog),
-                                   stages.load_figures_entry)
-
-    # -- write the results folder -----------------------------------------------------------
-    summary = stages.summary(design, ctx)
+    summary = _summary(design, values)
     prog = Progress("output", stream=stream, quiet=quiet)
-    report_path = None
     with ResultsFolder(outp) as rf:
-        stages.write_results(design, ctx, records, rf)
-        if "figures" in ctx:
-            from .report import render_report
-
-            html = render_report(design, ctx, records, summary)
-            rf.write_text("report.html", html)
+        _write_results(design, values, records, summary, rf)
         rf.commit()
-    if "figures" in ctx:
-        report_path = outp / "report.html"
+    report_path = outp / "report.html" if "report" in values else None
     cache.prune()
     prog.message(f"wrote {outp}")
-    return RunResult(outp, report_path, records, summary)
+    return RunResult(outp, report_path, records, summary, values)
+
+
+def _summary(design: Design, values: Mapping[str, Any]) -> dict[str, Any]:
+    """The headline numbers: mesh size, mode table, best gage, PES σ."""
+    s: dict[str, Any] = {"design": design.name}
+    mv = values.get("mesh")
+    if mv is not None:
+        s["mesh"] = {"nodes": mv.summary["nodes"], "shell_elements": mv.summary["shell_elements"]}
+    modes = values.get("modes")
+    if modes is not None:
+        s["modes"] = [{"mode": k + 1, "frequency_hz": f, "label": lab} for k, (f, lab) in
+                      enumerate(zip(modes.info["frequencies_hz"], modes.info["mode_labels"]))]
+    if values.get("placement") is not None:
+        s["best_gage"] = values["placement"].best[0]
+    sv = values.get("synthesis")
+    if sv is not None:
+        s["pes"] = {"sigma_nm": sv.figures["pes_sigma_nm"], "method": sv.method}
+    return s
+
+
+def resolved_design_toml(design: Design) -> str:
+    """The design with every default filled in and the mesh file as an absolute path, so
+    ``flexgage run RESULTS/design.toml --out OTHER`` repeats the run from anywhere."""
+    data = copy.deepcopy(design.data)
+    if data["geometry"]["kind"] == "file":
+        data["geometry"]["file"] = str(design.mesh_file.resolve())
+    return "# The exact inputs of this run (defaults filled in).\n" + to_toml(data)
+
+
+def _stable_status(status: str) -> str:
+    """'ran' and 'cached' are the same result: record it as 'done' (byte-identical reruns)."""
+    return "done" if status in ("ran", "cached") else status
+
+
+def _write_results(design: Design, values: Mapping[str, Any], records: list[StageRecord],
+                   summary: dict, rf: ResultsFolder) -> None:
+    """The results folder: the resolved design, run.json, every stage's files, the report."""
+    from .report import render_report
+    from .stages import REGISTRY
+
+    rf.write_text("design.toml", resolved_design_toml(design))
+    rf.write_json("run.json", {
+        "design": design.name,
+        "stages": [{"name": r.name, "status": _stable_status(r.status), "key": r.key,
+                    "note": r.note} for r in records],
+    })
+    options = design["output"]
+    for name, stage in REGISTRY.items():
+        if name in values and stage.publish is not None:
+            stage.publish(values[name], values, rf, options)
+    if "report" in values:
+        rf.write_text("report.html", render_report(design, values, records, summary))
 
 
 def summary_table(result: RunResult) -> str:
@@ -283,7 +278,3 @@ def summary_table(result: RunResult) -> str:
         lines.append("")
         lines.append(f"results: {result.out}")
     return "\n".join(lines)
-
-
-def _dump(obj: Any) -> str:  # pragma: no cover - debugging aid
-    return json.dumps(obj, indent=1, default=str)

@@ -142,7 +142,7 @@ def _summary(design, ctx) -> str:
            table(["region", "cells", "shell area (mm²)", "thickness (µm)"], rows),
            "<h3>Node sets</h3>",
            table(["node set", "nodes"], [[k, v] for k, v in s["node_sets"].items()]),
-           img(ctx.get("figures"), "mesh")]
+           img(ctx.get("report"), "mesh")]
     return "\n".join(out)
 
 
@@ -175,7 +175,7 @@ def _modes(design, ctx, records) -> str:
            "the quasi-static head off-track motion a mode contributes per rad/s² of actuator "
            "base acceleration, |offtrack·vcm_gain|/ω² — how strongly the VCM excites the mode "
            "in the off-track direction.</p>")
-    pics = "".join(img(ctx.get("figures"), f"mode{k + 1:02d}") for k in range(len(rows)))
+    pics = "".join(img(ctx.get("report"), f"mode{k + 1:02d}") for k in range(len(rows)))
     return txt + table(head, rows, left=2) + f'<div class="modes">{pics}</div>'
 
 
@@ -185,10 +185,7 @@ def _stage_section(design, ctx, records, stage: str, label: str, render: str) ->
     nd = _not_done(records, stage, stage)
     if nd:
         return nd
-    value = ctx[stage]
-    if not getattr(value, "available", True):
-        return _note(f"{label} is not available in this installation: {value.reason}")
-    return getattr(value, render)(design, ctx.get("figures"), img, table)
+    return getattr(ctx[stage], render)(design, ctx.get("report"), img, table)
 
 
 def _inputs(design) -> str:

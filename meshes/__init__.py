@@ -7,7 +7,8 @@ reader, writer or the suspension generator is called.
 from .errors import MeshError, SuspensionParameterError
 from .mesh import CELL_KINDS, SHELL_KINDS, BoundaryCard, DeckCards, Material, Mesh, ShellSectionCard
 from .read import UNITS, read
-from .suspension import REGIONS, Dimple, SliderBody, Suspension, SuspensionParameters, suspension
+from .suspension import (REGIONS, Dimple, SliderBody, Suspension, SuspensionParameters, suspension,
+                         suspension_from_mesh)
 from .validate import validate
 from .write import write_msh, write_vtu
 from .default import default_suspension
@@ -31,6 +32,7 @@ __all__ = [
     "default_suspension",
     "read",
     "suspension",
+    "suspension_from_mesh",
     "validate",
     "write_msh",
     "write_vtu",

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import SuspensionParameterError
+from .errors import MeshError, SuspensionParameterError
 from .mesh import Material, Mesh
 
 __all__ = [
@@ -669,6 +669,49 @@ def _assemble(p: SuspensionParameters, mesh: Mesh, extra: dict[str, Any]) -> Sus
         welds=welds,
         parameters=p,
     )
+
+
+def suspension_from_mesh(mesh: Mesh, parameters: SuspensionParameters) -> Suspension:
+    """The :class:`Suspension` of a mesh that :func:`suspension` built (e.g. one stored and
+    read back), from its node sets and its parameters; ``mesh`` is not modified.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        Carries the node sets of :class:`Suspension` (``clamp``, ``dimple_loadbeam``,
+        ``dimple_tongue``, ``slider_master``, the index-aligned ``weld_loadbeam`` /
+        ``weld_flexure``) and the slider node.
+    parameters : SuspensionParameters
+        The parameters it was built with.
+
+    Returns
+    -------
+    Suspension
+        Equal to the original: the slider bond, masses, thicknesses and discrete data are
+        recomputed by the same code as :func:`suspension`.
+
+    Examples
+    --------
+    >>> from meshes import default_suspension
+    >>> s = default_suspension()
+    >>> t = suspension_from_mesh(s.mesh, s.parameters)
+    >>> bool(np.array_equal(t.welds, s.welds)), t.slider.master == s.slider.master
+    (True, True)
+    """
+    ns = mesh.node_sets
+    missing = [k for k in ("clamp", "dimple_loadbeam", "dimple_tongue", "slider_master",
+                           "weld_loadbeam", "weld_flexure") if k not in ns]
+    if missing:
+        raise MeshError(f"{mesh.source}: not a suspension mesh (node sets {missing} missing)")
+    extra = {
+        "clamp": np.asarray(ns["clamp"], dtype=np.int64),
+        "dimple_loadbeam": int(ns["dimple_loadbeam"][0]),
+        "dimple_tongue": int(ns["dimple_tongue"][0]),
+        "welds": np.column_stack([ns["weld_loadbeam"], ns["weld_flexure"]]).astype(np.int64),
+        "slider_master": int(ns["slider_master"][0]),
+    }
+    copy = dataclasses.replace(mesh, node_sets=dict(ns), info=dict(mesh.info))
+    return _assemble(parameters, copy, extra)
 
 
 def _signature() -> Any:

@@ -28,9 +28,9 @@ def add_common(parser: argparse.ArgumentParser, design_optional: bool = True) ->
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_common(parser)
     parser.add_argument("--force", action="store_true", help="ignore the stage cache")
-    from flexgage.pipeline import STAGES
+    from flexgage.stages import NAMES
 
-    parser.add_argument("--stage", choices=STAGES, default="report",
+    parser.add_argument("--stage", choices=NAMES, default="report",
                         help="stop after this stage (default: report, the whole run)")
 
 
@@ -42,11 +42,8 @@ def execute(args: argparse.Namespace, stop_after: str = "report", cache_only: bo
     quiet = bool(getattr(args, "quiet", False))
     result = run_design(design, args.out, force=bool(getattr(args, "force", False)),
                         stop_after=stop_after, cache_only=cache_only, quiet=quiet)
-    unavailable = [r for r in result.records if r.status == "unavailable"]
     if not quiet:
         print(summary_table(result), file=sys.stdout)
-        for r in unavailable:
-            print(f"warning: the {r.name} stage is unavailable: {r.note}", file=sys.stderr)
     return 0
 
 

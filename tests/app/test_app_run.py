@@ -3,13 +3,15 @@ cache (hit/miss/--force), and atomicity under errors and Ctrl-C."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
 import pytest
 
-from flexgage import stages
+import meshes
 from flexgage.cli import main
+from flexgage.stages import REGISTRY
 from flexgage.design import load_design
 from flexgage.pipeline import run_design
 
@@ -36,11 +38,11 @@ def test_app_full_run_outputs(first):
     assert set(manifest["files"]) == names - {"manifest.json"}
     st = {r.name: r.status for r in res.records}
     assert st["mesh"] == "ran" and st["report"] == "ran"
-    modes = res.record("modes")
-    if modes.status == "ran":
-        assert {"modes.json", "modal.npz", "modal.json", "modes.vtu"} <= names
-        f = json.loads((out / "modes.json").read_text())["frequencies_hz"]
-        assert len(f) == 4 and all(a < b for a, b in zip(f, f[1:])) and f[0] > 100
+    assert st == {"mesh": "ran", "modes": "ran", "placement": "ran", "synthesis": "ran",
+                  "report": "ran"}
+    assert {"modes.json", "modal.npz", "modal.json", "modes.vtu"} <= names
+    f = json.loads((out / "modes.json").read_text())["frequencies_hz"]
+    assert len(f) == 4 and all(a < b for a, b in zip(f, f[1:])) and f[0] > 100
     # the resolved inputs reproduce the design
     again = load_design(out / "design.toml")
     assert again.data == load_design(d / "small.toml").data
@@ -64,15 +66,13 @@ def test_app_change_redoes_only_downstream(first, tmp_path):
     (d / "dpi.toml").write_text(text)
     res = run_design(load_design(d / "dpi.toml"), d / "res", quiet=True)
     st = {r.name: r.status for r in res.records}
-    assert st["mesh"] == "cached" and st["report"] == "ran"
-    if st["modes"] in ("ran", "cached"):
-        assert st["modes"] == "cached"
+    assert st == {"mesh": "cached", "modes": "cached", "placement": "cached",
+                  "synthesis": "cached", "report": "ran"}
     text = SMALL.replace("count = 4", "count = 3")
     (d / "three.toml").write_text(text)
     res = run_design(load_design(d / "three.toml"), d / "res", quiet=True)
     st = {r.name: r.status for r in res.records}
-    assert st["mesh"] == "cached"
-    assert st["modes"] in ("ran", "unavailable")
+    assert st["mesh"] == "cached" and st["modes"] == "ran"
 
 
 class Boom(Exception):
@@ -87,7 +87,7 @@ def test_app_interrupt_leaves_previous_results(first, monkeypatch, exc):
     def explode(*a, **k):
         raise exc()
 
-    monkeypatch.setattr(stages, "_write_vtu", explode)
+    monkeypatch.setattr(meshes, "write_vtu", explode)
     with pytest.raises(exc):
         run_design(load_design(d / "small.toml"), d / "res", quiet=True)
     assert _files(d / "res") == before
@@ -100,7 +100,7 @@ def test_app_fresh_failure_writes_nothing(tmp_path, monkeypatch, capsys):
     def explode(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(stages, "compute_figures", explode)
+    monkeypatch.setitem(REGISTRY, "report", dataclasses.replace(REGISTRY["report"], compute=explode))
     code = main(["run", str(tmp_path / "small.toml"), "--out", str(tmp_path / "res")])
     assert code == 130 and "interrupted" in capsys.readouterr().err
     assert not (tmp_path / "res").exists() or _files(tmp_path / "res") == {}

@@ -36,7 +36,7 @@ def plate():
     model.pivot = np.array([-10.0, 5.0, 0.0])
     md = modal_analysis(model, n=8, damping=0.02).to_modal_data()
     n = md.n_modes
-    # w such that the open-loop off-track sigma is 5 nm (flexgage.stage_placement._w_for_target)
+    # w such that the open-loop off-track sigma is 5 nm (flexgage.stages.placement._w_for_target)
     j1 = Eigenbasis.of(plant_from_modal(md, w=1e-7, v=1e-15, b=np.ones(n))).J0
     w5 = 1e-7 * (5e-9) ** 2 / j1
     cands = candidate_set(md, None, ("top",), np.arange(0.0, 180.0, 15.0), 60.0)

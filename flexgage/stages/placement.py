@@ -1,12 +1,13 @@
 """The placement stage, wired to :func:`placement.run.run_placement`.
 
-The design's ``[placement]`` table becomes a :class:`placement.config.PlacementConfig`
-(validated by the library's own :func:`~placement.config.parse_config`); the library
-evaluates every criterion on every candidate (elements × surfaces × angles), ranks them,
-selects gages greedily and computes the sensor requirement with the gage-resolution tables
-(Oldham eqs. 39-44). Its writers produce ``placement.csv`` / ``placement.json`` and the
-figures, so the design run and ``flexgage place`` give the same files; the VTU carries the
-per-element fields on the real shell mesh (:func:`meshes.write_vtu`).
+Inputs: the resolved :class:`placement.config.PlacementConfig` of the design's
+``[placement]`` table (validated by the library's own :func:`~placement.config.parse_config`;
+``dt`` = 1 / ``synthesis.sample_rate_hz`` for ``time = "discrete"``) and the open-loop
+off-track target. The library evaluates every criterion on every candidate (elements ×
+surfaces × angles), ranks them, selects gages greedily and computes the sensor requirement
+with the gage-resolution tables (Oldham eqs. 39-44). Its writers produce ``placement.csv`` /
+``placement.json`` and the figures, so the design run and ``flexgage place`` give the same
+files; the VTU carries the per-element fields on the real shell mesh (:func:`meshes.write_vtu`).
 
 ``placement.open_loop_offtrack_nm`` > 0 scales the disturbance intensity ``w`` so that the
 off-track variance of the flexible modes without any gage (``J_open``, linear in ``w``)
@@ -15,18 +16,29 @@ equals the given σ², which puts the criteria on a physically calibrated scale.
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import tempfile
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .errors import DesignError
-from .outputs import json_text
-from .stages import _lib
+import meshes
+from placement import report as prep
+from placement.config import PlacementConfig, parse_config
+from placement.lqg import Eigenbasis
+from placement.run import _plant, run_placement
 
-__all__ = ["PlacementValue", "compute_placement", "load_entry", "placement_figures", "FILES"]
+from ..errors import DesignError
+from ..outputs import json_text
+from .base import DesignView, Stage
+
+__all__ = ["STAGE", "PlacementValue", "config_mapping"]
+
+READS = ("placement", "synthesis.sample_rate_hz")
 
 #: Files of a placement cache entry that are copied into the results folder.
 FILES = ("placement.csv", "placement.json", "placement.vtu")
@@ -41,24 +53,30 @@ FIGURES = {
 }
 
 
-def config_dict(design, modal, w: float) -> dict[str, Any]:
+def config_mapping(v: DesignView) -> dict[str, Any]:
     """The ``placement.toml`` mapping of the design (input of ``parse_config``)."""
-    pl = design["placement"]
     raw: dict[str, Any] = {
-        "w": w, "v": pl["v"], "k_sense": pl["k_sense"], "surfaces": list(pl["surfaces"]),
-        "theta_step_deg": pl["theta_step_deg"], "criteria": list(pl["criteria"]),
-        "n_gages": pl["n_gages"], "n_best": 10, "figures": True, "vtu": False,
-        "gawronski_normalization": pl["gawronski_normalization"],
+        "w": v["placement.w"], "v": v["placement.v"], "k_sense": v["placement.k_sense"],
+        "surfaces": v["placement.surfaces"], "theta_step_deg": v["placement.theta_step_deg"],
+        "criteria": v["placement.criteria"], "n_gages": v["placement.n_gages"], "n_best": 10,
+        "figures": True, "vtu": False,
+        "gawronski_normalization": v["placement.gawronski_normalization"],
     }
-    if pl["regions"]:
-        raw["regions"] = list(pl["regions"])
-    if pl["b"]:
-        raw["b"] = list(pl["b"])
-    if pl["disturbances"]:
-        raw["disturbances"] = list(pl["disturbances"])
-    if pl["time"] == "discrete":
-        raw["dt"] = 1.0 / design["synthesis"]["sample_rate_hz"]
+    for key in ("regions", "b", "disturbances"):
+        if v[f"placement.{key}"]:
+            raw[key] = v[f"placement.{key}"]
+    if v["placement.time"] == "discrete":
+        raw["dt"] = 1.0 / v["synthesis.sample_rate_hz"]
     return raw
+
+
+def _inputs(v: DesignView) -> dict[str, Any]:
+    cfg = parse_config(config_mapping(v), source="design [placement]")
+    return {"config": cfg.to_dict(), "open_loop_offtrack_nm": v["placement.open_loop_offtrack_nm"]}
+
+
+def _enabled(v: DesignView) -> bool:
+    return bool(v["placement.enabled"])
 
 
 @dataclass
@@ -71,7 +89,6 @@ class PlacementValue:
     design_params: dict
     dir: Path | None = None
     files: dict[str, bytes] = field(default_factory=dict)  # only while freshly computed
-    available: bool = True
 
     @property
     def best(self) -> list[dict]:
@@ -91,12 +108,6 @@ class PlacementValue:
         (d / "stage.json").write_text(json_text({"summary": self.summary,
                                                  "parameters": self.parameters,
                                                  "design_params": self.design_params}))
-
-    def write_results(self, rf, design, mv, vtu: bool) -> None:
-        for name in FILES:
-            p = self.dir / name
-            if p.is_file() and (vtu or not name.endswith(".vtu")):
-                rf.copy(p, name)
 
     # -- report ------------------------------------------------------------------------------
     def report_html(self, design, figs, img, table) -> str:
@@ -173,18 +184,12 @@ class PlacementValue:
         return "\n".join(out)
 
 
-def _w_for_target(design, modal, w: float) -> float:
-    """``w`` scaled so that sqrt(J_open) = placement.open_loop_offtrack_nm."""
-    from placement.config import parse_config
-    from placement.lqg import Eigenbasis
-    from placement.run import _plant
-
-    target = design["placement"]["open_loop_offtrack_nm"]
-    if target <= 0:
-        return w
-    cfg = parse_config(config_dict(design, modal, w), source="design [placement]")
+def _w_for_target(modal, cfg: PlacementConfig, target_nm: float) -> float:
+    """``w`` scaled so that sqrt(J_open) = ``target_nm`` (unchanged for a target of 0)."""
+    if target_nm <= 0:
+        return cfg.w
     j0 = float(Eigenbasis.of(_plant(modal, cfg)).J0)
-    return w * (target * 1e-9) ** 2 / j0
+    return cfg.w * (target_nm * 1e-9) ** 2 / j0
 
 
 #: Below this ratio of the head's off-track motion to the largest nodal translation (over all
@@ -208,19 +213,14 @@ def _check_offtrack_observable(modal, shapes: np.ndarray) -> None:
             f"placement.open_loop_offtrack_nm = 0 to use w as given")
 
 
-def compute_placement(design, modes, prog, mesh_value=None) -> PlacementValue:
-    import tempfile
-
-    run_placement = _lib("placement.run", "run_placement")
-    parse_config = _lib("placement.config", "parse_config")
-    from placement import report as prep
-
+def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> PlacementValue:
+    modes, mesh_value = upstream["modes"], upstream["mesh"]
     modal = modes.modal
-    pl = design["placement"]
-    if pl["open_loop_offtrack_nm"] > 0:
+    target = inputs["open_loop_offtrack_nm"]
+    cfg = PlacementConfig(**inputs["config"])
+    if target > 0:
         _check_offtrack_observable(modal, modes.shapes)
-    w = _w_for_target(design, modal, pl["w"])
-    cfg = parse_config(config_dict(design, modal, w), source="design [placement]")
+    cfg = dataclasses.replace(cfg, w=_w_for_target(modal, cfg, target))
     res = run_placement(modal, cfg, progress=lambda d, t: prog.update(d, t, "candidate elements"))
     files: dict[str, bytes] = {}
     with prog.ticker("writing the placement table and figures"), \
@@ -232,12 +232,10 @@ def compute_placement(design, modes, prog, mesh_value=None) -> PlacementValue:
             files[f.name] = f.read_bytes()
         for name in ("placement.csv", "placement.json"):
             files[name] = (t / name).read_bytes()
-        if mesh_value is not None:
-            write_vtu = _lib("meshes", "write_vtu")
-            fields = prep.cell_fields(res, modal.n_elements)
-            write_vtu(mesh_value.mesh, t / "placement.vtu", cell_data=fields)
-            files["placement.vtu"] = (t / "placement.vtu").read_bytes()
-    dp = {"open_loop_offtrack_nm": pl["open_loop_offtrack_nm"], "w_design": pl["w"],
+        fields = prep.cell_fields(res, modal.n_elements)
+        meshes.write_vtu(mesh_value.mesh, t / "placement.vtu", cell_data=fields)
+        files["placement.vtu"] = (t / "placement.vtu").read_bytes()
+    dp = {"open_loop_offtrack_nm": target, "w_design": inputs["config"]["w"],
           "mode_labels": modes.info["mode_labels"],
           "approx_is_mirror": _mirror_pair(modal, res.summary.get("exact_vs_approx"))}
     return PlacementValue(json.loads(json_text(res.summary)),
@@ -255,14 +253,28 @@ def _mirror_pair(modal, ev) -> bool:
     return bool(abs(ca[0] - cb[0]) < tol and abs(ca[1] + cb[1]) < tol and abs(ca[2] - cb[2]) < tol)
 
 
-def load_entry(d: Path) -> PlacementValue:
+def _load(d: Path) -> PlacementValue:
     st = json.loads((d / "stage.json").read_text())
     return PlacementValue(st["summary"], st["parameters"], st["design_params"], d)
 
 
-def placement_figures(design, mv, modes, pv: PlacementValue):
-    """The library's figures (already rendered in the cache entry)."""
+def _publish(value: PlacementValue, upstream: Mapping[str, Any], rf, options: Mapping[str, Any]) -> None:
+    for name in FILES:
+        p = value.dir / name
+        if p.is_file() and (options["vtu"] or not name.endswith(".vtu")):
+            rf.copy(p, name)
+
+
+def figures(value: PlacementValue):
+    """``(name, png bytes, caption)`` of the library's figures (rendered in the cache entry)."""
     for name, caption in FIGURES.items():
-        p = pv.dir / f"{name}.png"
+        p = value.dir / f"{name}.png"
         if p.is_file():
             yield name, p.read_bytes(), caption
+
+
+STAGE = Stage(
+    name="placement", needs=("mesh", "modes"), reads=READS, inputs=_inputs, compute=_compute,
+    save=lambda value, d: value.save(d), load=_load, code=("meshes", "fem", "placement"),
+    enabled=_enabled, publish=_publish, module=__name__,
+)

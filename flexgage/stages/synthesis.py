@@ -9,7 +9,12 @@ Controllers: ``h2`` (:func:`synthesis.h2syn`), ``hinf`` (:func:`synthesis.hinfsy
 iteration), ``lqg`` (:func:`synthesis.lqg.lqg` with the weights and noise intensities of the
 generalized plant: Q = C1ᵀC1, R = D12ᵀD12, N = C1ᵀD12, QN = B1B1ᵀ, RN = D21D21ᵀ,
 NN = B1D21ᵀ — the LQG reading of the same H2 problem, solved independently) and
-``periodic`` (the multi-rate design of the synthesis library, when it provides one).
+``periodic`` (:func:`synthesis.periodic.track_following.track_following_from_modal`).
+
+Inputs: the plant specification of the ``[synthesis]`` table (method, rates, noise and
+disturbance intensities, VCM weight and limit, microactuator) and, when gages are fed back,
+their sensitivity and noise from ``[placement]``; the gages themselves arrive with the
+placement stage's value.
 
 Analysis: PES σ and 3σ (:func:`synthesis.pes_sigma`), RMS control effort, loop margins
 (:func:`synthesis.loop_margins`), output sensitivity (:func:`synthesis.sensitivity`);
@@ -21,16 +26,37 @@ from __future__ import annotations
 import io
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import control as ct
 import numpy as np
 
-from .outputs import json_text
-from .stages import StageUnavailable, _lib
+from synthesis import h2norm, h2syn, hinfsyn, loop_margins, output_rms, pes_sigma
+from synthesis.errors import SynthesisError
+from synthesis.h2 import closed_loop
+from synthesis.lqg import lqg
+from synthesis.periodic.track_following import track_following_from_modal
+from synthesis.plant import VCM, Gage, Microactuator, discretize, hdd_plant
 
-__all__ = ["SynthesisValue", "compute_synthesis", "load_entry", "synthesis_figures", "mat_bytes"]
+from .. import figures as F
+from ..figures import freq_response
+from ..outputs import figure, json_text
+from .base import DesignView, Stage
+
+__all__ = ["STAGE", "SynthesisValue", "mat_bytes"]
+
+#: Keys of ``[synthesis]`` that every method reads.
+_COMMON = ("method", "sample_rate_hz", "use_gages", "vcm", "microactuator", "vcm_disturbance",
+           "effort_weight", "max_control_v")
+#: ... and those of the LTI methods (lqg, h2, hinf) or of the periodic design.
+_LTI = ("pes_noise_nm", "windage")
+_PERIODIC = ("fast_rate_hz", "uncertain_modes", "freq_uncertainty", "max_iterations",
+             "monte_carlo_samples")
+
+READS = ("synthesis", "placement.k_sense", "placement.v")
 
 _MAT_HEADER = b"MATLAB 5.0 MAT-file, written by flexgage (deterministic header)"
 
@@ -59,8 +85,6 @@ def _ss_arrays(prefix: str, sys) -> dict[str, np.ndarray]:
 
 
 def _ss_from(z, prefix: str, dt: float):
-    import control as ct
-
     return ct.ss(z[f"{prefix}_A"], z[f"{prefix}_B"], z[f"{prefix}_C"], z[f"{prefix}_D"], dt)
 
 
@@ -72,7 +96,6 @@ class SynthesisValue:
     arrays: dict[str, np.ndarray]
     info: dict
     dir: Path | None = None
-    available: bool = True
 
     @property
     def method(self) -> str:
@@ -111,7 +134,7 @@ class SynthesisValue:
             "figures": self.figures, "plant": self.info["plant"],
         }
 
-    def write_results(self, rf, design) -> None:
+    def write_results(self, rf) -> None:
         if self.info.get("periodic"):  # MATLAB: A(:, :, k) for k = 1..N
             a = self.arrays
             mats = {k: np.moveaxis(a[f"K_{k}"], 0, -1) for k in "ABCD"}
@@ -134,7 +157,7 @@ class SynthesisValue:
         if self.info.get("periodic"):
             return self._periodic_html(design, figs, img, table)
         f, p = self.figures, self.info["plant"]
-        sy = design["synthesis"]
+        sy = self.info["inputs"]
         rate = (f"discrete time, PES sampled at {sy['sample_rate_hz'] / 1e3:g} kHz (ZOH)"
                 if self.info["dt"] else "continuous time")
         gages = ", ".join(p["gages"]) or "none (PES only)"
@@ -172,7 +195,7 @@ class SynthesisValue:
 
 
     def _periodic_html(self, design, figs, img, table) -> str:
-        f, sy = self.figures, design["synthesis"]
+        f, sy = self.figures, self.info["inputs"]
         N = f["period"]
         out = [f"<p>Multi-rate robust track-following controller (Conway &amp; Horowitz): "
                f"periodic guaranteed-cost design, period N = {N} — PES sampled at "
@@ -200,29 +223,23 @@ def _num(x) -> str:
     return f"{x:.3g}"
 
 
-def _plant(design, modal, gages):
-    from synthesis.plant import VCM, Gage, Microactuator, discretize, hdd_plant
-
-    sy, pl = design["synthesis"], design["placement"]
-    rate = sy["sample_rate_hz"]
-    g_objs = [Gage(int(g["element"]), g["surface"], float(g["theta_deg"]), k_sense=pl["k_sense"],
-                   noise=pl["v"]) for g in gages]
-    vcm = VCM(u_max=sy["max_control_v"], weight=sy["effort_weight"],
-              disturbance=sy["vcm_disturbance"])
-    ma = Microactuator(model="chen") if sy["microactuator"] == "chen9.2" else None
+def _plant(spec: dict, modal, gages):
+    rate = spec["sample_rate_hz"]
+    g_objs = [Gage(int(g["element"]), g["surface"], float(g["theta_deg"]),
+                   k_sense=spec["k_sense"], noise=spec["gage_noise"]) for g in gages]
+    vcm = VCM(u_max=spec["max_control_v"], weight=spec["effort_weight"],
+              disturbance=spec["vcm_disturbance"])
+    ma = Microactuator(model="chen") if spec["microactuator"] == "chen9.2" else None
     pes_rate = rate if rate > 0 else 5e4
-    P, info = hdd_plant(modal, g_objs, vcm, ma, pes_noise=(sy["pes_noise_nm"] * 1e-9) ** 2 / pes_rate,
-                        windage=sy["windage"])
-    if rate > 0 and sy["method"] != "periodic":
+    P, info = hdd_plant(modal, g_objs, vcm, ma, pes_noise=(spec["pes_noise_nm"] * 1e-9) ** 2 / pes_rate,
+                        windage=spec["windage"])
+    if rate > 0:
         P, info = discretize(P, info, rate)
     return P, info, g_objs
 
 
 def _lqg(P, info):
     """LQG of the generalized plant (weights and noise from its C1, D12, B1, D21)."""
-    import control as ct
-
-    lqg = _lib("synthesis.lqg", "lqg")
     nw = P.ninputs - info.ncon
     nz = P.noutputs - info.nmeas
     A, B, C, D = (np.asarray(x, float) for x in (P.A, P.B, P.C, P.D))
@@ -239,33 +256,48 @@ def _lqg(P, info):
     return K
 
 
-def compute_synthesis(design, modes, placement, prog) -> "SynthesisValue":
-    import control as ct
+def _inputs(v: DesignView) -> dict[str, Any]:
+    method = v["synthesis.method"]
+    keys = _COMMON + (_PERIODIC if method == "periodic" else _LTI)
+    spec = {k: v[f"synthesis.{k}"] for k in keys}
+    if spec["use_gages"]:
+        spec["k_sense"] = v["placement.k_sense"]
+        if method != "periodic":
+            spec["gage_noise"] = v["placement.v"]
+    return spec
 
-    sy = design["synthesis"]
-    method = sy["method"]
-    gages = list(placement.chosen) if (placement is not None and sy["use_gages"]
-                                       and getattr(placement, "available", True)) else []
+
+def _enabled(v: DesignView) -> bool:
+    return bool(v["synthesis.enabled"])
+
+
+def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> "SynthesisValue":
+    spec = dict(inputs)
+    modes, placement = upstream["modes"], upstream.get("placement")
+    method = spec["method"]
+    gages = list(placement.chosen) if (placement is not None and spec["use_gages"]) else []
     if method == "periodic":
-        return _compute_periodic(design, modes, gages, prog)
+        value = _compute_periodic(spec, modes, gages, prog)
+    else:
+        value = _compute_lti(spec, modes, gages, prog)
+    value.info["inputs"] = spec
+    return value
+
+
+def _compute_lti(spec: dict, modes, gages, prog) -> "SynthesisValue":
+    method = spec["method"]
     with prog.ticker("building the generalized plant"):
-        P, info, g_objs = _plant(design, modes.modal, gages)
+        P, info, g_objs = _plant(spec, modes.modal, gages)
     nmeas, ncon = info.nmeas, info.ncon
     with prog.ticker(f"{method} synthesis ({P.nstates} plant states)"):
         if method == "h2":
-            K, CL, gamma = _lib("synthesis", "h2syn")(P, nmeas, ncon)
+            K, CL, gamma = h2syn(P, nmeas, ncon)
         elif method == "hinf":
-            K, CL, gamma = _lib("synthesis", "hinfsyn")(P, nmeas, ncon)
-        elif method == "lqg":
+            K, CL, gamma = hinfsyn(P, nmeas, ncon)
+        else:
             K = _lqg(P, info)
-            from synthesis.h2 import closed_loop
-
             CL = closed_loop(P, K, nmeas, ncon)
-            gamma = _lib("synthesis", "h2norm")(CL)
-        else:  # pragma: no cover - routed above
-            raise StageUnavailable(method)
-    pes_sigma = _lib("synthesis", "pes_sigma")
-    output_rms = _lib("synthesis", "output_rms")
+            gamma = h2norm(CL)
     s1, s3 = pes_sigma(CL, "pes")
     nw = P.ninputs - ncon
     nz = P.noutputs - nmeas
@@ -276,8 +308,6 @@ def compute_synthesis(design, modes, placement, prog) -> "SynthesisValue":
     eig = np.linalg.eigvals(np.asarray(CL.A)) if CL.nstates else np.zeros(0)
     stable = bool(np.all(np.abs(eig) < 1) if dt else np.all(eig.real < 0))
     if not stable or not math.isfinite(s1):
-        from synthesis.errors import SynthesisError
-
         rho = float(np.max(np.abs(eig))) if dt else float(np.max(eig.real))
         raise SynthesisError(
             f"synthesis.method = {method!r}: the controller does not stabilize the plant "
@@ -289,10 +319,10 @@ def compute_synthesis(design, modes, placement, prog) -> "SynthesisValue":
         "closed_loop_stable": stable,
     }
     if "zu_vcm" in rms:
-        figures["u_vcm_sigma_v"] = rms["zu_vcm"] / sy["effort_weight"]
+        figures["u_vcm_sigma_v"] = rms["zu_vcm"] / spec["effort_weight"]
     with prog.ticker("loop margins"):
         try:
-            margins = _lib("synthesis", "loop_margins")(G, K)
+            margins = loop_margins(G, K)
             figures["margins"] = [{k: getattr(m, k) for k in (
                 "loop", "gain_margin_db", "phase_margin_deg", "gain_crossover_hz",
                 "phase_crossover_hz", "disk_alpha", "disk_gain_margin_db", "disk_phase_margin_deg")}
@@ -301,17 +331,15 @@ def compute_synthesis(design, modes, placement, prog) -> "SynthesisValue":
             figures["margins_error"] = str(exc).splitlines()[0]
     if gages and method in ("h2", "hinf", "lqg"):
         with prog.ticker("reference design without gage feedback"):
-            P0, info0, _ = _plant(design, modes.modal, [])
+            P0, info0, _ = _plant(spec, modes.modal, [])
             if method == "hinf":
-                _, CL0, _ = _lib("synthesis", "hinfsyn")(P0, info0.nmeas, info0.ncon)
+                _, CL0, _ = hinfsyn(P0, info0.nmeas, info0.ncon)
             else:
-                _, CL0, _ = _lib("synthesis", "h2syn")(P0, info0.nmeas, info0.ncon)
+                _, CL0, _ = h2syn(P0, info0.nmeas, info0.ncon)
             figures["pes_sigma_without_gages_nm"] = pes_sigma(CL0, "pes")[0] * 1e9
     # frequency data for the figures (computed here so the figure stage needs no control)
     f_max = 0.5 / dt if dt else 1e5
     f_hz = np.logspace(1, np.log10(f_max * 0.999), 600)
-    from .figures import freq_response
-
     w = 2 * np.pi * f_hz
     Gf = freq_response(G.A, G.B, G.C, G.D, w, dt or None)  # (F, ny, nu)
     Kf = freq_response(K.A, K.B, K.C, K.D, w, dt or None)  # (F, nu, ny)
@@ -335,28 +363,23 @@ def compute_synthesis(design, modes, placement, prog) -> "SynthesisValue":
         "inputs": list(P.input_labels), "outputs": list(P.output_labels),
         "measurements": list(info.outputs["measurement"]), "controls": list(info.inputs["control"]),
         "gages": [g.label for g in g_objs], "n_modes": int(modes.modal.n_modes),
-        "gage_noise": design["placement"]["v"], "vcm_disturbance": design["synthesis"]["vcm_disturbance"],
+        "gage_noise": spec.get("gage_noise"), "vcm_disturbance": spec["vcm_disturbance"],
         "units": dict(info.units),
     }
     info_out = {"method": method, "dt": dt, "figures": figures, "plant": plant_info,
                 "controller_inputs": list(K.input_labels), "controller_outputs": list(K.output_labels)}
-    _ = ct  # python-control objects are only built here
     return SynthesisValue(arrays, json.loads(json_text(info_out)))
 
 
-def _compute_periodic(design, modes, gages, prog) -> "SynthesisValue":
+def _compute_periodic(sy: dict, modes, gages, prog) -> "SynthesisValue":
     """Conway & Horowitz multi-rate guaranteed-cost design of the suspension
     (:func:`synthesis.periodic.track_following.track_following_from_modal`)."""
-    fn = _lib("synthesis.periodic.track_following", "track_following_from_modal")
-    sy, pl = design["synthesis"], design["placement"]
     N = int(round(sy["fast_rate_hz"] / sy["sample_rate_hz"]))
     gage = (int(gages[0]["element"]), gages[0]["surface"], float(gages[0]["theta_deg"])) \
         if gages else None
-    from synthesis.plant import VCM
-
     with prog.ticker(f"periodic guaranteed-cost synthesis (N = {N}, up to "
                      f"{sy['max_iterations']} iterations)"):
-        d = fn(modes.modal, gage, rate_hz=sy["fast_rate_hz"], pes_divisor=N,
+        d = track_following_from_modal(modes.modal, gage, rate_hz=sy["fast_rate_hz"], pes_divisor=N,
                n_modes=sy["uncertain_modes"], freq_uncertainty=sy["freq_uncertainty"],
                microactuator=sy["microactuator"] != "none", max_iter=sy["max_iterations"],
                n_samples=sy["monte_carlo_samples"],
@@ -387,22 +410,20 @@ def _compute_periodic(design, modes, gages, prog) -> "SynthesisValue":
                 "plant": {"inputs": [], "outputs": [], "measurements": list(d.measurement_names),
                           "controls": list(d.control_names),
                           "gages": [f"gage_{g[0]}_{g[1]}_{g[2]:g}" for g in [gage] if g],
-                          "n_modes": int(modes.modal.n_modes), "gage_noise": pl["v"],
+                          "n_modes": int(modes.modal.n_modes),
                           "vcm_disturbance": sy["vcm_disturbance"], "units": d.units},
                 "controller_inputs": list(d.measurement_names),
                 "controller_outputs": list(d.control_names)}
     return SynthesisValue(arrays, json.loads(json_text(info_out)))
 
 
-def load_entry(d: Path) -> SynthesisValue:
+def _load(d: Path) -> SynthesisValue:
     with np.load(d / "synthesis.npz", allow_pickle=False) as z:
         arrays = {k: z[k] for k in z.files}
     return SynthesisValue(arrays, json.loads((d / "synthesis.json").read_text()), d)
 
 
-def synthesis_figures(design, modes, sv: SynthesisValue):
-    from . import figures as F
-
+def figures(sv: SynthesisValue):
     if sv.info.get("periodic"):
         yield from _periodic_figures(sv)
         return
@@ -428,8 +449,6 @@ def synthesis_figures(design, modes, sv: SynthesisValue):
 
 
 def _periodic_figures(sv: SynthesisValue):
-    from .outputs import figure
-
     f = sv.figures
     names = list(f["guaranteed"])
     fig = figure(6.4, 3.2)
@@ -460,3 +479,11 @@ def _periodic_figures(sv: SynthesisValue):
         ax.legend(fontsize=8)
         yield ("periodic_history", fig, "Guaranteed cost of every performance output after each "
                                         "convex step of the D-K-like alternation.")
+
+
+STAGE = Stage(
+    name="synthesis", needs=("modes",), uses=("placement",), reads=READS, inputs=_inputs,
+    compute=_compute, save=lambda value, d: value.save(d), load=_load,
+    code=("fem", "synthesis", "flexgage.figures"), enabled=_enabled,
+    publish=lambda value, upstream, rf, options: value.write_results(rf), module=__name__,
+)

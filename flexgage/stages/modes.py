@@ -1,0 +1,188 @@
+"""The modes stage: the structural model (:func:`fem.suspension_model`, or shell sections,
+supports and head point of the design on a mesh file), :func:`fem.modal_analysis.modal_analysis`,
+the surface strains of :meth:`~fem.modal_analysis.ModalAnalysis.to_modal_data` and the mode
+types of :func:`fem.classify_modes`.
+
+Inputs: the mode request (count or band), the damping (constant, per mode or Rayleigh), the
+strain evaluation point and, on a mesh file, the sections with their materials, the supports,
+the head point (and node set) and the pivot. The mesh arrives as the mesh stage's value.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import fem
+import meshes
+from fem import classify_modes, load_modal, save_modal
+from fem.damping import Rayleigh
+from fem.deck import model_from_deck
+from fem.modal_analysis import modal_analysis
+
+from ..errors import DesignError
+from ..outputs import json_text
+from .base import DesignView, Stage
+from .mesh import MeshValue
+
+__all__ = ["STAGE", "ModesValue", "build_model"]
+
+_DOFS = ("ux", "uy", "uz", "rx", "ry", "rz")
+
+READS = ("modes", "geometry.kind", "geometry.sections", "geometry.head_point",
+         "geometry.head_node_set", "geometry.pivot", "materials", "supports")
+
+
+@dataclass
+class ModesValue:
+    """Modal stage output: :class:`fem.ModalData`, nodal shapes (N, 6, n) of the flexible
+    modes, the shell connectivity and node coordinates for pictures, and ``info`` (the
+    content of ``modes.json``)."""
+
+    modal: Any
+    shapes: np.ndarray
+    nodes: np.ndarray
+    conn: np.ndarray
+    info: dict
+    dir: Path | None = None
+
+
+def _inputs(v: DesignView) -> dict[str, Any]:
+    out: dict[str, Any] = {"strain_at": v["modes.strain_at"]}
+    f_max = v["modes.f_max_hz"]
+    out["request"] = {"f_max_hz": f_max} if f_max is not None else {"count": v["modes.count"]}
+    rayleigh = v["modes.rayleigh"]
+    out["damping"] = {"rayleigh": rayleigh} if rayleigh else {"zeta": v["modes.damping"]}
+    if v["geometry.kind"] == "file":
+        out["model"] = {
+            "sections": {r: {"thickness": s["thickness"], "material": s["material"],
+                             **v["materials", s["material"]]}
+                         for r, s in v["geometry.sections"].items()},
+            "supports": v["supports"],
+            "head_point": v["geometry.head_point"],
+            "head_node_set": v["geometry.head_node_set"],
+            "pivot": v["geometry.pivot"],
+        }
+    return out
+
+
+def build_model(model_inputs: Mapping[str, Any] | None, mv: MeshValue) -> fem.Model:
+    """The :class:`fem.Model`: the suspension's, or the mesh file's with the design's
+    sections and supports (the deck's cards where the design gives none)."""
+    if mv.suspension is not None:
+        return fem.suspension_model(mv.suspension)
+    assert model_inputs is not None
+    mesh = mv.mesh
+    sections = {r: fem.ShellSection(s["thickness"], fem.Material(s["material"], s["E"], s["nu"],
+                                                                 s["rho"]))
+                for r, s in model_inputs["sections"].items()}
+    supports = [fem.Support(nodes=np.asarray(mesh.node_sets[s["node_set"]], dtype=np.int64),
+                            dofs=tuple(_DOFS.index(d) for d in s["dofs"]))
+                for s in model_inputs["supports"]]
+    if mesh.deck is not None and (not sections or not supports):
+        base, _ = model_from_deck(mesh)
+        sections = sections or base.shell_sections
+        supports = supports or base.supports
+    model = fem.Model(mesh=mesh, shell_sections=sections, supports=supports)
+    hp = model_inputs["head_point"]
+    if hp:
+        ns = model_inputs["head_node_set"]
+        cand = (np.asarray(mesh.node_sets[ns], dtype=np.int64) if ns
+                else np.arange(mesh.n_nodes))
+        model.head_point = np.asarray(hp, float)
+        model.head_node = int(cand[np.argmin(np.linalg.norm(mesh.nodes[cand] - model.head_point,
+                                                            axis=1))])
+    if model_inputs["pivot"]:
+        model.pivot = np.asarray(model_inputs["pivot"], float)
+    return model
+
+
+def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> ModesValue:
+    mv: MeshValue = upstream["mesh"]
+    model = build_model(inputs.get("model"), mv)
+    d = inputs["damping"]
+    if "rayleigh" in d:
+        damping: Any = Rayleigh(alpha=d["rayleigh"][0], beta=d["rayleigh"][1])
+    else:
+        damping = np.asarray(d["zeta"], float) if isinstance(d["zeta"], list) else float(d["zeta"])
+    per_mode = isinstance(damping, np.ndarray)
+    solve_damping = 0.0 if per_mode else damping
+    req = inputs["request"]
+    with prog.ticker("assembling and solving the eigenproblem"):
+        if "f_max_hz" in req:
+            ma = modal_analysis(model, n=None, f_max=req["f_max_hz"], damping=solve_damping)
+        else:
+            # ``n`` counts rigid-body modes too: ask again if the model has some
+            ma = modal_analysis(model, n=req["count"], damping=solve_damping)
+            if ma.n_rigid:
+                ma = modal_analysis(model, n=req["count"] + ma.n_rigid, damping=solve_damping)
+    if per_mode:
+        if damping.size != ma.flexible.size:
+            raise DesignError(f"modes.damping has {damping.size} values for "
+                              f"{ma.flexible.size} computed modes; give one value or one per mode")
+        ma.zeta[ma.flexible] = damping
+    with prog.ticker("surface strains and modal data"):
+        modal = ma.to_modal_data(at=inputs["strain_at"])
+        shapes = np.asarray(ma.nodal_shapes(ma.flexible))
+    mesh = model.mesh
+    conn, _, _ = mesh.shell_cells()
+    ref = ("loadbeam",) if "loadbeam" in mesh.regions else tuple(sorted(mesh.regions))
+    types = [{"type": t.kind, "label": t.label, "name": t.name, "local": bool(t.local),
+              **{k: float(v) for k, v in t.measures.items()}}
+             for t in classify_modes(mesh, shapes, reference=ref)]
+    res = ma.modes
+    sturm = res.sturm
+    info = {
+        "frequencies_hz": modal.frequencies_hz.tolist(),
+        "zeta": modal.zeta.tolist(),
+        "mode_types": [t["type"] for t in types],
+        "mode_labels": [f"{t['label']} ({t['name']})" for t in types],
+        "mode_type_measures": types,
+        "n_rigid": int(ma.n_rigid),
+        "offtrack_m": None if modal.offtrack is None else modal.offtrack.tolist(),
+        "vcm_gain": None if modal.vcm_gain is None else modal.vcm_gain.tolist(),
+        "n_elements": int(modal.n_elements),
+        "n_dof": int(ma.system.n_free),
+        "solver": {"method": res.method, "residual": float(res.residual),
+                   "sturm_check": (json.loads(json_text(sturm.as_dict()))
+                                   if sturm is not None else None)},
+    }
+    return ModesValue(modal, shapes, mesh.nodes, conn, info)
+
+
+def _save(value: ModesValue, d: Path) -> None:
+    save_modal(value.modal, d / "modal.npz")
+    with open(d / "shapes.npz", "wb") as f:
+        np.savez(f, shapes=value.shapes, nodes=value.nodes, conn=value.conn)
+    (d / "modes.json").write_text(json_text(value.info))
+
+
+def _load(d: Path) -> ModesValue:
+    modal = load_modal(d / "modal.npz")
+    with np.load(d / "shapes.npz", allow_pickle=False) as z:
+        shapes, nodes, conn = z["shapes"], z["nodes"], z["conn"]
+    return ModesValue(modal, shapes, nodes, conn, json.loads((d / "modes.json").read_text()), d)
+
+
+def _publish(value: ModesValue, upstream: Mapping[str, Any], rf, options: Mapping[str, Any]) -> None:
+    """``modal.npz``/``.json``, ``modes.json`` and ``modes.vtu`` (mode shapes as point data,
+    top-surface strains as cell data, on the mesh of the mesh stage)."""
+    for name in ("modal.npz", "modal.json", "modes.json"):
+        rf.copy(value.dir / name, name)
+    if options["vtu"]:
+        pd = {f"mode{k + 1:02d}_u": value.shapes[:, :3, k] for k in range(value.shapes.shape[2])}
+        cd = {f"mode{k + 1:02d}_strain_top": value.modal.strain_top[k]
+              for k in range(value.modal.n_modes)}
+        meshes.write_vtu(upstream["mesh"].mesh, rf.path("modes.vtu"), point_data=pd, cell_data=cd)
+
+
+STAGE = Stage(
+    name="modes", needs=("mesh",), reads=READS, inputs=_inputs, compute=_compute, save=_save,
+    load=_load, code=("meshes", "fem", "flexgage.stages.mesh"), publish=_publish,
+    module=__name__,
+)
