@@ -2,8 +2,9 @@
 
 :func:`run_design` is a loop over the stage registry (:mod:`flexgage.stages`): it plans the
 tasks (:func:`flexgage.stages.tasks.plan`), and for each stage either loads the cache entry of
-its key or computes the stage and stores it (:func:`obtain`). Entries live in
-``<out>/.flexgage-cache/`` (see :mod:`flexgage.cache`), so a rerun redoes only the stages
+its key or computes the stage and stores it (:func:`obtain`). Entries live in the cache
+root (:func:`flexgage.cache.cache_root`: ``--cache``, ``$FLEXGAGE_CACHE`` or
+``<out>/.flexgage-cache/``), so a rerun redoes only the stages
 whose inputs changed; ``force=True`` ignores the cache. ``stop_after`` ends the run after a
 stage (``flexgage mesh``, ``flexgage run --stage``); ``cache_only=True`` renders from cached
 results only (``flexgage report``).
@@ -24,10 +25,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
-from .cache import Cache
+from .cache import Cache, cache_root
 from .design import Design, to_toml
 from .errors import DesignError
-from .outputs import CACHE_DIR, ResultsFolder, check_output_dir
+from .outputs import ResultsFolder, check_output_dir
 from .progress import Progress
 from .stages import NAMES
 from .stages.base import Stage, stage_key
@@ -140,8 +141,13 @@ def run_design(
     quiet: bool = False,
     stream: TextIO | None = None,
     measure_memory: bool = False,
+    cache_dir: str | Path | None = None,
 ) -> RunResult:
     """Run the stages of ``design`` up to ``stop_after`` and write the results folder.
+
+    ``force`` recomputes every stage and lets the run write into a folder flexgage did not
+    create (never deleting or overwriting a file flexgage did not write). ``cache_dir`` is
+    the cache root (``--cache``; default :func:`flexgage.cache.cache_root`).
 
     Raises
     ------
@@ -151,10 +157,9 @@ def run_design(
     from .stages.tasks import plan
 
     stream = stream if stream is not None else sys.stderr
-    outp = output_dir(design, out)
-    check_output_dir(outp)
+    outp = check_output_dir(output_dir(design, out), force)
     tasks = plan(design, stop_after)  # resolves every stage's inputs: cheap checks first
-    cache = Cache(outp / CACHE_DIR)
+    cache = Cache(cache_root(outp, cache_dir))
     records: list[StageRecord] = []
     values: dict[str, Any] = {}
     keys: dict[str, str] = {}
@@ -189,11 +194,11 @@ def run_design(
 
     summary = _summary(design, values)
     prog = Progress("output", stream=stream, quiet=quiet)
-    with ResultsFolder(outp) as rf:
+    inputs = [p for p in (design.path, design.mesh_file) if p is not None]
+    with ResultsFolder(outp, force=force, inputs=inputs) as rf:
         _write_results(design, values, records, summary, rf)
         rf.commit()
     report_path = outp / "report.html" if "report" in values else None
-    cache.prune()
     prog.message(f"wrote {outp}")
     return RunResult(outp, report_path, records, summary, values)
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 NAME = "gawronski_placement"
+SEED = "gawronski"
 TITLE = "Gawronski Ex 7.1/7.2: H2 and H-inf placement indices (beam lobes, truss accelerometers)"
 
 
@@ -24,9 +25,9 @@ def _peaks(s, nodes, k=None, rel=0.98):
 def run(out_dir: Path) -> dict:
     import numpy as np
 
-    from synthesis.modal_forms import modal_parameters
-    from synthesis.norms import modal_norm_matrix
-    from synthesis.structures import clamped_beam, truss_2d, truss_2d_dof
+    from synthesis.textbook.modal_forms import modal_parameters
+    from synthesis.textbook.norms import modal_norm_matrix
+    from synthesis.textbook.structures import clamped_beam, truss_2d, truss_2d_dof
 
     from . import value, write_results
 

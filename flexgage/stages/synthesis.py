@@ -291,9 +291,9 @@ def _compute_lti(spec: dict, modes, gages, prog) -> "SynthesisValue":
     nmeas, ncon = info.nmeas, info.ncon
     with prog.ticker(f"{method} synthesis ({P.nstates} plant states)"):
         if method == "h2":
-            K, CL, gamma = h2syn(P, nmeas, ncon)
+            K, CL, gamma, _ = h2syn(P, nmeas, ncon)
         elif method == "hinf":
-            K, CL, gamma = hinfsyn(P, nmeas, ncon)
+            K, CL, gamma, _ = hinfsyn(P, nmeas, ncon)
         else:
             K = _lqg(P, info)
             CL = closed_loop(P, K, nmeas, ncon)
@@ -333,9 +333,9 @@ def _compute_lti(spec: dict, modes, gages, prog) -> "SynthesisValue":
         with prog.ticker("reference design without gage feedback"):
             P0, info0, _ = _plant(spec, modes.modal, [])
             if method == "hinf":
-                _, CL0, _ = hinfsyn(P0, info0.nmeas, info0.ncon)
+                _, CL0, _, _ = hinfsyn(P0, info0.nmeas, info0.ncon)
             else:
-                _, CL0, _ = h2syn(P0, info0.nmeas, info0.ncon)
+                _, CL0, _, _ = h2syn(P0, info0.nmeas, info0.ncon)
             figures["pes_sigma_without_gages_nm"] = pes_sigma(CL0, "pes")[0] * 1e9
     # frequency data for the figures (computed here so the figure stage needs no control)
     f_max = 0.5 / dt if dt else 1e5
