@@ -13,13 +13,11 @@ from .outputs import figure
 __all__ = [
     "mode_shape_figure",
     "mesh_figure",
-    "heatmap_figure",
-    "orientation_figure",
-    "requirement_figure",
     "bode_figure",
     "sensitivity_figure",
     "pes_figure",
     "freq_response",
+    "synthesis_figures",
 ]
 
 
@@ -107,72 +105,6 @@ def mode_shape_figure(nodes: np.ndarray, conn: np.ndarray, shape: np.ndarray, ti
     return fig
 
 
-def heatmap_figure(nodes, conn, value, best_xy, title: str, label: str):
-    """Plan-view map of ``value`` per element (log colour scale); NaN = not a candidate.
-
-    ``best_xy`` (k, 2) marks the best candidates (m).
-    """
-    from matplotlib.collections import PolyCollection
-    from matplotlib.colors import LogNorm
-
-    fig = figure(7.0, 3.0)
-    ax = fig.add_subplot()
-    polys = [p[:, :2] * 1e3 for p in _polys(nodes, conn)]
-    value = np.asarray(value, float)
-    ok = np.isfinite(value) & (value > 0)
-    grey = PolyCollection([polys[i] for i in np.flatnonzero(~ok)], facecolors="0.88",
-                          edgecolors="0.7", linewidths=0.05)
-    ax.add_collection(grey)
-    if ok.any():
-        v = value[ok]
-        pc = PolyCollection([polys[i] for i in np.flatnonzero(ok)], array=v, cmap="viridis_r",
-                            norm=LogNorm(v.min(), max(v.max(), v.min() * 1.0001)),
-                            edgecolors="none")
-        ax.add_collection(pc)
-        cb = fig.colorbar(pc, ax=ax, shrink=0.9)
-        cb.set_label(label)
-    b = np.atleast_2d(np.asarray(best_xy, float)) * 1e3
-    if b.size:
-        ax.plot(b[:, 0], b[:, 1], "r*", ms=11, mec="k", mew=0.6, label="best")
-        ax.legend(loc="upper right", fontsize=7)
-    ax.autoscale_view()
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("y (mm)")
-    ax.set_title(title)
-    ax.grid(False)
-    return fig
-
-
-def orientation_figure(theta_deg, curves: dict[str, np.ndarray], title: str, label: str):
-    """Cost vs gage angle at one element (the analogue of Oldham Fig. 7), log scale."""
-    fig = figure(6.0, 3.2)
-    ax = fig.add_subplot()
-    styles = ["-", "--", ":", "-."]
-    for i, (name, y) in enumerate(curves.items()):
-        y = np.asarray(y, float)
-        ax.semilogy(theta_deg, np.where(y > 0, y, np.nan), styles[i % 4], label=name)
-    ax.set_xlabel("gage angle θ (deg)")
-    ax.set_ylabel(label)
-    ax.set_xlim(0, 180)
-    ax.set_title(title)
-    ax.legend(fontsize=8)
-    return fig
-
-
-def requirement_figure(labels: list[str], nanostrain_per_nm: np.ndarray, title: str):
-    """Bar chart: gage strain per nm of head off-track, per mode."""
-    fig = figure(6.0, 3.0)
-    ax = fig.add_subplot()
-    y = np.abs(np.asarray(nanostrain_per_nm, float))
-    ax.bar(np.arange(len(y)), np.where(y > 0, y, np.nan), color="tab:blue")
-    ax.set_yscale("log")
-    ax.set_xticks(np.arange(len(y)), labels, rotation=30, ha="right", fontsize=7)
-    ax.set_ylabel("|gage strain| per off-track (nε/nm)")
-    ax.set_title(title)
-    return fig
-
-
 def freq_response(A, B, C, D, w, dt: float | None = None) -> np.ndarray:
     """Frequency response (len(w), p, m) of a state-space model at ``w`` rad/s.
 
@@ -247,3 +179,64 @@ def pes_figure(w_hz, psd_open: np.ndarray | None, psd_closed: np.ndarray, sigma_
     ax2.set_xlabel("frequency (Hz)")
     ax2.set_ylabel("cumulative PES σ (nm)")
     return fig
+
+
+def synthesis_figures(sv):
+    """``(name, figure, caption)`` of the synthesis stage's value
+    (:class:`flexgage.stages.synthesis.SynthesisValue`): Bode, sensitivity and PES spectrum,
+    or the periodic design's costs."""
+    if sv.info.get("periodic"):
+        yield from _periodic_figures(sv)
+        return
+    a = sv.arrays
+    f = a["f_hz"]
+    yield ("bode",
+           bode_figure(f, {"plant u_vcm → PES (m/V)": a["G_pes"],
+                             "controller PES → u_vcm (V/m)": a["K_pes"],
+                             "loop at the VCM input": a["L_in"]},
+                         f"Bode: plant, {sv.method.upper()} controller and loop"),
+           "Bode magnitude and phase of the plant (VCM voltage to PES, with the suspension "
+           "modes), the controller's PES channel and the loop transfer broken at the VCM input.")
+    yield ("sensitivity",
+           sensitivity_figure(f, a["S_pes"], a["T_pes"], "Sensitivity at the PES measurement"),
+           "Output sensitivity S and complementary sensitivity T = 1 − S at the PES "
+           "measurement (all loops closed).")
+    s = sv.figures["pes_sigma_nm"]
+    yield ("pes",
+           pes_figure(f, None, a["pes_psd"] * 1e18, s,
+                        f"Closed-loop PES: σ = {s:.3g} nm, 3σ = {3 * s:.3g} nm"),
+           "One-sided power spectral density of the closed-loop PES from every noise and "
+           "disturbance input, and its cumulative σ (the H2 value is the dashed line).")
+
+
+def _periodic_figures(sv):
+    f = sv.figures
+    names = list(f["guaranteed"])
+    fig = figure(6.4, 3.2)
+    ax = fig.add_subplot()
+    x = np.arange(len(names))
+    for k, (key, lab) in enumerate((("guaranteed", "guaranteed bound"), ("worst_case", "sampled worst case"),
+                                    ("nominal", "nominal"))):
+        ax.bar(x + (k - 1) * 0.27, [f[key].get(n, np.nan) for n in names], 0.27, label=lab)
+    ax.set_xticks(x, [f"{n} ({f['units'].get(n, '')})" for n in names])
+    ax.set_ylabel("RMS")
+    ax.set_title("Periodic design: guaranteed ≥ worst case ≥ nominal")
+    ax.legend(fontsize=8)
+    yield ("periodic_cost", fig, "Guaranteed bound, Monte Carlo worst case and nominal RMS of "
+                                 "every performance output of the periodic design.")
+    hist = sv.info.get("history") or []
+    vals = [h.get("rms") for h in hist if isinstance(h, dict)]
+    rows = [v for v in vals if v is not None]
+    if rows:
+        fig = figure(6.4, 3.0)
+        ax = fig.add_subplot()
+        arr = np.atleast_2d(np.asarray([np.ravel(r) for r in rows], float))
+        for j in range(arr.shape[1]):
+            ax.semilogy(np.arange(1, arr.shape[0] + 1), arr[:, j], "o-",
+                        label=names[j] if j < len(names) else f"output {j + 1}")
+        ax.set_xlabel("step of the alternation")
+        ax.set_ylabel("guaranteed RMS")
+        ax.set_title("Guaranteed cost per step")
+        ax.legend(fontsize=8)
+        yield ("periodic_history", fig, "Guaranteed cost of every performance output after each "
+                                        "convex step of the D-K-like alternation.")

@@ -1,12 +1,18 @@
 """Export of plants and controllers: MATLAB ``.mat`` and JSON.
 
-The ``.mat`` file (``scipy.io.savemat``, MATLAB 5 format) holds ``A``, ``B``, ``C``, ``D``,
-``Ts`` (0 for continuous time, as MATLAB's ``ss``), and the cell arrays ``InputName``,
+The ``.mat`` layout (:func:`mat_variables`; the project's one ``.mat`` writer, used by
+``flexgage run`` and ``flexgage synth`` alike) holds ``A``, ``B``, ``C``, ``D``, ``Ts`` (0
+for continuous time, as MATLAB's ``ss``), and the cell arrays ``InputName``,
 ``OutputName``, ``StateName`` plus ``InputUnit``/``OutputUnit`` when given, so that in
 MATLAB::
 
     S = load('controller.mat');
     K = ss(S.A, S.B, S.C, S.D, S.Ts, 'InputName', S.InputName, 'OutputName', S.OutputName);
+
+A periodic system (:class:`synthesis.periodic.PeriodicSS`) has ``A(:, :, k)`` … ``D(:, :, k)``
+for k = 1..N and ``N``; ``Ts`` is its fast sample time. The file is MATLAB 5 format
+(``scipy.io.savemat``) with a fixed header text (no creation date), so the same system gives
+the same bytes.
 
 JSON holds the same fields (matrices as nested lists). Both are written atomically.
 
@@ -33,7 +39,10 @@ from fem.files import atomic_write
 
 from .errors import SynthesisError
 
-__all__ = ["save_mat", "load_mat", "to_dict", "from_dict", "save_json", "load_json"]
+__all__ = ["save_mat", "load_mat", "mat_variables", "mat_bytes", "to_dict", "from_dict",
+           "save_json", "load_json"]
+
+_MAT_HEADER = b"MATLAB 5.0 MAT-file, written by flexgage (deterministic header)"
 
 
 def to_dict(sys, units: dict | None = None, **extra) -> dict:
@@ -93,27 +102,88 @@ def from_dict(d: dict, source: str = "data") -> ct.StateSpace:
     return ct.ss(A, B, C, D, Ts, **kw)
 
 
-def save_mat(path, sys, units: dict | None = None, **extra) -> Path:
-    """Write ``sys`` to a MATLAB ``.mat`` file (loadable as ``ss(A,B,C,D,Ts)``)."""
-    from scipy.io import savemat
+def _cell(names) -> np.ndarray:
+    arr = np.empty((len(names), 1), dtype=object)
+    arr[:, 0] = list(names)
+    return arr
 
-    d = to_dict(sys, units)
-    data = {k: np.asarray(d[k], dtype=float) for k in ("A", "B", "C", "D")}
-    n = data["A"].shape[0] if np.size(data["A"]) else 0
-    data["A"] = data["A"].reshape(n, n)
-    data["B"] = data["B"].reshape(n, sys.ninputs)
-    data["C"] = data["C"].reshape(sys.noutputs, n)
-    data["D"] = data["D"].reshape(sys.noutputs, sys.ninputs)
-    data["Ts"] = np.array([[d["Ts"]]])
-    for key in ("InputName", "OutputName", "StateName", "InputUnit", "OutputUnit"):
-        if key in d:
-            arr = np.empty((len(d[key]), 1), dtype=object)
-            arr[:, 0] = d[key]
-            data[key] = arr
+
+def mat_variables(sys, units: dict | None = None, inputs=None, outputs=None, **extra) -> dict:
+    """The variables of the ``.mat`` layout (module docstring) of ``sys``.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or synthesis.periodic.PeriodicSS
+    units : dict, optional
+        Signal name -> unit (``InputUnit``/``OutputUnit``).
+    inputs, outputs : list of str, optional
+        Signal names (default: the labels of a ``StateSpace``; required for a PeriodicSS,
+        which has none).
+    **extra
+        Further variables (e.g. ``method="h2"``).
+
+    Returns
+    -------
+    dict
+        Name -> array, ready for :func:`mat_bytes` or ``scipy.io.savemat``.
+    """
+    if isinstance(sys, ct.StateSpace):
+        d = to_dict(sys, units)
+        n = np.shape(sys.A)[0]
+        data = {"A": np.asarray(sys.A, dtype=float).reshape(n, n),
+                "B": np.asarray(sys.B, dtype=float).reshape(n, sys.ninputs),
+                "C": np.asarray(sys.C, dtype=float).reshape(sys.noutputs, n),
+                "D": np.asarray(sys.D, dtype=float).reshape(sys.noutputs, sys.ninputs),
+                "Ts": np.array([[d["Ts"]]])}
+        names = {"InputName": inputs or d["InputName"], "OutputName": outputs or d["OutputName"],
+                 "StateName": d["StateName"]}
+    elif all(hasattr(sys, k) for k in ("A", "B", "C", "D", "N")):  # a PeriodicSS
+        if inputs is None or outputs is None:
+            raise SynthesisError("export: a periodic system needs inputs= and outputs= names")
+        data = {k: np.moveaxis(np.stack([np.asarray(m, dtype=float) for m in getattr(sys, k)]),
+                               0, -1) for k in "ABCD"}  # A(:, :, k) for k = 1..N
+        data["Ts"] = np.array([[0.0 if sys.dt is True else float(sys.dt)]])
+        data["N"] = np.array([[int(sys.N)]])
+        names = {"InputName": list(inputs), "OutputName": list(outputs)}
+    else:
+        raise SynthesisError(f"export: expected a control.StateSpace or a PeriodicSS, got "
+                             f"{type(sys).__name__}")
+    for key, v in names.items():
+        data[key] = _cell(v)
+    if units:
+        data["InputUnit"] = _cell([units.get(n, "") for n in names["InputName"]])
+        data["OutputUnit"] = _cell([units.get(n, "") for n in names["OutputName"]])
     for k, v in extra.items():
         data[k] = np.asarray(v)
-    path = Path(path)
-    return atomic_write(path, lambda tmp: savemat(tmp, data, do_compression=False, oned_as="column"))
+    return data
+
+
+def mat_bytes(variables: dict) -> bytes:
+    """A MATLAB v5 ``.mat`` file of ``variables`` whose header text carries no creation date
+    (so the same variables give the same bytes); ``scipy.io.loadmat`` and MATLAB read it as
+    usual.
+
+    >>> import io, scipy.io
+    >>> b = mat_bytes({"A": np.eye(2)})
+    >>> b[:20], scipy.io.loadmat(io.BytesIO(b))["A"].tolist()
+    (b'MATLAB 5.0 MAT-file,', [[1.0, 0.0], [0.0, 1.0]])
+    """
+    import io
+
+    from scipy.io import savemat
+
+    buf = io.BytesIO()
+    savemat(buf, variables, do_compression=False, oned_as="column")
+    data = bytearray(buf.getvalue())
+    data[:116] = _MAT_HEADER.ljust(116, b" ")
+    return bytes(data)
+
+
+def save_mat(path, sys, units: dict | None = None, **extra) -> Path:
+    """Write ``sys`` to a MATLAB ``.mat`` file (loadable as ``ss(A,B,C,D,Ts)``); arguments as
+    :func:`mat_variables`."""
+    data = mat_bytes(mat_variables(sys, units, **extra))
+    return atomic_write(Path(path), lambda tmp: Path(tmp).write_bytes(data))
 
 
 def load_mat(path) -> ct.StateSpace:

@@ -30,7 +30,7 @@ from fem.modal_data import file_sha256
 from meshes import Mesh, Suspension, SuspensionParameterError, SuspensionParameters
 from meshes.suspension import make_parameters
 
-from ..design import Design, check_against_mesh
+from ..design import Design
 from ..errors import DesignError
 from ..meshstore import load_mesh, mesh_summary, save_mesh
 from ..outputs import json_text
@@ -167,10 +167,50 @@ def shell_region_names(value: MeshValue) -> list[str]:
     return [r for r, s in value.summary["regions"].items() if s["area_mm2"] > 0]
 
 
+def _check_names(design: Design, regions: list[str], node_sets: list[str],
+                       has_deck_sections: bool = False, has_deck_supports: bool = False) -> None:
+    """Region and node-set references of the design against the mesh's names.
+
+    Raised before the (expensive) modal stage; the message lists the available names.
+    """
+    geo = design["geometry"]
+    rs = sorted(regions)
+    for r in geo["sections"]:
+        if r not in regions:
+            raise DesignError(f"geometry.sections.{r}: the mesh has no region {r!r}; regions are "
+                              + (", ".join(rs) or "none"))
+    for r in design["placement"]["regions"]:
+        if r not in regions:
+            raise DesignError(f"placement.regions: the mesh has no region {r!r}; regions are "
+                              + (", ".join(rs) or "none"))
+    ns = sorted(node_sets)
+    for i, s in enumerate(design["supports"]):
+        if s["node_set"] not in node_sets:
+            raise DesignError(f"supports[{i}].node_set: the mesh has no node set "
+                              f"{s['node_set']!r}; node sets are " + (", ".join(ns) or "none"))
+    if geo["head_node_set"] and geo["head_node_set"] not in node_sets:
+        raise DesignError(f"geometry.head_node_set: the mesh has no node set "
+                          f"{geo['head_node_set']!r}; node sets are " + (", ".join(ns) or "none"))
+    if geo["kind"] == "file":
+        if not geo["sections"] and not has_deck_sections:
+            raise DesignError("geometry.sections: the mesh file defines no shell sections; map "
+                              "every shell region to a section, e.g. [geometry.sections."
+                              f"{rs[0] if rs else 'REGION'}] material = \"steel\" thickness = 5e-5")
+        if not design["supports"] and not has_deck_supports:
+            raise DesignError("supports: the mesh file defines no boundary conditions; add "
+                              "[[supports]] node_set = \"...\" (node sets are "
+                              + (", ".join(ns) or "none") + ")")
+
+
+# ----------------------------------------------------------------------------------------
+# hashing
+# ----------------------------------------------------------------------------------------
+
+
 def _check(design: Design, value: MeshValue) -> None:
     """Region and node-set names of the design against the mesh (before the modal stage)."""
-    check_against_mesh(design, list(value.mesh.regions), list(value.mesh.node_sets),
-                       value.info["has_deck_sections"], value.info["has_deck_supports"])
+    _check_names(design, list(value.mesh.regions), list(value.mesh.node_sets),
+                 value.info["has_deck_sections"], value.info["has_deck_supports"])
     shells = shell_region_names(value)
     for r in design["placement"]["regions"]:
         if r not in shells:

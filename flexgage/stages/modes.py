@@ -181,8 +181,25 @@ def _publish(value: ModesValue, upstream: Mapping[str, Any], rf, options: Mappin
         meshes.write_vtu(upstream["mesh"].mesh, rf.path("modes.vtu"), point_data=pd, cell_data=cd)
 
 
+def _section(value: ModesValue) -> dict[str, Any]:
+    """The mode table of the report: type, frequency, damping, the quasi-static head off-track
+    motion per unit base angular acceleration |d_k b_k| / w_k^2 (nm s²/rad, independent of
+    the mode normalization) and the shape measures."""
+    info = value.info
+    off, vcm = info.get("offtrack_m"), info.get("vcm_gain")
+    rows = []
+    for k, f in enumerate(info["frequencies_hz"]):
+        m = info["mode_type_measures"][k]
+        w2 = (2 * np.pi * f) ** 2
+        part = None if off is None or vcm is None else abs(off[k] * vcm[k]) / w2 * 1e9
+        rows.append([k + 1, info["mode_labels"][k], f, info["zeta"][k], part,
+                     m.get("bending"), m.get("torsion"), m.get("sway")])
+    return {"modes": {"rows": rows, "n_rigid": info.get("n_rigid", 0),
+                      "n_dof": info.get("n_dof", "?")}}
+
+
 STAGE = Stage(
     name="modes", needs=("mesh",), reads=READS, inputs=_inputs, compute=_compute, save=_save,
-    load=_load, code=("meshes", "fem", "flexgage.stages.mesh"), publish=_publish,
-    module=__name__,
+    load=_load, section=_section, code=("meshes", "fem", "flexgage.stages.mesh"),
+    publish=_publish, module=__name__,
 )

@@ -28,10 +28,12 @@ import numpy as np
 
 import meshes
 from placement import report as prep
+from placement.config import OPTIONS as PLACEMENT_OPTIONS
 from placement.config import PlacementConfig, parse_config
 from placement.lqg import Eigenbasis
 from placement.run import _plant, run_placement
 
+from ..schema import SET_BY_THE_RUN
 from ..errors import DesignError
 from ..outputs import json_text
 from .base import DesignView, Stage
@@ -54,17 +56,17 @@ FIGURES = {
 
 
 def config_mapping(v: DesignView) -> dict[str, Any]:
-    """The ``placement.toml`` mapping of the design (input of ``parse_config``)."""
-    raw: dict[str, Any] = {
-        "w": v["placement.w"], "v": v["placement.v"], "k_sense": v["placement.k_sense"],
-        "surfaces": v["placement.surfaces"], "theta_step_deg": v["placement.theta_step_deg"],
-        "criteria": v["placement.criteria"], "n_gages": v["placement.n_gages"], "n_best": 10,
-        "figures": True, "vtu": False,
-        "gawronski_normalization": v["placement.gawronski_normalization"],
-    }
-    for key in ("regions", "b", "disturbances"):
-        if v[f"placement.{key}"]:
-            raw[key] = v[f"placement.{key}"]
+    """The ``placement.toml`` mapping of the design (input of ``parse_config``): the library
+    keys of ``[placement]`` that are set (an empty list means "not given"), ``dt`` from
+    ``time`` and ``synthesis.sample_rate_hz``, no VTU (the stage writes it on the mesh)."""
+    raw: dict[str, Any] = {"figures": True, "vtu": False}
+    explicit_angles = v["placement.theta_deg"]
+    for key in PLACEMENT_OPTIONS:
+        if key in SET_BY_THE_RUN or (key == "theta_step_deg" and explicit_angles):
+            continue
+        value = v[f"placement.{key}"]
+        if value != []:
+            raw[key] = value
     if v["placement.time"] == "discrete":
         raw["dt"] = 1.0 / v["synthesis.sample_rate_hz"]
     return raw
@@ -109,80 +111,6 @@ class PlacementValue:
                                                  "parameters": self.parameters,
                                                  "design_params": self.design_params}))
 
-    # -- report ------------------------------------------------------------------------------
-    def report_html(self, design, figs, img, table) -> str:
-        s, p, dp = self.summary, self.parameters, self.design_params
-        rank = s["rank_by"]
-        w_note = (f" (scaled so that the open-loop off-track σ of the flexible modes is "
-                  f"{dp['open_loop_offtrack_nm']:g} nm)" if dp["open_loop_offtrack_nm"] else "")
-        dist = ("Oldham-style, b = " + (", ".join(f"{x:g}" for x in np.ravel(p["b"]))
-                if p.get("b") is not None else "")) if p["disturbance_style"] == "oldham" \
-            else "FE patterns " + ", ".join(p["disturbances"])
-        th = p["theta_deg"]
-        out = [f"<p>{p['n_candidates']:,} candidates: {p['n_elements']} elements of "
-               f"{', '.join(p['regions'])} × {', '.join(p['surfaces'])} surface × {th['count']} "
-               f"angles ({th['first']:g}° to {th['last']:g}°). Noise model (Oldham et al. eqs. "
-               f"3-15): disturbance intensity w = {p['w']:.4g}{w_note}, gage noise v = {p['v']:g} "
-               f"V² s, K_sense = {p['k_sense']:g} V/ε; disturbance {dist}. Ranked by {rank}. "
-               f"Off-track variance without a gage J_open = {s['J_open']:.4g} m² "
-               f"(σ = {1e9 * s['J_open'] ** 0.5:.3g} nm).</p>"]
-        crit = list(p["criteria"])
-        rows = [[b["rank"], b["element"], b["region"], b["surface"], b["theta_deg"]]
-                + [b.get(c) for c in crit] + [b.get("validity")] for b in s["best"]]
-        out.append("<h3>Best candidates</h3>")
-        out.append(table(["rank", "element", "region", "surface", "θ (deg)"] + crit
-                         + ["validity (28)"], rows, left=4))
-        g = s.get("greedy")
-        if g and len(g) > 1:
-            out.append("<h3>Gage set (greedy on the joint exact cost)</h3>")
-            out.append(table(["gage", "element", "region", "surface", "θ (deg)", "joint J (m²)"],
-                             [[i + 1, x["element"], x["region"], x["surface"], x["theta_deg"],
-                               x["joint_cost"]] for i, x in enumerate(g)], left=4))
-        ev = s.get("exact_vs_approx")
-        if ev:
-            e, a = ev["exact_best"], ev["approx_best"]
-            mirror = bool(dp.get("approx_is_mirror"))
-            # the mirror image (y -> -y) of a gage at θ lies at -θ
-            te = -e["theta_deg"] if mirror else e["theta_deg"]
-            dth = abs(te - a["theta_deg"]) % 180.0
-            dth = min(dth, 180.0 - dth)  # gage directions are axial: θ and θ + 180° coincide
-            same = ("the same element" if ev["same_element"] else
-                    "mirror-image elements across the centre line y = 0 (compared after "
-                    "mirroring)" if mirror else "different elements")
-            out.append(
-                f"<p>Exact vs approximate: the exact criterion picks element {e['element']} "
-                f"({e['surface']}, θ = {e['theta_deg']:g}°), the approximation element "
-                f"{a['element']} ({a['surface']}, θ = {a['theta_deg']:g}°) — "
-                f"{same}, gage "
-                f"directions {dth:g}° apart; validity measure (28) at the exact "
-                f"optimum {e['validity']:.3g} (small = approximation valid).</p>")
-        out.append(img(figs, "placement_map"))
-        out.append(img(figs, "placement_theta"))
-        return "\n".join(out)
-
-    def sensor_html(self, design, figs, img, table) -> str:
-        req = self.summary["requirement"]
-        g = req["gage"]
-        labels = self.design_params.get("mode_labels") or [""] * len(req["frequency_hz"])
-        out = [f"<p>At the best gage (element {g['element']}, {g['region']}, {g['surface']} "
-               f"surface, θ = {g['theta_deg']:g}°): gage strain per nanometre of head off-track "
-               "motion caused by each mode (Oldham et al. sec. 5). The hardest mode is mode "
-               f"{req['hardest_mode']}: the gage must resolve "
-               f"{1e9 * req['required_resolution']:.3g} nε to see 1 nm of its off-track "
-               "motion.</p>"]
-        rows = [[i + 1, labels[i] if i < len(labels) else "", f, 1e9 * x if x is not None else None]
-                for i, (f, x) in enumerate(zip(req["frequency_hz"], req["strain_per_nm"]))]
-        out.append(table(["mode", "type", "frequency (Hz)", "strain per off-track (nε/nm)"],
-                         rows, left=2))
-        mats = self.summary.get("materials", {})
-        if mats:
-            out.append("<h3>Gage resolution (Oldham eqs. 39-44, Tables 3-4)</h3>")
-            out.append(table(["gage material", "kind", "resolution (nε)", "meets the requirement"],
-                             [[k, v["kind"], 1e9 * v["resolution"], v["meets"]]
-                              for k, v in sorted(mats.items())], left=2))
-        out.append(img(figs, "sensor_requirement"))
-        return "\n".join(out)
-
 
 def _w_for_target(modal, cfg: PlacementConfig, target_nm: float) -> float:
     """``w`` scaled so that sqrt(J_open) = ``target_nm`` (unchanged for a target of 0)."""
@@ -222,19 +150,13 @@ def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> Pl
         _check_offtrack_observable(modal, modes.shapes)
     cfg = dataclasses.replace(cfg, w=_w_for_target(modal, cfg, target))
     res = run_placement(modal, cfg, progress=lambda d, t: prog.update(d, t, "candidate elements"))
-    files: dict[str, bytes] = {}
     with prog.ticker("writing the placement table and figures"), \
             tempfile.TemporaryDirectory() as tmp:
         t = Path(tmp)
-        prep.write_csv(res, t / "placement.csv")
-        prep.write_json(res, t / "placement.json")
-        for f in prep.write_figures(res, modal, t):
-            files[f.name] = f.read_bytes()
-        for name in ("placement.csv", "placement.json"):
-            files[name] = (t / name).read_bytes()
-        fields = prep.cell_fields(res, modal.n_elements)
-        meshes.write_vtu(mesh_value.mesh, t / "placement.vtu", cell_data=fields)
-        files["placement.vtu"] = (t / "placement.vtu").read_bytes()
+        written = prep.write_all(res, modal, t)  # what ``flexgage place`` writes
+        fields = prep.cell_fields(res, modal.n_elements)  # ... and the fields on the mesh
+        written.append(meshes.write_vtu(mesh_value.mesh, t / "placement.vtu", cell_data=fields))
+        files = {f.name: f.read_bytes() for f in written}
     dp = {"open_loop_offtrack_nm": target, "w_design": inputs["config"]["w"],
           "mode_labels": modes.info["mode_labels"],
           "approx_is_mirror": _mirror_pair(modal, res.summary.get("exact_vs_approx"))}
@@ -273,8 +195,52 @@ def figures(value: PlacementValue):
             yield name, p.read_bytes(), caption
 
 
+def _section(value: PlacementValue) -> dict[str, Any]:
+    """The placement and sensor-requirement sections of the report."""
+    s, p, dp = value.summary, value.parameters, value.design_params
+    crit = list(p["criteria"])
+    placement: dict[str, Any] = {
+        "n_candidates": p["n_candidates"], "n_elements": p["n_elements"],
+        "regions": p["regions"], "surfaces": p["surfaces"], "theta": p["theta_deg"],
+        "w": p["w"], "target_nm": dp["open_loop_offtrack_nm"], "v": p["v"],
+        "k_sense": p["k_sense"], "rank_by": s["rank_by"], "criteria": crit,
+        "b": (None if p["disturbance_style"] != "oldham" or p.get("b") is None
+              else np.ravel(p["b"]).tolist()),
+        "disturbances": p.get("disturbances") or [],
+        "J_open": s["J_open"], "sigma_open_nm": 1e9 * s["J_open"] ** 0.5,
+        "best": [[b["rank"], b["element"], b["region"], b["surface"], b["theta_deg"]]
+                 + [b.get(c) for c in crit] + [b.get("validity")] for b in s["best"]],
+        "greedy": None, "exact_vs_approx": None,
+    }
+    g = s.get("greedy")
+    if g and len(g) > 1:
+        placement["greedy"] = [[i + 1, x["element"], x["region"], x["surface"], x["theta_deg"],
+                                x["joint_cost"]] for i, x in enumerate(g)]
+    ev = s.get("exact_vs_approx")
+    if ev:
+        e, a = ev["exact_best"], ev["approx_best"]
+        mirror = bool(dp.get("approx_is_mirror"))
+        te = -e["theta_deg"] if mirror else e["theta_deg"]  # the mirror image of θ is -θ
+        dth = abs(te - a["theta_deg"]) % 180.0
+        placement["exact_vs_approx"] = {
+            "exact": e, "approx": a, "same_element": ev["same_element"], "mirror": mirror,
+            "angle_deg": min(dth, 180.0 - dth)}  # gage directions are axial (θ ≡ θ + 180°)
+    req = s["requirement"]
+    labels = dp.get("mode_labels") or []
+    sensor = {
+        "gage": req["gage"], "hardest_mode": req["hardest_mode"],
+        "required_nanostrain": 1e9 * req["required_resolution"],
+        "rows": [[i + 1, labels[i] if i < len(labels) else "", f,
+                  1e9 * x if x is not None else None]
+                 for i, (f, x) in enumerate(zip(req["frequency_hz"], req["strain_per_nm"]))],
+        "materials": [[k, v["kind"], 1e9 * v["resolution"], v["meets"]]
+                      for k, v in sorted(s.get("materials", {}).items())],
+    }
+    return {"placement": placement, "sensor": sensor}
+
+
 STAGE = Stage(
     name="placement", needs=("mesh", "modes"), reads=READS, inputs=_inputs, compute=_compute,
     save=lambda value, d: value.save(d), load=_load, code=("meshes", "fem", "placement"),
-    enabled=_enabled, publish=_publish, module=__name__,
+    section=_section, enabled=_enabled, publish=_publish, module=__name__,
 )

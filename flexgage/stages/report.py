@@ -19,7 +19,6 @@ import numpy as np
 from .. import figures as F
 from ..outputs import json_text, png_bytes
 from . import placement as placement_stage
-from . import synthesis as synthesis_stage
 from .base import DesignView, Stage
 
 __all__ = ["STAGE", "FiguresValue"]
@@ -77,7 +76,7 @@ def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> Fi
         for name, fig, cap in placement_stage.figures(upstream["placement"]):
             add(name, fig, cap)
     if upstream.get("synthesis") is not None:
-        for name, fig, cap in synthesis_stage.figures(upstream["synthesis"]):
+        for name, fig, cap in F.synthesis_figures(upstream["synthesis"]):
             add(name, fig, cap)
     return out
 

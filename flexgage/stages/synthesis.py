@@ -23,7 +23,6 @@ frequency responses for the Bode, sensitivity and PES-spectrum figures.
 
 from __future__ import annotations
 
-import io
 import json
 import math
 from collections.abc import Mapping
@@ -36,48 +35,28 @@ import numpy as np
 
 from synthesis import h2norm, h2syn, hinfsyn, loop_margins, output_rms, pes_sigma
 from synthesis.errors import SynthesisError
+from synthesis.export import mat_bytes, mat_variables
 from synthesis.h2 import closed_loop
 from synthesis.lqg import lqg
+from synthesis.periodic import PeriodicSS
 from synthesis.periodic.track_following import track_following_from_modal
 from synthesis.plant import VCM, Gage, Microactuator, discretize, hdd_plant
 
-from .. import figures as F
 from ..figures import freq_response
-from ..outputs import figure, json_text
+from ..outputs import json_text
 from .base import DesignView, Stage
 
-__all__ = ["STAGE", "SynthesisValue", "mat_bytes"]
+__all__ = ["STAGE", "SynthesisValue", "synthesize"]
 
 #: Keys of ``[synthesis]`` that every method reads.
 _COMMON = ("method", "sample_rate_hz", "use_gages", "vcm", "microactuator", "vcm_disturbance",
-           "effort_weight", "max_control_v")
+           "effort_weight", "max_control_v", "arm_length_m")
 #: ... and those of the LTI methods (lqg, h2, hinf) or of the periodic design.
 _LTI = ("pes_noise_nm", "windage")
 _PERIODIC = ("fast_rate_hz", "uncertain_modes", "freq_uncertainty", "max_iterations",
              "monte_carlo_samples")
 
 READS = ("synthesis", "placement.k_sense", "placement.v")
-
-_MAT_HEADER = b"MATLAB 5.0 MAT-file, written by flexgage (deterministic header)"
-
-
-def mat_bytes(variables: dict[str, Any]) -> bytes:
-    """A MATLAB v5 ``.mat`` file whose header text carries no creation date (so reruns are
-    byte-identical); ``scipy.io.loadmat`` and MATLAB read it as usual.
-
-    >>> import scipy.io
-    >>> b = mat_bytes({"A": np.eye(2)})
-    >>> b[:20], scipy.io.loadmat(io.BytesIO(b))["A"].tolist()
-    (b'MATLAB 5.0 MAT-file,', [[1.0, 0.0], [0.0, 1.0]])
-    """
-    import scipy.io
-
-    buf = io.BytesIO()
-    scipy.io.savemat(buf, variables, do_compression=False, oned_as="column")
-    data = bytearray(buf.getvalue())
-    data[:116] = _MAT_HEADER.ljust(116, b" ")
-    return bytes(data)
-
 
 def _ss_arrays(prefix: str, sys) -> dict[str, np.ndarray]:
     return {f"{prefix}_A": np.asarray(sys.A, float), f"{prefix}_B": np.asarray(sys.B, float),
@@ -134,101 +113,44 @@ class SynthesisValue:
             "figures": self.figures, "plant": self.info["plant"],
         }
 
-    def write_results(self, rf) -> None:
-        if self.info.get("periodic"):  # MATLAB: A(:, :, k) for k = 1..N
+    def controller(self):
+        """The controller: a ``control.StateSpace`` (``u = K y``) or, for the periodic
+        design, a :class:`synthesis.periodic.PeriodicSS`."""
+        if self.info.get("periodic"):
             a = self.arrays
-            mats = {k: np.moveaxis(a[f"K_{k}"], 0, -1) for k in "ABCD"}
-        else:
-            K = self.system("K")
-            mats = {"A": np.asarray(K.A), "B": np.asarray(K.B), "C": np.asarray(K.C),
-                    "D": np.asarray(K.D)}
-        rf.write_bytes("controller.mat", mat_bytes({
-            **mats, "Ts": float(self.info["dt"]),
-            "InputName": np.array(self.info["controller_inputs"], dtype=object),
-            "OutputName": np.array(self.info["controller_outputs"], dtype=object),
-            "method": self.method,
-        }))
+            return PeriodicSS(*(list(a[f"K_{k}"]) for k in "ABCD"), dt=self.info["dt"])
+        return self.system("K")
+
+    def write_results(self, rf) -> None:
+        """``controller.mat`` (:func:`synthesis.export.mat_variables` layout),
+        ``controller.json`` and ``synthesis.json``."""
+        rf.write_bytes("controller.mat", mat_bytes(mat_variables(
+            self.controller(), self.info["plant"]["units"],
+            inputs=self.info["controller_inputs"], outputs=self.info["controller_outputs"],
+            method=self.method)))
         rf.write_json("controller.json", self.controller_json())
         rf.write_json("synthesis.json", {"method": self.method, **self.figures,
                                          "plant": self.info["plant"]})
 
-    # -- report --------------------------------------------------------------------------
-    def report_html(self, design, figs, img, table) -> str:
-        if self.info.get("periodic"):
-            return self._periodic_html(design, figs, img, table)
-        f, p = self.figures, self.info["plant"]
-        sy = self.info["inputs"]
-        rate = (f"discrete time, PES sampled at {sy['sample_rate_hz'] / 1e3:g} kHz (ZOH)"
-                if self.info["dt"] else "continuous time")
-        gages = ", ".join(p["gages"]) or "none (PES only)"
-        out = [f"<p>{self.method.upper()} controller, {rate}. Plant: VCM of Chen et al. (6.4) "
-               f"(|u| ≤ {sy['max_control_v']:g} V), {p['n_modes']} suspension modes, "
-               f"microactuator: {sy['microactuator']}; measurements {', '.join(p['measurements'])}; "
-               f"gages fed back: {gages}. Noise: PES {sy['pes_noise_nm']:g} nm RMS, gage noise "
-               f"intensity {p['gage_noise']:g} V² s, windage intensity {sy['windage']:g} N² s, "
-               f"VCM input disturbance {p['vcm_disturbance']:g} V² s.</p>"]
-        rows = [
-            ["PES σ (nm)", f["pes_sigma_nm"]],
-            ["PES 3σ (nm)", f["pes_3sigma_nm"]],
-            ["PES σ from the integrated spectrum (nm)", f.get("pes_sigma_psd_nm")],
-            ["VCM control effort σ (V)", f.get("u_vcm_sigma_v")],
-            ["γ (closed-loop norm of the method)", f["gamma"]],
-            ["controller states", f["controller_states"]],
-            ["plant states", f["plant_states"]],
-            ["closed loop stable", f["closed_loop_stable"]],
-            ["max |S| (dB)", f.get("max_sensitivity_db")],
-        ]
-        for m in f.get("margins", []):
-            rows.append([f"loop {m['loop']}: gain / phase margin",
-                         f"{_num(m['gain_margin_db'])} dB / {_num(m['phase_margin_deg'])}°"])
-            rows.append([f"loop {m['loop']}: disk margin", f"{_num(m['disk_gain_margin_db'])} dB / "
-                                                           f"{_num(m['disk_phase_margin_deg'])}°"])
-            rows.append([f"loop {m['loop']}: gain crossover (Hz)", m["gain_crossover_hz"]])
-        if f.get("pes_sigma_without_gages_nm") is not None:
-            rows.append(["PES σ with the same method but no gage feedback (nm)",
-                         f["pes_sigma_without_gages_nm"]])
-        out.append(table(["quantity", "value"], rows, left=1, cls="kv"))
-        out.append(img(figs, "bode"))
-        out.append(img(figs, "sensitivity"))
-        out.append(img(figs, "pes"))
-        return "\n".join(out)
-
-
-    def _periodic_html(self, design, figs, img, table) -> str:
-        f, sy = self.figures, self.info["inputs"]
-        N = f["period"]
-        out = [f"<p>Multi-rate robust track-following controller (Conway &amp; Horowitz): "
-               f"periodic guaranteed-cost design, period N = {N} — PES sampled at "
-               f"{sy['sample_rate_hz'] / 1e3:g} kHz, gage/RPES and actuation at "
-               f"{sy['fast_rate_hz'] / 1e3:g} kHz; modes {', '.join(str(m) for m in f['uncertain_modes'])} "
-               f"with ±{100 * sy['freq_uncertainty']:g} % frequency uncertainty; Monte Carlo over "
-               f"{f['monte_carlo_samples']} samples. An LPTV loop has no single Bode plot: the "
-               "figures are the guaranteed, nominal and worst-case RMS of every performance "
-               "output and the guaranteed cost per iteration.</p>"]
-        rows = [[k, f["units"].get(k, ""), f["guaranteed"][k], f["nominal"].get(k),
-                 f["worst_case"].get(k)] for k in f["guaranteed"]]
-        out.append(table(["output", "unit", "guaranteed bound", "nominal", "sampled worst case"],
-                         rows, left=2))
-        out.append(table(["quantity", "value"], [
-            ["controller states", f["controller_states"]], ["period N", N],
-            ["every sampled plant stable", f["closed_loop_stable"]]], left=1, cls="kv"))
-        out.append(img(figs, "periodic_cost"))
-        out.append(img(figs, "periodic_history"))
-        return "\n".join(out)
-
 
 def _num(x) -> str:
+    """A margin for the report: 3 significant digits, '∞' for none or infinite."""
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "∞"
     return f"{x:.3g}"
+
+
+def _vcm(spec: Mapping[str, Any]) -> VCM:
+    """The VCM of Chen et al. (6.4) with the design's limit, weight and disturbance."""
+    return VCM(u_max=spec["max_control_v"], weight=spec["effort_weight"],
+               disturbance=spec["vcm_disturbance"], arm_length=spec["arm_length_m"])
 
 
 def _plant(spec: dict, modal, gages):
     rate = spec["sample_rate_hz"]
     g_objs = [Gage(int(g["element"]), g["surface"], float(g["theta_deg"]),
                    k_sense=spec["k_sense"], noise=spec["gage_noise"]) for g in gages]
-    vcm = VCM(u_max=spec["max_control_v"], weight=spec["effort_weight"],
-              disturbance=spec["vcm_disturbance"])
+    vcm = _vcm(spec)
     ma = Microactuator(model="chen") if spec["microactuator"] == "chen9.2" else None
     pes_rate = rate if rate > 0 else 5e4
     P, info = hdd_plant(modal, g_objs, vcm, ma, pes_noise=(spec["pes_noise_nm"] * 1e-9) ** 2 / pes_rate,
@@ -271,23 +193,41 @@ def _enabled(v: DesignView) -> bool:
     return bool(v["synthesis.enabled"])
 
 
-def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> "SynthesisValue":
-    spec = dict(inputs)
-    modes, placement = upstream["modes"], upstream.get("placement")
-    method = spec["method"]
-    gages = list(placement.chosen) if (placement is not None and spec["use_gages"]) else []
-    if method == "periodic":
-        value = _compute_periodic(spec, modes, gages, prog)
+def synthesize(spec: Mapping[str, Any], modal, gages: list[Mapping[str, Any]], prog) -> "SynthesisValue":
+    """The synthesis computation of ``flexgage run`` and ``flexgage synth``.
+
+    Parameters
+    ----------
+    spec : mapping
+        The plant specification and method (the stage's inputs, see :func:`_inputs`).
+    modal : fem.ModalData
+    gages : list of mapping
+        ``element`` (id), ``surface`` and ``theta_deg`` of every gage fed back.
+    prog : flexgage.progress.Progress
+
+    Returns
+    -------
+    SynthesisValue
+    """
+    spec = dict(spec)
+    if spec["method"] == "periodic":
+        value = _compute_periodic(spec, modal, gages, prog)
     else:
-        value = _compute_lti(spec, modes, gages, prog)
+        value = _compute_lti(spec, modal, gages, prog)
     value.info["inputs"] = spec
     return value
 
 
-def _compute_lti(spec: dict, modes, gages, prog) -> "SynthesisValue":
+def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> "SynthesisValue":
+    placement = upstream.get("placement")
+    gages = list(placement.chosen) if placement is not None and inputs["use_gages"] else []
+    return synthesize(inputs, upstream["modes"].modal, gages, prog)
+
+
+def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
     method = spec["method"]
     with prog.ticker("building the generalized plant"):
-        P, info, g_objs = _plant(spec, modes.modal, gages)
+        P, info, g_objs = _plant(spec, modal, gages)
     nmeas, ncon = info.nmeas, info.ncon
     with prog.ticker(f"{method} synthesis ({P.nstates} plant states)"):
         if method == "h2":
@@ -331,7 +271,7 @@ def _compute_lti(spec: dict, modes, gages, prog) -> "SynthesisValue":
             figures["margins_error"] = str(exc).splitlines()[0]
     if gages and method in ("h2", "hinf", "lqg"):
         with prog.ticker("reference design without gage feedback"):
-            P0, info0, _ = _plant(spec, modes.modal, [])
+            P0, info0, _ = _plant(spec, modal, [])
             if method == "hinf":
                 _, CL0, _, _ = hinfsyn(P0, info0.nmeas, info0.ncon)
             else:
@@ -362,7 +302,7 @@ def _compute_lti(spec: dict, modes, gages, prog) -> "SynthesisValue":
     plant_info = {
         "inputs": list(P.input_labels), "outputs": list(P.output_labels),
         "measurements": list(info.outputs["measurement"]), "controls": list(info.inputs["control"]),
-        "gages": [g.label for g in g_objs], "n_modes": int(modes.modal.n_modes),
+        "gages": [g.label for g in g_objs], "n_modes": int(modal.n_modes),
         "gage_noise": spec.get("gage_noise"), "vcm_disturbance": spec["vcm_disturbance"],
         "units": dict(info.units),
     }
@@ -371,7 +311,7 @@ def _compute_lti(spec: dict, modes, gages, prog) -> "SynthesisValue":
     return SynthesisValue(arrays, json.loads(json_text(info_out)))
 
 
-def _compute_periodic(sy: dict, modes, gages, prog) -> "SynthesisValue":
+def _compute_periodic(sy: dict, modal, gages, prog) -> "SynthesisValue":
     """Conway & Horowitz multi-rate guaranteed-cost design of the suspension
     (:func:`synthesis.periodic.track_following.track_following_from_modal`)."""
     N = int(round(sy["fast_rate_hz"] / sy["sample_rate_hz"]))
@@ -379,12 +319,11 @@ def _compute_periodic(sy: dict, modes, gages, prog) -> "SynthesisValue":
         if gages else None
     with prog.ticker(f"periodic guaranteed-cost synthesis (N = {N}, up to "
                      f"{sy['max_iterations']} iterations)"):
-        d = track_following_from_modal(modes.modal, gage, rate_hz=sy["fast_rate_hz"], pes_divisor=N,
+        d = track_following_from_modal(modal, gage, rate_hz=sy["fast_rate_hz"], pes_divisor=N,
                n_modes=sy["uncertain_modes"], freq_uncertainty=sy["freq_uncertainty"],
                microactuator=sy["microactuator"] != "none", max_iter=sy["max_iterations"],
                n_samples=sy["monte_carlo_samples"],
-               vcm=VCM(u_max=sy["max_control_v"], weight=sy["effort_weight"],
-                       disturbance=sy["vcm_disturbance"]))
+               vcm=_vcm(sy))
     K = d.K
     arrays = {"K_A": np.stack(K.A), "K_B": np.stack(K.B), "K_C": np.stack(K.C),
               "K_D": np.stack(K.D)}
@@ -410,7 +349,7 @@ def _compute_periodic(sy: dict, modes, gages, prog) -> "SynthesisValue":
                 "plant": {"inputs": [], "outputs": [], "measurements": list(d.measurement_names),
                           "controls": list(d.control_names),
                           "gages": [f"gage_{g[0]}_{g[1]}_{g[2]:g}" for g in [gage] if g],
-                          "n_modes": int(modes.modal.n_modes),
+                          "n_modes": int(modal.n_modes),
                           "vcm_disturbance": sy["vcm_disturbance"], "units": d.units},
                 "controller_inputs": list(d.measurement_names),
                 "controller_outputs": list(d.control_names)}
@@ -423,67 +362,47 @@ def _load(d: Path) -> SynthesisValue:
     return SynthesisValue(arrays, json.loads((d / "synthesis.json").read_text()), d)
 
 
-def figures(sv: SynthesisValue):
-    if sv.info.get("periodic"):
-        yield from _periodic_figures(sv)
-        return
-    a = sv.arrays
-    f = a["f_hz"]
-    yield ("bode",
-           F.bode_figure(f, {"plant u_vcm → PES (m/V)": a["G_pes"],
-                             "controller PES → u_vcm (V/m)": a["K_pes"],
-                             "loop at the VCM input": a["L_in"]},
-                         f"Bode: plant, {sv.method.upper()} controller and loop"),
-           "Bode magnitude and phase of the plant (VCM voltage to PES, with the suspension "
-           "modes), the controller's PES channel and the loop transfer broken at the VCM input.")
-    yield ("sensitivity",
-           F.sensitivity_figure(f, a["S_pes"], a["T_pes"], "Sensitivity at the PES measurement"),
-           "Output sensitivity S and complementary sensitivity T = 1 − S at the PES "
-           "measurement (all loops closed).")
-    s = sv.figures["pes_sigma_nm"]
-    yield ("pes",
-           F.pes_figure(f, None, a["pes_psd"] * 1e18, s,
-                        f"Closed-loop PES: σ = {s:.3g} nm, 3σ = {3 * s:.3g} nm"),
-           "One-sided power spectral density of the closed-loop PES from every noise and "
-           "disturbance input, and its cumulative σ (the H2 value is the dashed line).")
-
-
-def _periodic_figures(sv: SynthesisValue):
-    f = sv.figures
-    names = list(f["guaranteed"])
-    fig = figure(6.4, 3.2)
-    ax = fig.add_subplot()
-    x = np.arange(len(names))
-    for k, (key, lab) in enumerate((("guaranteed", "guaranteed bound"), ("worst_case", "sampled worst case"),
-                                    ("nominal", "nominal"))):
-        ax.bar(x + (k - 1) * 0.27, [f[key].get(n, np.nan) for n in names], 0.27, label=lab)
-    ax.set_xticks(x, [f"{n} ({f['units'].get(n, '')})" for n in names])
-    ax.set_ylabel("RMS")
-    ax.set_title("Periodic design: guaranteed ≥ worst case ≥ nominal")
-    ax.legend(fontsize=8)
-    yield ("periodic_cost", fig, "Guaranteed bound, Monte Carlo worst case and nominal RMS of "
-                                 "every performance output of the periodic design.")
-    hist = sv.info.get("history") or []
-    vals = [h.get("rms") for h in hist if isinstance(h, dict)]
-    rows = [v for v in vals if v is not None]
-    if rows:
-        fig = figure(6.4, 3.0)
-        ax = fig.add_subplot()
-        arr = np.atleast_2d(np.asarray([np.ravel(r) for r in rows], float))
-        for j in range(arr.shape[1]):
-            ax.semilogy(np.arange(1, arr.shape[0] + 1), arr[:, j], "o-",
-                        label=names[j] if j < len(names) else f"output {j + 1}")
-        ax.set_xlabel("step of the alternation")
-        ax.set_ylabel("guaranteed RMS")
-        ax.set_title("Guaranteed cost per step")
-        ax.legend(fontsize=8)
-        yield ("periodic_history", fig, "Guaranteed cost of every performance output after each "
-                                        "convex step of the D-K-like alternation.")
+def _section(value: SynthesisValue) -> dict[str, Any]:
+    """The controller section of the report."""
+    f = value.figures
+    d: dict[str, Any] = {"method": value.method, "dt": value.info["dt"],
+                         "periodic": bool(value.info.get("periodic")),
+                         "spec": value.info["inputs"], "plant": value.info["plant"]}
+    if d["periodic"]:
+        d.update(period=f["period"], uncertain_modes=f["uncertain_modes"],
+                 monte_carlo_samples=f["monte_carlo_samples"],
+                 outputs=[[k, f["units"].get(k, ""), f["guaranteed"][k], f["nominal"].get(k),
+                           f["worst_case"].get(k)] for k in f["guaranteed"]],
+                 rows=[["controller states", f["controller_states"]], ["period N", f["period"]],
+                       ["every sampled plant stable", f["closed_loop_stable"]]])
+        return {"controller": d}
+    rows = [
+        ["PES σ (nm)", f["pes_sigma_nm"]],
+        ["PES 3σ (nm)", f["pes_3sigma_nm"]],
+        ["PES σ from the integrated spectrum (nm)", f.get("pes_sigma_psd_nm")],
+        ["VCM control effort σ (V)", f.get("u_vcm_sigma_v")],
+        ["γ (closed-loop norm of the method)", f["gamma"]],
+        ["controller states", f["controller_states"]],
+        ["plant states", f["plant_states"]],
+        ["closed loop stable", f["closed_loop_stable"]],
+        ["max |S| (dB)", f.get("max_sensitivity_db")],
+    ]
+    for m in f.get("margins", []):
+        rows.append([f"loop {m['loop']}: gain / phase margin",
+                     f"{_num(m['gain_margin_db'])} dB / {_num(m['phase_margin_deg'])}°"])
+        rows.append([f"loop {m['loop']}: disk margin",
+                     f"{_num(m['disk_gain_margin_db'])} dB / {_num(m['disk_phase_margin_deg'])}°"])
+        rows.append([f"loop {m['loop']}: gain crossover (Hz)", m["gain_crossover_hz"]])
+    if f.get("pes_sigma_without_gages_nm") is not None:
+        rows.append(["PES σ with the same method but no gage feedback (nm)",
+                     f["pes_sigma_without_gages_nm"]])
+    d["rows"] = rows
+    return {"controller": d}
 
 
 STAGE = Stage(
     name="synthesis", needs=("modes",), uses=("placement",), reads=READS, inputs=_inputs,
     compute=_compute, save=lambda value, d: value.save(d), load=_load,
-    code=("fem", "synthesis", "flexgage.figures"), enabled=_enabled,
+    code=("fem", "synthesis", "flexgage.figures"), section=_section, enabled=_enabled,
     publish=lambda value, upstream, rf, options: value.write_results(rf), module=__name__,
 )

@@ -121,7 +121,7 @@ def test_app_error_subprocess_no_traceback_and_debug(tmp_path):
 
 def test_app_docs_list_every_key():
     """docs/design-file.md contains the key tables generated from the schema verbatim."""
-    from flexgage.design import schema_markdown
+    from flexgage.schema import schema_markdown
 
     doc = (Path(__file__).resolve().parents[2] / "docs" / "design-file.md").read_text()
     assert schema_markdown() in doc

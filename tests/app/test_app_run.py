@@ -147,3 +147,20 @@ def test_app_real_ctrl_c(tmp_path):
     assert err.strip().splitlines()[-1] == "flexgage: interrupted" and "Traceback" not in err
     assert not out.exists() or _files(out) == {}
     assert [q.name for q in tmp_path.iterdir() if q.name.startswith(".res")] == []
+
+
+def test_app_place_command_is_the_placement_stage(small_run, tmp_path):
+    """``flexgage place`` on the run's modal data with the run's (resolved) placement
+    parameters writes the run's placement table, summary and figures byte for byte."""
+    d, res = small_run
+    out = d / "res"
+    p = json.loads((out / "placement.json").read_text())["parameters"]
+    # the run scaled w to the open-loop off-track target; give place that w
+    (tmp_path / "p.toml").write_text(f"w = {p['w']!r}\ntheta_step_deg = 10.0\nvtu = false\n")
+    assert main(["-q", "place", str(out / "modal.npz"), "--config", str(tmp_path / "p.toml"),
+                 "--out", str(tmp_path / "P")]) == 0
+    for name in ("placement.csv", "placement.json"):
+        assert (tmp_path / "P" / name).read_bytes() == (out / name).read_bytes(), name
+    for name in ("placement_map", "placement_theta", "sensor_requirement"):
+        assert (tmp_path / "P" / f"{name}.png").read_bytes() == \
+            (out / "figures" / f"{name}.png").read_bytes(), name

@@ -16,7 +16,8 @@ from pathlib import Path
 import pytest
 
 import meshes
-from flexgage.design import SCHEMA, parse_design
+from flexgage.design import parse_design
+from flexgage.schema import SCHEMA
 from flexgage.pipeline import RESULTS_READS
 from flexgage.stages import NAMES, REGISTRY, UndeclaredKeyError, plan
 
@@ -55,8 +56,11 @@ SPECIAL = {
     "placement.criteria": ["lqg_exact", "h2"],
     "placement.b": [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.5],
     "placement.disturbances": ["head_lateral_force"],
+    "placement.theta_deg": [0.0, 30.0, 60.0, 90.0],
+    "placement.modes": [1, 2],
     "synthesis.sample_rate_hz": 12500.0,
     "synthesis.fast_rate_hz": 75000.0,
+    "synthesis.arm_length_m": 0.05,
     "output.dir": "elsewhere",
     "supports.0.dofs": ["uz", "rx", "ry"],
     "supports.0.node_set": "SUPPORT_1",

@@ -42,3 +42,21 @@ def test_app_controller_files(small_run):
     n = m["A"].shape[0]
     assert m["B"].shape == (n, len(cj["inputs"])) and m["C"].shape == (len(cj["outputs"]), n)
     assert cj["inputs"][0] == "pes_meas" and cj["outputs"] == ["u_vcm"]
+
+
+def test_app_synth_command_is_the_synthesis_stage(small_run, tmp_path):
+    """``flexgage synth`` on the run's modal data and gage, with the design's options,
+    writes byte-identical controller files and figures (one synthesis entry, one writer)."""
+    from flexgage.cli import main
+
+    d, res = small_run
+    out = d / "res"
+    g = res.values["placement"].chosen[0]
+    assert main(["-q", "synth", str(out / "modal.npz"), "--gage",
+                 f"{g['element']}:{g['surface']}:{g['theta_deg']:g}", "--dpi", "60",
+                 "--out", str(tmp_path / "s")]) == 0
+    for name in ("controller.mat", "controller.json", "synthesis.json"):
+        assert (tmp_path / "s" / name).read_bytes() == (out / name).read_bytes(), name
+    for name in ("bode", "sensitivity", "pes"):
+        assert (tmp_path / "s" / f"{name}.png").read_bytes() == \
+            (out / "figures" / f"{name}.png").read_bytes(), name

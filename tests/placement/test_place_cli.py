@@ -83,18 +83,20 @@ def test_place_cli_errors(modal_file, tmp_path, capsys):
 @pytest.mark.parametrize(
     "raw, match",
     [
-        ({"w": -1.0}, r"placement\.w must be a finite number > 0"),
-        ({"v": "big"}, r"placement\.v must be a number"),
-        ({"surfaces": ["top", "side"]}, r"'side' is not allowed"),
-        ({"criteria": ["lqg"]}, r"'lqg' is not allowed"),
-        ({"theta_step_deg": 100}, r"theta_step_deg must be in \(0, 90\]"),
-        ({"theta_deg": [0, 10], "theta_step_deg": 5}, "exclusive"),
+        ({"w": -1.0}, r"placement\.w = -1\.0: must be > 0"),
+        ({"v": "big"}, r"placement\.v = \"big\": expected a finite number"),
+        ({"surfaces": ["top", "side"]}, r'"side" is not allowed; allowed are "top", "bottom"'),
+        ({"criteria": ["lqg"]}, r'"lqg" is not allowed'),
+        ({"theta_step_deg": 100}, r"theta_step_deg = 100: must be in \(0, 90\]"),
+        ({"theta_deg": [0, 10], "theta_step_deg": 5}, "exclude each other"),
         ({"b": [[1, 2], [1]]}, "same length"),
-        ({"b": [1], "disturbances": ["windage"]}, "exclusive"),
-        ({"n_gages": 0}, r"n_gages must be an integer >= 1"),
-        ({"n_gages": 2, "criteria": ["lqg_approx"]}, "needs 'lqg_exact'"),
+        ({"b": [1], "disturbances": ["windage"]}, "exclude each other"),
+        ({"n_gages": 0}, r"n_gages = 0: must be an integer >= 1"),
+        ({"n_gages": 2, "criteria": ["lqg_approx"]}, 'needs "lqg_exact"'),
         ({"modes": [0]}, "mode numbers >= 1"),
-        ({"correlation_eps": 1.5}, r"correlation_eps must be in \(0, 1\)"),
+        ({"correlation_eps": 1.5}, r"correlation_eps = 1\.5: must be in \(0, 1\)"),
+        ({"lqg_discrete": 1}, r"unknown key placement\.lqg_discrete"),
+        ({"criteria": ["lqg_discrete"]}, r"needs the sample time placement\.dt"),
         ({"placement": {"w": 1.0}, "v": 2.0}, "outside the"),
         ({"figures": 1}, "true or false"),
     ],
@@ -107,7 +109,7 @@ def test_place_config_errors_name_the_key(raw, match):
 def test_place_config_defaults_and_files(tmp_path):
     c = load_config(None)
     assert (c.w, c.v, c.k_sense, c.b) == (1e-7, 1e-15, 60.0, None)
-    assert c.theta_deg == [float(t) for t in range(180)]
+    assert c.theta_deg == [float(t) for t in range(0, 180, 2)] and c.n_best == 10
     f = tmp_path / "x.toml"
     f.write_text("w = [")
     with pytest.raises(PlacementError, match="invalid TOML"):

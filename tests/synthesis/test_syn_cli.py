@@ -22,14 +22,14 @@ def test_synth_hinf_discrete_end_to_end(modal_file, tmp_path):
                "--out", str(out)])
     assert rc == 0
     rep = json.loads((out / "synthesis.json").read_text())
-    assert rep["closed_loop_stable"] is True
+    assert rep["method"] == "hinf" and rep["closed_loop_stable"] is True
     assert rep["plant"]["gages"] == ["gage_3_top_30"]
-    # gamma is the closed-loop H-inf norm bound; PES sigma is an H2 quantity of the same loop
-    assert rep["hinf_norm"] <= rep["gamma"] * (1 + 1e-3)
-    assert 0 < rep["pes_3sigma_m"] == pytest.approx(3 * rep["pes_sigma_m"])
-    assert rep["pes_sigma_nm"] == pytest.approx(rep["pes_sigma_m"] * 1e9)  # same keys as flexgage run
+    assert 0 < rep["pes_3sigma_nm"] == pytest.approx(3 * rep["pes_sigma_nm"])
+    # the integrated PES spectrum agrees with the H2 value of the same loop (trapezoid rule)
+    assert rep["pes_sigma_psd_nm"] == pytest.approx(rep["pes_sigma_nm"], rel=0.02)
     assert rep["margins"][0]["loop"] == "u_vcm"
-    for f in ("controller.mat", "controller.json", "bode.png", "sensitivity.png", "step.png"):
+    for f in ("controller.mat", "controller.json", "bode.png", "sensitivity.png", "pes.png",
+              "manifest.json"):
         assert (out / f).is_file()
     K = load_mat(out / "controller.mat")
     assert K.dt == pytest.approx(2e-5)
@@ -40,9 +40,9 @@ def test_synth_lqg_equals_h2_continuous(modal_file, tmp_path):
     reps = []
     for m in ("lqg", "h2"):
         out = tmp_path / m
-        assert main(["-q", "synth", modal_file, "--method", m, "--out", str(out)]) == 0
+        assert main(["-q", "synth", modal_file, "--method", m, "--rate", "0", "--out", str(out)]) == 0
         reps.append(json.loads((out / "synthesis.json").read_text()))
-    assert reps[0]["pes_sigma_m"] == pytest.approx(reps[1]["pes_sigma_m"], rel=1e-6)
+    assert reps[0]["pes_sigma_nm"] == pytest.approx(reps[1]["pes_sigma_nm"], rel=1e-6)
 
 
 def test_synth_errors(modal_file, tmp_path, capsys):
@@ -62,15 +62,16 @@ def test_synth_periodic_end_to_end(modal_file, tmp_path, capsys):
                "--uncertain-modes", "1", "--samples", "50", "--out", str(out)])
     assert rc == 0
     rep = json.loads((out / "synthesis.json").read_text())
-    assert rep["period"] == 2 and rep["pes_rate_hz"] == pytest.approx(25e3)
+    assert rep["method"] == "periodic" and rep["period"] == 2
     g, nom, worst = rep["guaranteed"]["pes"], rep["nominal"]["pes"], rep["worst_case"]["pes"]
     # Conway & Horowitz: the guaranteed bound is never below the sampled worst case (tolerance:
     # the LMI solver's relative accuracy), which is never below the nominal cost
     assert g >= worst * (1 - 1e-6) and worst >= nom * (1 - 1e-9) and nom > 0
-    assert rep["all_samples_stable"] is True and rep["pes_sigma_nm"] == nom
+    assert rep["closed_loop_stable"] is True and rep["pes_sigma_nm"] == nom
     mat = loadmat(out / "controller.mat")
     n = rep["controller_states"]
     assert mat["A"].shape == (n, n, 2) and float(mat["Ts"].squeeze()) == pytest.approx(2e-5)
+    assert int(mat["N"].squeeze()) == 2
     ctrl = json.loads((out / "controller.json").read_text())
     assert ctrl["period"] == 2 and len(ctrl["A"]) == 2 and ctrl["inputs"][0] == "pes_meas"
     assert main(["synth", modal_file, "--method", "periodic", "--gage", "3:top:30",
