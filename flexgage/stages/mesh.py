@@ -28,6 +28,8 @@ import numpy as np
 import meshes
 from fem.modal_data import file_sha256
 from meshes import Mesh, Suspension, SuspensionParameterError, SuspensionParameters
+from meshes.nastran.deckfile import read_deck_text
+from meshes.read import deck_format
 from meshes.suspension import make_parameters
 
 from ..design import Design
@@ -57,15 +59,24 @@ class MeshValue:
     files: dict[str, Path] = field(default_factory=dict)  # only while freshly computed
 
 
-def input_files(path: Path, depth: int = 0) -> list[Path]:
-    """``path`` and every file it includes (Abaqus/CalculiX ``*INCLUDE, INPUT=``,
-    recursively, resolved like :mod:`meshes.abaqus` does: relative to the including file).
-
-    Over-approximates (a commented or misspelt include still counts), never under-:
-    a changed include must change the key.
+def input_files(path: Path) -> list[Path]:
+    """``path`` and every file it includes: for a Nastran deck the files its reader reads
+    (:func:`meshes.nastran.deckfile.read_deck_text`, every ``INCLUDE``); for an Abaqus/CalculiX
+    deck every ``*INCLUDE, INPUT=`` target, recursively and resolved as :mod:`meshes.abaqus`
+    does (relative to the including file) — over-approximating (a misspelt include still
+    counts), never under-: a changed include must change the key.
     """
+    fmt = deck_format(path)
+    if fmt == "nastran":
+        return list(dict.fromkeys(Path(f) for f in read_deck_text(path).files))
+    if fmt == "abaqus":
+        return _abaqus_includes(path, 0)
+    return [path]
+
+
+def _abaqus_includes(path: Path, depth: int) -> list[Path]:
     out = [path]
-    if depth > 10 or path.suffix.lower() != ".inp" or not path.is_file():
+    if depth > 10 or not path.is_file():
         return out
     for line in path.read_text(errors="replace").splitlines():
         m = _INCLUDE.match(line)
@@ -73,7 +84,8 @@ def input_files(path: Path, depth: int = 0) -> list[Path]:
             for p in m.group(1).split(","):
                 k, _, v = p.partition("=")
                 if k.strip().upper() == "INPUT" and v.strip():
-                    out += input_files((path.parent / v.strip().strip('"')).resolve(), depth + 1)
+                    out += _abaqus_includes((path.parent / v.strip().strip('"')).resolve(),
+                                            depth + 1)
     return list(dict.fromkeys(out))
 
 

@@ -259,3 +259,16 @@ def test_app_registry_is_ordered():
         stage = REGISTRY[name]
         assert stage.name == name and stage.module == f"flexgage.stages.{name}"
         assert all(NAMES.index(u) < i for u in stage.upstream)
+
+
+def test_app_nastran_include_is_part_of_the_mesh_key(tmp_path):
+    """A Nastran ``INCLUDE`` (quoted, continued over two lines): changing it changes the key."""
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "grids.bdf").write_text("GRID,1,,0.,0.,0.\n")
+    (tmp_path / "main.bdf").write_text("BEGIN BULK\nINCLUDE 'sub/\n grids.bdf'\nENDDATA\n")
+    raw = {"geometry": {"kind": "file", "file": "main.bdf"},
+           "placement": {"enabled": False}, "synthesis": {"enabled": False, "use_gages": False}}
+    a = _plan(tmp_path, raw)
+    assert sorted(Path(f).name for f in a["mesh"].inputs["sha256"]) == ["grids.bdf", "main.bdf"]
+    (tmp_path / "sub" / "grids.bdf").write_text("GRID,1,,0.,0.,1.\n")
+    assert _plan(tmp_path, raw)["mesh"].key != a["mesh"].key
