@@ -427,7 +427,7 @@ def _per_element(v, n: int, where: str, what: str) -> np.ndarray | None:
 
 
 def assemble(model: Model) -> System:
-    """Assemble and reduce ``model`` (DESIGN.md "fem"; brief "Planned shared APIs").
+    """Assemble and reduce ``model`` (docs/architecture.md).
 
     Returns
     -------

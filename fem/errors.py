@@ -11,4 +11,4 @@ class FemError(ValueError):
 
 
 class ModalDataError(FemError):
-    """A ``ModalData`` file or value that does not meet the contract of DESIGN.md."""
+    """A ``ModalData`` file or value that does not meet the contract of docs/architecture.md."""

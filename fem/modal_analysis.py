@@ -1,4 +1,4 @@
-"""Modal analysis of a :class:`Model` and its :class:`ModalData` (DESIGN.md "Modal data").
+"""Modal analysis of a :class:`Model` and its :class:`ModalData` (docs/architecture.md "Modal data").
 
 ``modal_analysis(model, n=..., f_max=...)`` assembles the model (:func:`fem.assemble`),
 solves the modes (:func:`fem.modal.solve_modes`), attaches modal damping, and
@@ -199,7 +199,7 @@ class ModalAnalysis:
 
     # -- ModalData ----------------------------------------------------------------------------
     def to_modal_data(self, source: str | None = None, at: str = "centroid") -> ModalData:
-        """Flexible modes as :class:`ModalData` (DESIGN.md table; gains as in the module doc)."""
+        """Flexible modes as :class:`ModalData` (docs/architecture.md "Modal data"; gains as in the module doc)."""
         idx = self.flexible
         if idx.size == 0:
             raise FemError("to_modal_data: no flexible modes were computed (only rigid-body modes)")

@@ -1,4 +1,4 @@
-"""``ModalData``: the contract between ``fem`` and ``placement``/``synthesis`` (DESIGN.md).
+"""``ModalData``: the contract between ``fem`` and ``placement``/``synthesis`` (docs/architecture.md).
 
 Saved as ``modal.npz`` (arrays only, no pickles) plus a JSON sidecar ``modal.json`` with
 units, source file hash, frame, head and pivot points and disturbance names.
@@ -69,7 +69,7 @@ class ModalData:
         Modal damping ratios.
     strain_top, strain_bottom : (n, E, 3) float
         Surface strains (eps_x, eps_y, gamma_xy) per unit mass-normalized modal coordinate,
-        in the element sheet frame aligned with the model axes (DESIGN.md).
+        in the element sheet frame aligned with the model axes (docs/architecture.md).
     element_centroid : (E, 3) float
         Element centroids, m.
     element_area : (E,) float

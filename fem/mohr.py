@@ -11,7 +11,7 @@ def gage_strain(strain: np.ndarray, theta: np.ndarray | float) -> np.ndarray:
     eps(theta) = eps_x (1 + cos 2theta)/2 + eps_y (1 - cos 2theta)/2 + gamma_xy sin(2theta)/2,
     with engineering shear strain gamma_xy and theta measured in the sheet plane from the
     projection of the model x axis, counter-clockwise about the outward normal of the chosen
-    surface (DESIGN.md, "Units, frames, conventions").
+    surface (docs/architecture.md, "Units, frames and conventions").
 
     Parameters
     ----------

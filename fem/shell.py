@@ -1,6 +1,6 @@
 """Flat-facet shell elements (tri3, quad4) in 3-D: membrane with drilling + DKT/DKQ bending.
 
-Each element is treated as flat in its own *sheet frame* (DESIGN.md "Units, frames,
+Each element is treated as flat in its own *sheet frame* (docs/architecture.md "Units, frames and
 conventions"):
 
 - e3 = unit normal by the right-hand rule of the node order (tri: (x2-x1) x (x3-x1); quad:

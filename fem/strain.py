@@ -1,7 +1,7 @@
 """Surface strains of shell elements and their geometry (for maps, placement and ModalData).
 
 Strains are returned in each element's *sheet frame* (:func:`fem.shell.sheet_frames`,
-DESIGN.md "Units, frames, conventions"): x' = projection of the model x axis onto the facet
+docs/architecture.md "Units, frames and conventions"): x' = projection of the model x axis onto the facet
 (of y if x is normal to the facet), top = +normal side. At a point of the mid-surface
 
     eps_top    = eps_m + (t/2) kappa,
@@ -12,7 +12,7 @@ with eps_m = (eps_x, eps_y, gamma_xy) the membrane strain (Allman field of
 section offset the mid-surface lies at ``node + offset e3``: its DOFs are the node's carried
 over the rigid arm (:func:`fem.beam.offset_transform`), as in the stiffness.
 
-Bottom-surface frame: DESIGN.md measures a gage angle counter-clockwise about the *outward*
+Bottom-surface frame: docs/architecture.md measures a gage angle counter-clockwise about the *outward*
 normal of the chosen surface. For the bottom surface that normal is -e3, so its right-handed
 in-plane frame is (x', -y'): by default (``bottom_frame="outward"``) the bottom shear strain
 is reported in that frame, i.e. with the sign of gamma_xy flipped, so that

@@ -8,7 +8,7 @@ tongue carries the slider and bears on the load-beam dimple. The slider is a rig
 the air-bearing surface, i.e. *below* the sheet, which is what makes torsion modes move the head
 off track.
 
-Model frame (DESIGN.md): x from the swage-boss centre towards the slider, y lateral, z normal
+Model frame (docs/architecture.md): x from the swage-boss centre towards the slider, y lateral, z normal
 to the sheet pointing away from the disk. The load beam, hinge and base plate lie in z = 0,
 the rails rise to +z, the flexure lies in z = -``dimple_height`` (on the disk side) and the
 slider hangs below the tongue.

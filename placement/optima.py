@@ -5,7 +5,7 @@ A strain gage measures along an axis, so its orientation is an angle modulo 180 
 centre line ``y = 0`` has two equally good hinge legs: the mirror image ``y -> -y`` of a
 gage at ``theta`` on one leg is the gage at ``180 - theta`` (i.e. ``-theta``) on the other
 leg (theta from the projected model x axis, counter-clockwise about the outward normal,
-DESIGN.md; the reflection reverses the sense of rotation and keeps the x axis).
+docs/architecture.md; the reflection reverses the sense of rotation and keeps the x axis).
 """
 
 from __future__ import annotations

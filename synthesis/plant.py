@@ -78,7 +78,7 @@ def chen_microactuator_tf() -> ct.TransferFunction:
 
 @dataclass
 class Gage:
-    """A strain gage on one element surface at angle ``theta_deg`` (DESIGN.md convention).
+    """A strain gage on one element surface at angle ``theta_deg`` (docs/architecture.md, "Units, frames and conventions").
 
     ``k_sense`` [V/strain] (Oldham Table 1: 60), ``noise`` intensity [V^2 s] (Oldham
     Table 1: v = 1e-15 V^2), ``element`` is the source element id (``ModalData.element_id``).

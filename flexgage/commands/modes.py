@@ -20,8 +20,6 @@ import sys
 import time
 from pathlib import Path
 
-from fem.files import atomic_write_text
-
 NAME = "modes"
 HELP = "natural modes of a deck or mesh file (or of a design, up to the modes stage)"
 
@@ -66,6 +64,7 @@ def solve_deck(args: argparse.Namespace) -> int:
     import numpy as np
 
     from fem.damping import modal_damping
+    from fem.files import atomic_write_text
     from fem.errors import FemError
     from fem.file_model import frequency_table, model_from_file
     from fem.modal_analysis import modal_analysis

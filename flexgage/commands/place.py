@@ -1,6 +1,6 @@
 """``flexgage place MODAL.npz [--config placement.toml] --out DIR``: strain-gage placement maps.
 
-Reads modal data (``modal.npz`` + JSON sidecar, DESIGN.md "Modal data"), evaluates the
+Reads modal data (``modal.npz`` + JSON sidecar, docs/architecture.md "Modal data"), evaluates the
 placement criteria on every candidate (elements of the chosen regions x surface x angle)
 and writes ``placement.csv``, ``placement.json``, figures and ``placement.vtu`` into DIR.
 """

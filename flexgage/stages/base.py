@@ -83,7 +83,8 @@ class Stage:
         Reads a cache entry; the pipeline always continues with the loaded value, so a
         fresh run and a cached one see the same data.
     section : callable ``(value) -> dict`` or None
-        The data of the stage's part of the report (rendered by :mod:`flexgage.report`).
+        The data of the stage's report sections by section id (numbers and text, no
+        markup; rendered by :mod:`flexgage.report` with autoescaping).
     uses : tuple of str
         Optional upstream stages (their keys are hashed; ``""`` when absent).
     code : tuple of str

@@ -112,7 +112,7 @@ def read_frf_csv(path, columns: str = "hz,re,im", delimiter: str = ","):
                     rows.append([float(p) for p in parts[:3]])
                 except ValueError:
                     if rows:
-                        raise SynthesisError(f"{path}: line {ln} is not numeric: {line!r}")
+                        raise SynthesisError(f"{path}: line {ln} is not numeric: {line!r}") from None
                     continue          # header
                 if len(rows[-1]) != 3:
                     raise SynthesisError(f"{path}: line {ln} needs 3 columns ({columns})")

@@ -1,4 +1,4 @@
-"""The ModalData contract and the Mohr projection (DESIGN.md, Oldham eq. 38)."""
+"""The ModalData contract and the Mohr projection (docs/architecture.md, Oldham eq. 38)."""
 
 import numpy as np
 import pytest
