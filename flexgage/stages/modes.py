@@ -22,7 +22,7 @@ import fem
 import meshes
 from fem import classify_modes, load_modal, save_modal
 from fem.damping import Rayleigh
-from fem.deck import model_from_deck
+from fem.file_model import model_from_mesh
 from fem.modal_analysis import modal_analysis
 
 from ..errors import DesignError
@@ -72,8 +72,8 @@ def _inputs(v: DesignView) -> dict[str, Any]:
 
 
 def build_model(model_inputs: Mapping[str, Any] | None, mv: MeshValue) -> fem.Model:
-    """The :class:`fem.Model`: the suspension's, or the mesh file's with the design's
-    sections and supports (the deck's cards where the design gives none)."""
+    """The :class:`fem.Model`: the suspension's, or the mesh file's (:func:`fem.file_model.model_from_mesh`:
+    a deck's whole model) with the design's sections and supports where it gives them."""
     if mv.suspension is not None:
         return fem.suspension_model(mv.suspension)
     assert model_inputs is not None
@@ -84,11 +84,8 @@ def build_model(model_inputs: Mapping[str, Any] | None, mv: MeshValue) -> fem.Mo
     supports = [fem.Support(nodes=np.asarray(mesh.node_sets[s["node_set"]], dtype=np.int64),
                             dofs=tuple(_DOFS.index(d) for d in s["dofs"]))
                 for s in model_inputs["supports"]]
-    if mesh.deck is not None and (not sections or not supports):
-        base, _ = model_from_deck(mesh)
-        sections = sections or base.shell_sections
-        supports = supports or base.supports
-    model = fem.Model(mesh=mesh, shell_sections=sections, supports=supports)
+    # a deck keeps its own beams, masses, springs, rigid elements, frames and mass option
+    model = model_from_mesh(mesh, sections or None, supports or None)
     hp = model_inputs["head_point"]
     if hp:
         ns = model_inputs["head_node_set"]

@@ -6,7 +6,8 @@ Inputs: the resolved :class:`placement.config.PlacementConfig` of the design's
 off-track target. The library evaluates every criterion on every candidate (elements ×
 surfaces × angles), ranks them, selects gages greedily and computes the sensor requirement
 with the gage-resolution tables (Oldham eqs. 39-44). Its writers produce ``placement.csv`` /
-``placement.json`` and the figures, so the design run and ``flexgage place`` give the same
+``placement.json`` (with the full candidate table ``placement.parquet``) and the figures
+(:func:`placement.report.write_all`), so the design run and ``flexgage place`` give the same
 files; the VTU carries the per-element fields on the real shell mesh (:func:`meshes.write_vtu`).
 
 ``placement.open_loop_offtrack_nm`` > 0 scales the disturbance intensity ``w`` so that the
@@ -43,7 +44,7 @@ __all__ = ["STAGE", "PlacementValue", "config_mapping"]
 READS = ("placement", "synthesis.sample_rate_hz")
 
 #: Files of a placement cache entry that are copied into the results folder.
-FILES = ("placement.csv", "placement.json", "placement.vtu")
+FILES = ("placement.parquet", "placement.csv", "placement.json", "placement.vtu")
 #: Figures of the library's writer, embedded in the report.
 FIGURES = {
     "placement_map": "Placement map: best-over-angle value of the ranking criterion per candidate "
