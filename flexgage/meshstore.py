@@ -83,10 +83,7 @@ def mesh_summary(mesh: Mesh) -> dict:
     regions = {}
     for name in sorted(mesh.regions):
         n_cells = int(sum(len(v) for v in mesh.regions[name].values()))
-        try:
-            idx = mesh.shell_region_index(name)
-        except Exception:  # noqa: BLE001 - a region without shells
-            idx = np.zeros(0, np.int64)
+        idx = mesh.shell_region_index(name)
         regions[name] = {"cells": n_cells, "area_mm2": float(area[idx].sum() * 1e6)}
     lo, hi = mesh.nodes.min(axis=0), mesh.nodes.max(axis=0)
     return {

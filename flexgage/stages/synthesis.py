@@ -267,7 +267,7 @@ def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
                 "loop", "gain_margin_db", "phase_margin_deg", "gain_crossover_hz",
                 "phase_crossover_hz", "disk_alpha", "disk_gain_margin_db", "disk_phase_margin_deg")}
                 for m in margins]
-        except Exception as exc:  # noqa: BLE001 - margins are a report item, not the result
+        except SynthesisError as exc:  # margins the library cannot define: reported as such
             figures["margins_error"] = str(exc).splitlines()[0]
     if gages and method in ("h2", "hinf", "lqg"):
         with prog.ticker("reference design without gage feedback"):

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 from external_tools import require_tool
 
+from app_fixtures import small_run  # noqa: F401
 
 
 @pytest.fixture(autouse=True)

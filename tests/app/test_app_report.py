@@ -8,6 +8,7 @@ import re
 from html.parser import HTMLParser
 from pathlib import Path
 
+from app_fixtures import small_run  # noqa: F401
 
 GOLDEN = Path(__file__).with_name("golden_report_structure.json")
 

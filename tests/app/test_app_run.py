@@ -15,7 +15,7 @@ from flexgage.stages import REGISTRY
 from flexgage.design import load_design
 from flexgage.pipeline import run_design
 
-from app_fixtures import SMALL
+from app_fixtures import SMALL, small_copy, small_run  # noqa: F401
 
 
 def _files(root: Path) -> dict[str, bytes]:

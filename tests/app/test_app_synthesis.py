@@ -9,7 +9,7 @@ import json
 import numpy as np
 import scipy.io
 
-from app_fixtures import SMALL
+from app_fixtures import SMALL, small_copy, small_run  # noqa: F401
 from flexgage.design import load_design
 from flexgage.pipeline import run_design
 
