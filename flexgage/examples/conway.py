@@ -1,46 +1,90 @@
 """Conway & Horowitz (section 3): multi-rate dual-stage HDD track following by periodic
-guaranteed-cost synthesis with uncertainty scalings (steps 1–6), Tables 2 and 3.
+guaranteed-cost synthesis with uncertainty scalings (steps 1–6), Tables 2 and 3, at the full
+printed uncertainty ranges.
+
+The alternation started from the nominal H2 controller is local; the example reaches the
+printed ranges by a continuation in the range (:mod:`synthesis.periodic.continuation`,
+fractions :data:`CONTINUATION` of Table 1's m, each step warm-started from the last) and
+certifies the final controller independently: a Theorem 5 analysis of the reconstructed
+closed loop (no change of variables) and a Monte Carlo analysis over 400 samples.
 
 ``flexgage example conway --out DIR`` writes ``results.json`` with ``guaranteed``,
 ``nominal`` and ``worst_case`` (each ``pes_nm``, ``rpes_nm``, ``uv_V``, ``um_V``), the
-iteration ``history`` (guaranteed cost per output after every convex step, LMI sizes,
-times), the reconstructed Table 1 entries and every other assumption.
+continuation (guaranteed cost of every step), the iteration history, the analysis
+certificate, the reconstructed Table 1 entries and every other assumption.  A full run takes
+tens of minutes on two cores (five steps of about eight LMI solves); ``run(..., stored=True)``
+re-certifies the controller of the last full run (``flexgage/data/conway_controller.json``)
+instead — one analysis LMI and the Monte Carlo, as the tests do.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 NAME = "conway"
 SEED = "conway"
 TITLE = "Conway & Horowitz: periodic guaranteed-cost dual-stage track following (Tables 2, 3)"
 
-#: Fraction of the printed uncertainty ranges m of Table 1 used for the design (see
-#: ``ASSUMPTION_SCALE``); the Monte Carlo analysis uses the same set.
-UNCERTAINTY_SCALE = 0.5
-ASSUMPTION_SCALE = (
-    "Theorem 5 bounds the cost for arbitrarily time-varying delta_k. With the printed m, modes 2 "
-    "and 3 (zeta = 0.015, +-8 % frequency) are not quadratically stable under time-varying "
-    "delta even at 25 % of the range (LMI check in tests/synthesis/test_syn_per_conway.py), so "
-    "a finite guaranteed cost needs a controller that damps them heavily; with the "
-    "reconstructed Table 1 the design LMIs are infeasible at 100 % of the printed ranges (every "
-    "initial scaling tau*I, tau = 1e-3..1e3) and feasible at 50 %. The design therefore uses "
-    "UNCERTAINTY_SCALE = 0.5 times m; the Monte Carlo samples the same set."
-)
+#: Fraction of the printed uncertainty ranges m of Table 1 certified (the printed ranges).
+UNCERTAINTY_SCALE = 1.0
+#: The range continuation: fractions of the ranges, each step warm-started from the last.
+CONTINUATION = (0.5, 0.6, 0.75, 0.975, 1.0)
+#: 3–4 cycles per continuation step.
+MAX_ITER = 4
+#: The controller of the last full run (written by :func:`store_controller`).
+STORED = Path(__file__).resolve().parent.parent / "data" / "conway_controller.json"
 
-TABLE2 = {"pes_nm": 5.0480, "uv_V": 3.2536, "um_V": 1.8923}
-TABLE3_NOMINAL = {"pes_nm": 4.8133, "rpes_nm": 9.7314, "uv_V": 1.7252, "um_V": 1.8014}
-TABLE3_WORST = {"pes_nm": 4.8969, "rpes_nm": 10.4680, "uv_V": 1.8538, "um_V": 1.8195}
+TABLE2 = {"pes_nm": "5.0480", "uv_V": "3.2536", "um_V": "1.8923"}
+TABLE3_NOMINAL = {"pes_nm": "4.8133", "rpes_nm": "9.7314", "uv_V": "1.7252", "um_V": "1.8014"}
+TABLE3_WORST = {"pes_nm": "4.8969", "rpes_nm": "10.4680", "uv_V": "1.8538", "um_V": "1.8195"}
+#: The tolerances the reconstruction allows (issue 16): PES within 1 %, the other signals
+#: within 3 % — two Table 1 entries (ā^{1,3}, ā^{1,4}) are reconstructed, and the control and
+#: RPES values depend on them most.
+TOL = {"pes_nm": 0.01, "rpes_nm": 0.03, "uv_V": 0.03, "um_V": 0.03}
+TOL_REASON = ("two Table 1 entries (ā^{1,3}, ā^{1,4}) are reconstructed: the control and RPES "
+              "values, which depend on them most, are compared within 3 %")
+KEYS = ["pes_nm", "rpes_nm", "uv_V", "um_V"]
+LKEYS = ["pes_nm", "uv_V", "um_V"]                   # the outputs weighted by L
 
 
-def run(out_dir: Path, uncertainty_scale: float = UNCERTAINTY_SCALE, max_iter: int = 4,
-        n_samples: int = 400, seed: int = 0) -> dict:
+def _controller_dict(K) -> dict:
+    return {"period": K.N, "order": K.nstates, "A": [a.tolist() for a in K.A],
+            "B": [b.tolist() for b in K.B], "C": [c.tolist() for c in K.C],
+            "D": [d.tolist() for d in K.D], "dt": K.dt,
+            "inputs": ["y_pes (Omega_k)", "y_rpes"], "outputs": ["u_v", "u_m"]}
+
+
+def _controller_from(d: dict):
+    import numpy as np
+
+    from synthesis.periodic import PeriodicSS
+
+    return PeriodicSS([np.asarray(a) for a in d["A"]], [np.asarray(b) for b in d["B"]],
+                      [np.asarray(c) for c in d["C"]], [np.asarray(x) for x in d["D"]], d["dt"])
+
+
+def store_controller(res: dict, path: Path = STORED) -> Path:
+    """Write the controller and provenance of a full run's results (``results.json``
+    dictionary) to ``path``, for :func:`run` with ``stored=True`` and the tests."""
+    keep = {k: res[k] for k in ("controller", "guaranteed", "continuation", "uncertainty_scale",
+                                "table1_used", "design_time_s")}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(keep, indent=1) + "\n")
+    return path
+
+
+def run(out_dir: Path, uncertainty_scale: float = UNCERTAINTY_SCALE, fractions=CONTINUATION,
+        max_iter: int = MAX_ITER, n_samples: int = 400, seed: int = 0,
+        stored: bool = False) -> dict:
+    """Design (or, with ``stored``, re-certify the stored controller), certify, compare."""
     import copy
     import time
 
     import numpy as np
 
-    from synthesis.periodic import gc_analysis, gcsyn_full, monte_carlo
+    from synthesis.periodic import (Continuation, close_uncertain_loop, gc_analysis,
+                                    gcsyn_continuation, monte_carlo)
     from synthesis.periodic.conway import ASSUMPTIONS, L_WEIGHT, TABLE1, conway_plant, modal_summary
 
     from . import value, write_results
@@ -49,62 +93,94 @@ def run(out_dir: Path, uncertainty_scale: float = UNCERTAINTY_SCALE, max_iter: i
     table["m"] = [(a * uncertainty_scale, b * uncertainty_scale) for a, b in table["m"]]
     Pu = conway_plant(table)
     t0 = time.perf_counter()
-    res = gcsyn_full(Pu, L=L_WEIGHT, max_iter=max_iter)
-    t_design = time.perf_counter() - t0
-    mc = monte_carlo(res.CL, n_samples, seed=seed)
-    # independent certificate: Theorem 5 analysis (step 2 LMIs, no change of variables) of
-    # the reconstructed controller must not exceed the synthesis bound
-    try:
-        an = gc_analysis(res.CL, L=L_WEIGHT)
-        certified = {"pes_nm": float(an["rms"][0]), "uv_V": float(an["rms"][1]), "um_V": float(an["rms"][2]),
-                     "total": an["total"], "synthesis_total": res.total, "time_s": an["time"]}
-    except Exception as exc:  # numerical failure is reported, not hidden
+    if stored:
+        st = json.loads(STORED.read_text())
+        if st["table1_used"] != json.loads(json.dumps(table)):
+            raise ValueError(f"{STORED}: stored for another Table 1 / uncertainty scale; rerun "
+                             "the full example and store_controller()")
+        K = _controller_from(st["controller"])
+        CL = close_uncertain_loop(Pu, K)
+        guaranteed = dict(st["guaranteed"])
+        steps, history, t_design = st["continuation"], [], st["design_time_s"]
+        origin = f"stored controller of a full run ({STORED.name}); synthesis bound as stored"
+    else:
+        res = gcsyn_continuation(Pu, Continuation(fractions=tuple(fractions), max_iter=max_iter),
+                                 L=L_WEIGHT)
+        K, CL, t_design = res.K, res.CL, time.perf_counter() - t0
+        guaranteed = {k: float(v) for k, v in zip(LKEYS, res.cost)}
+        guaranteed["rpes_nm"] = None  # not penalized (L), no bound, as in Table 2
+        steps = [{k: v for k, v in s.items() if k != "history"} for s in res.continuation]
+        history = res.history
+        origin = "continuation " + " → ".join(f"{f:g}" for f in fractions)
+    mc = monte_carlo(CL, n_samples, seed=seed)
+    t1 = time.perf_counter()
+    try:  # independent certificate: Theorem 5 analysis of the reconstructed closed loop
+        an = gc_analysis(CL, L=L_WEIGHT)
+        certified = {**{k: float(v) for k, v in zip(LKEYS, an["rms"])}, "total": an["total"],
+                     "time_s": an["time"]}
+    except Exception as exc:  # a numerical failure is reported, not hidden
         certified = {"error": str(exc)}
-    keys = ["pes_nm", "rpes_nm", "uv_V", "um_V"]
-    nominal = {k: float(v) for k, v in zip(keys, mc["nominal"])}
-    worst = {k: float(v) for k, v in zip(keys, mc["worst"])}
-    guaranteed = {k: float(v) for k, v in zip(["pes_nm", "uv_V", "um_V"], res.cost)}
-    guaranteed["rpes_nm"] = None  # not penalized (L), no bound, as in Table 2
-    h2 = next((h["nominal_h2"] for h in res.history if h["step"] == 1), None)
+    t_an = time.perf_counter() - t1
+    nominal = {k: float(v) for k, v in zip(KEYS, mc["nominal"])}
+    worst = {k: float(v) for k, v in zip(KEYS, mc["worst"])}
     vals = []
-    for k in ("pes_nm", "uv_V", "um_V"):
-        vals.append(value(f"guaranteed {k}", guaranteed[k], TABLE2[k], "Table 2",
-                          "reconstructed Table 1 entries; uncertainty scaled, see assumptions"))
-    for k in keys:
-        vals.append(value(f"nominal {k}", nominal[k], TABLE3_NOMINAL[k], "Table 3", f"{n_samples} samples"))
-        vals.append(value(f"worst case {k}", worst[k], TABLE3_WORST[k], "Table 3", f"{n_samples} samples"))
-    order_ok = all(guaranteed[k] >= worst[k] >= nominal[k] for k in ("pes_nm", "uv_V", "um_V"))
-    vals.append(value("guaranteed >= worst >= nominal (PES, uv, um)", bool(order_ok), True, "section 3"))
-    vals.append(value("all sampled closed loops stable", bool(mc["all_stable"]), True, "section 3"))
-    steps = [h for h in res.history if h["step"] in (2, 3, 4)]
+    note = f"{origin}; reconstructed Table 1 entries (assumptions)"
+    for k in LKEYS:
+        vals.append(value(f"guaranteed {k}", guaranteed[k], TABLE2[k], "Table 2", note,
+                          tol=TOL[k], tol_reason=TOL_REASON if TOL[k] > 0.01 else
+                          "Table 2/3 PES within 1 % (issue 16)"))
+    for name, d, pub in (("nominal", nominal, TABLE3_NOMINAL), ("worst case", worst, TABLE3_WORST)):
+        for k in KEYS:
+            vals.append(value(f"{name} {k}", d[k], pub[k], "Table 3", f"{n_samples} samples",
+                              tol=TOL[k], tol_reason=TOL_REASON if TOL[k] > 0.01 else
+                              "Table 2/3 PES within 1 % (issue 16)"))
+    if "error" not in certified:
+        for k in LKEYS:
+            vals.append(value(f"certified by the Theorem 5 analysis: {k}", certified[k], None,
+                              "Theorem 5", "independent analysis of the reconstructed closed "
+                              "loop (step-2 LMIs, no change of variables)", kind="derived"))
+        syn_total = float(np.sqrt(sum(guaranteed[k] ** 2 for k in LKEYS)))
+        vals.append(value("analysis certifies the synthesis bound (total <= bound)",
+                          bool(certified["total"] <= syn_total * (1 + 1e-3)), None, "Theorem 5",
+                          f"analysis {certified['total']:.5g} vs synthesis {syn_total:.5g}",
+                          kind="self_check"))
+    order_ok = all(guaranteed[k] >= worst[k] >= nominal[k] for k in LKEYS)
+    vals.append(value("guaranteed >= sampled worst >= nominal (PES, u_v, u_m)", bool(order_ok), None,
+                      "section 3", "what a guaranteed cost must satisfy", kind="self_check"))
+    vals.append(value("all sampled closed loops stable", bool(mc["all_stable"]), None, "section 3",
+                      f"largest monodromy spectral radius {float(np.max(mc['spectral_radius'])):.4f}",
+                      kind="self_check"))
+    for s in steps:
+        if s.get("certified"):
+            vals.append(value(f"continuation step {s['fraction']:g}: guaranteed PES (nm)",
+                              s["rms"][0], None, "steps 1-6",
+                              f"u_v {s['rms'][1]:.4g} V, u_m {s['rms'][2]:.4g} V, "
+                              f"{s['time_s']:.0f} s", kind="derived"))
+    out = Path(out_dir)
     extra = {
         "guaranteed": guaranteed, "nominal": nominal, "worst_case": worst,
-        "certified_by_analysis": certified,
+        "certified_by_analysis": certified, "controller_origin": origin,
         "published": {"guaranteed": TABLE2, "nominal": TABLE3_NOMINAL, "worst_case": TABLE3_WORST},
-        "history": res.history,
-        "iterations": [{"step": h["step"], "iteration": h["iteration"],
-                        "guaranteed": dict(zip(["pes_nm", "uv_V", "um_V"], h["rms"])),
-                        "time_s": h["time_s"]} for h in steps],
-        "lmi_sizes": {f"step{h['step']}": h["sizes"] for h in steps},
-        "nominal_h2_initial_controller": h2,
+        "continuation": steps, "history": history,
         "monte_carlo": {"n_samples": n_samples, "seed": seed, "all_stable": bool(mc["all_stable"]),
                         "max_spectral_radius": float(np.max(mc["spectral_radius"])),
-                        "worst_delta": {k: mc["worst_delta"][i].tolist() for i, k in enumerate(keys)}},
-        "design_time_s": t_design,
+                        "worst_delta": {k: mc["worst_delta"][i].tolist() for i, k in enumerate(KEYS)}},
+        "design_time_s": t_design, "analysis_time_s": t_an,
         "uncertainty_scale": uncertainty_scale,
-        "assumptions": {**ASSUMPTIONS, "uncertainty_scale": ASSUMPTION_SCALE},
+        "assumptions": {**ASSUMPTIONS, "continuation": (
+            "the printed ranges are reached by a continuation in the range (fractions "
+            f"{list(fractions)} of Table 1's m, {max_iter} 3-4 cycles per step, each step "
+            "warm-started from the previous controller and its Theorem 5 scalings); started "
+            "from the H2 controller at 100 % the alternation stops at a worse local solution")},
         "table1_used": table, "modes": modal_summary(table),
-        "controller": {"period": res.K.N, "order": res.K.nstates,
-                       "A": [a.tolist() for a in res.K.A], "B": [b.tolist() for b in res.K.B],
-                       "C": [c.tolist() for c in res.K.C], "D": [d.tolist() for d in res.K.D],
-                       "dt": res.K.dt, "inputs": ["y_pes (Omega_k)", "y_rpes"], "outputs": ["u_v", "u_m"]},
+        "controller": _controller_dict(K),
     }
-    extra["figures"] = _figures(Path(out_dir), steps, mc, guaranteed, keys)
-    return write_results(Path(out_dir), NAME, TITLE, vals, extra)
+    extra["figures"] = _figures(out, steps, mc, guaranteed)
+    return write_results(out, NAME, TITLE, vals, extra)
 
 
-def _figures(out_dir: Path, steps, mc, guaranteed, keys) -> list[str]:
-    """Guaranteed cost per output vs convex step, and the Monte Carlo PES histogram."""
+def _figures(out_dir: Path, steps, mc, guaranteed) -> list[str]:
+    """Guaranteed cost per output along the continuation, and the Monte Carlo PES histogram."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -112,14 +188,13 @@ def _figures(out_dir: Path, steps, mc, guaranteed, keys) -> list[str]:
 
     out_dir.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
-    labels = [f"{h['step']}.{h['iteration']}" for h in steps]
+    ok = [s for s in steps if s.get("certified")]
     for j, name in enumerate(["PES (nm)", "u_v (V)", "u_m (V)"]):
-        ax[0].plot(range(len(steps)), [h["rms"][j] for h in steps], "o-", label=name)
-    ax[0].set_xticks(range(len(steps)), labels, fontsize=7)
-    ax[0].set_xlabel("convex step (step.iteration)")
+        ax[0].plot([100 * s["fraction"] for s in ok], [s["rms"][j] for s in ok], "o-", label=name)
+    ax[0].set_xlabel("uncertainty range (% of Table 1's m)")
     ax[0].set_ylabel("guaranteed RMS")
     ax[0].legend(fontsize=7)
-    ax[0].set_title("guaranteed cost per output", fontsize=9)
+    ax[0].set_title("guaranteed cost along the continuation", fontsize=9)
     ax[1].hist(mc["rms"][:, 0], bins=30, color="0.6")
     ax[1].axvline(mc["nominal"][0], color="C0", label="nominal")
     ax[1].axvline(mc["worst"][0], color="C3", label="sampled worst")

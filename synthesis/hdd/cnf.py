@@ -32,6 +32,7 @@ __all__ = [
     "CNFStateFeedback",
     "cnf_vcm_gains",
     "cnf_vcm_tuning",
+    "TABLE_7_1",
     "CNFReducedVCM",
     "ModifiedCNF215",
 ]
@@ -89,29 +90,41 @@ def cnf_vcm_gains(eps: float, f: float = 350.0, zeta: float = 0.3, a: float = 6.
     return (-(4 * np.pi**2 * f * f / eps**2) / a, -(4 * np.pi * f * zeta / eps) / a)
 
 
+#: Table 7.1 rows (ε, α) by seek length (µm), where the lost seek-length column is
+#: identified: rows 5–11 at r = 20, 50, 100, 150, 200, 250, 300 µm — their least-squares
+#: line is exactly the long-seek fit (7.18), ε = 0.0019 r + 2.2062 — row 1 at r = 1 µm,
+#: and row 4 at r = 10 µm (it gives the single-stage CNF settling of Table 9.2a, 2.58 vs
+#: 2.59 ms; row 5 gives 3.25 ms at 20 µm).  Rows 2–3 (1.1864, 1.28), (1.4894, 1.40) lie
+#: between 1 and 10 µm; their seek lengths are not identified.
+TABLE_7_1 = {1: (1.0, 1.00), 10: (1.7949, 1.55), 20: (2.1875, 1.55), 50: (2.3333, 1.59),
+             100: (2.3333, 1.59), 150: (2.5926, 1.59), 200: (2.6923, 1.59),
+             250: (2.5926, 1.59), 300: (2.7559, 1.59)}
+
+
 def cnf_vcm_tuning(r: float, variant: str = "table71"):
     """Tuning parameters (ε, α) of the VCM CNF law versus the seek length r (µm, 1..300).
 
+    ``variant="table71"`` (default): the row of Table 7.1 for the seek lengths identified in
+    :data:`TABLE_7_1` (1, 10, 20, 50, …, 300 µm), which reproduce the CNF settling times of
+    Table 7.2 (SL = 50, 100, 300 µm within 0.4 %) and Table 9.2a; for other r, ε from (7.18)
+    and α from Table 7.1's pattern (1.59 for r ≥ 20 µm, (7.19) capped at 1.59 below).
     ``variant="fits"``: the printed least-squares fits (7.18) and (7.19).  Per the errata
     (7.19) contradicts Table 7.1: for long seeks its α ≈ 0.83 while every Table 7.1 row
     past the fifth has α = 1.59, and with the fitted α the seeks of Table 7.2 take twice
-    the published time.  ``variant="table71"`` (default) keeps ε from (7.18) and takes α
-    from Table 7.1: 1.59 for r ≥ 20 µm, (7.19) capped at 1.59 below, and Table 7.1's first
-    row (ε, α) = (1.0, 1.0) for the shortest seek r ≤ 1 µm.  (Table 7.1's seek-length
-    column is lost, so the mapping of its rows to r is an interpretation.)
+    the published time.
     """
     r = abs(r)
     if not 1 <= r <= 300:
         raise SynthesisError(f"cnf_vcm_tuning: seek length {r} µm outside 1..300 µm")
     if variant not in ("fits", "table71"):
         raise SynthesisError(f"cnf_vcm_tuning: variant must be 'fits' or 'table71', got {variant!r}")
+    if variant == "table71" and float(r) in TABLE_7_1:
+        return TABLE_7_1[float(r)]
     if r < 20:
         eps, alpha = 0.0594 * r + 1.0805, 0.0515 * r + 1.0756
     else:
         eps, alpha = 0.0019 * r + 2.2062, 0.0001 * r + 0.8259
     if variant == "table71":
-        if r <= 1:
-            return 1.0, 1.0
         alpha = 1.59 if r >= 20 else min(alpha, 1.59)
     return eps, alpha
 

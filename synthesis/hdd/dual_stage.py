@@ -5,11 +5,19 @@ gain at low frequency (9.4), y_m ≈ K_s u_m with K_s = 0.722, so
 
 - the microactuator displacement is estimated from its input, ŷ_m = K_s u_m, and the VCM
   controller (MSC or CNF of ch. 7) works on ŷ_v = y − ŷ_m;
-- the microactuator path u_m = K_m H_f(s)(r − y) is switched on only near the target,
+- the microactuator path u_m = K_m H_f(s)(r − ŷ_v) — the VCM's estimated tracking error,
+  the signal whose size the switch tests — is switched on only near the target,
   |r − ŷ_v| < 1.2 µm (the switch gates the filter input, so u_m is smooth), through the
   low-pass filter (9.5)
   H_f(s) = (3000π)² / (s² + 4500π s + (3000π)²), and saturated to ±2 V; the micro
   displacement is limited to ±1 µm by its range (modelled as the clipped estimate).
+
+Fig. 9.4 is lost; the wiring is reconstructed from the text.  Driving the micro path with
+the VCM's error (``micro_input="vcm_error"``, the default) makes it a feed-forward of the
+VCM loop's error — the decoupled dual-stage structure, in which y_m → 0 as the VCM error
+does — and reproduces the printed dual-stage improvements of Tables 9.1/9.2 at SL = 1 µm
+(MSC 7.5 % vs 8.7 %, CNF 13.8 % vs 13.5 %); driving it with the head error r − y
+(``"head_error"``, a micro loop around the VCM loop) gives about half of them.
 
 The plant is the VCM (9.1) in parallel with the microactuator (9.2); the servo law here
 has the VCM law's states, the filter's two states and the microactuator model's states,
@@ -61,14 +69,19 @@ def dual_stage_plant():
 class DualStage:
     """Dual-stage servo law: a single-stage VCM law (an object like :class:`synthesis.hdd.msc.MSC`
     or :class:`synthesis.hdd.cnf.CNFReducedVCM`, one state: the velocity estimator) working on
-    ŷ_v = y − K_s u_m, plus the switched, filtered proportional microactuator path.
+    ŷ_v = y − K_s u_m, plus the switched, filtered proportional microactuator path driven by
+    ``micro_input``: ``"vcm_error"`` r − ŷ_v (default) or ``"head_error"`` r − y.
 
     Controller state: (VCM law states, filter states (2)).  Inputs returned: (u_v, u_m).
     """
 
     def __init__(self, vcm_law, Km: float, Ks: float = 0.722, e_on: float = 1.2,
-                 um_max: float = 2.0, ym_max: float = 1.0):
+                 um_max: float = 2.0, ym_max: float = 1.0, micro_input: str = "vcm_error"):
+        if micro_input not in ("vcm_error", "head_error"):
+            raise SynthesisError(f"DualStage: micro_input must be 'vcm_error' or 'head_error', "
+                                 f"got {micro_input!r}")
         self.vcm, self.Km, self.Ks, self.e_on = vcm_law, Km, Ks, e_on
+        self.micro_input = micro_input
         self.um_max, self.ym_max = um_max, ym_max
         f = lowpass_95()
         self.fA, self.fB, self.fC = (np.asarray(x, float) for x in (f.A, f.B, f.C))
@@ -96,7 +109,8 @@ class DualStage:
         return np.array([float(self.vcm.control(xc[:self.nv], yv, r)), um])
 
     def dynamics(self):
-        # VCM law dynamics see ŷ_v = y − K_s u_m and u_v; the filter sees (r − y)
+        # VCM law dynamics see ŷ_v = y − K_s u_m and u_v; the filter sees r − ŷ_v
+        # (= r − y + K_s u_m) or, with micro_input="head_error", r − y
         Ac, Ly, Lu, Lr = (np.atleast_2d(np.asarray(m, float)) for m in self.vcm.dynamics())
         nv = self.nv
         A = np.zeros((self.n, self.n))
@@ -107,6 +121,8 @@ class DualStage:
         Lu_all = np.zeros((self.n, 2))
         Lu_all[:nv, 0:1] = Lu.reshape(nv, 1)
         Lu_all[:nv, 1:2] = -self.Ks * Ly.reshape(nv, 1)   # ŷ_v correction through u_m
+        if self.micro_input == "vcm_error":
+            Lu_all[nv:, 1:2] = g * self.Ks * self.fB.reshape(2, 1)
         Lr_all = np.vstack([Lr.reshape(nv, 1), g * self.fB.reshape(2, 1)])
         return A, Ly_all, Lu_all, Lr_all
 

@@ -16,6 +16,7 @@ from .riccati import periodic_control_riccati, periodic_filter_riccati, periodic
 from .uncertain import ClosedLoopLFT, UncertainPeriodicSS, close_uncertain_loop
 from .gcsyn import (GCResult, balance_plant, gc_analysis, gc_synthesis_step, gcsyn_full,
                     periodic_gcsyn, reconstruct_controller)
+from .continuation import Continuation, gcsyn_continuation
 from .montecarlo import batched_output_rms, monte_carlo
 from .api import periodic_h2syn
 from .track_following import TrackFollowingDesign, track_following_from_modal, track_following_plant
@@ -28,5 +29,6 @@ __all__ = [
     "ClosedLoopLFT", "UncertainPeriodicSS", "close_uncertain_loop",
     "GCResult", "balance_plant", "gc_analysis", "gc_synthesis_step", "gcsyn_full",
     "periodic_gcsyn", "reconstruct_controller", "batched_output_rms", "monte_carlo",
+    "Continuation", "gcsyn_continuation",
     "periodic_h2syn", "TrackFollowingDesign", "track_following_from_modal", "track_following_plant",
 ]

@@ -387,6 +387,9 @@ class GCResult:
     total : float             guaranteed bound on the worst-case ℓ2 semi-norm
     history : list[dict]      one entry per convex step: step, iteration, rms, total, time, sizes
     analysis : dict           Theorem 5 analysis of the final (reconstructed) closed loop
+    F : dict                  final scalings {"AB": [...], "CD": [...]} (balanced coordinates)
+    continuation : list[dict] steps of a range continuation (:mod:`.continuation`), else None
+    fraction : float          fraction of the plant's uncertainty ranges certified (1.0)
     """
 
     K: PeriodicSS
@@ -396,6 +399,9 @@ class GCResult:
     history: list = field(default_factory=list)
     analysis: dict | None = None
     K0: PeriodicSS | None = None
+    F: dict | None = None
+    continuation: list | None = None
+    fraction: float = 1.0
 
 
 def balance_plant(Pu: UncertainPeriodicSS, K0: PeriodicSS) -> UncertainPeriodicSS:
@@ -440,6 +446,20 @@ def balance_plant(Pu: UncertainPeriodicSS, K0: PeriodicSS) -> UncertainPeriodicS
                                Pu.input_names, Pu.delta_names)
 
 
+def _block_scaling(tau, blocks) -> np.ndarray:
+    """diag(τ_i I_m(i)) from one τ or one per uncertainty block (None: I)."""
+    nd = int(sum(blocks))
+    if tau is None:
+        return np.eye(nd)
+    t = np.asarray(tau, dtype=float).reshape(-1)
+    if t.size == 1:
+        t = np.repeat(t, len(blocks))
+    if t.size != len(blocks) or np.any(~np.isfinite(t)) or np.any(t <= 0):
+        raise SynthesisError(f"initial_scaling: one positive value or one per uncertainty "
+                             f"({len(blocks)}), got {np.asarray(tau).tolist()!r}")
+    return np.diag(np.repeat(t, blocks))
+
+
 def _fixed_from(Pu: UncertainPeriodicSS, sol: dict) -> dict:
     nz31 = sol["D31_nonzero"]
     return {"Y": [np.asarray(y) for y in sol["Y"]],
@@ -460,7 +480,8 @@ def _rec(history, step, it, res, extra=None):
 def periodic_gcsyn(Pu: UncertainPeriodicSS, nmeas: int | None = None, ncon: int | None = None,
                    L=None, R=None, K0: PeriodicSS | None = None, max_iter: int = 10,
                    rtol: float = 1e-3, eps: float = 1e-8, tau_grid=None, balance: bool = True,
-                   initial_analysis: bool = True) -> tuple:
+                   initial_analysis: bool = True, initial_scaling=None,
+                   continuation=None) -> tuple:
     """Guaranteed-cost periodic output-feedback synthesis, steps 1–6 of Conway & Horowitz.
 
     1. initial controller K0 (default: the periodic H2-optimal design of the nominal plant
@@ -473,6 +494,19 @@ def periodic_gcsyn(Pu: UncertainPeriodicSS, nmeas: int | None = None, ncon: int 
        fixed, scalings free; 5. stop when the guaranteed cost improved by less than ``rtol``
        (relative) over one 3–4 cycle or after ``max_iter`` cycles; 6. reconstruct K by (12)–(13).
 
+    ``initial_scaling`` — per-uncertainty initial scalings: one τ_i per uncertainty block (or
+    one τ for all), so that the line search tries F = g·diag(τ_i I_m(i)) for g in
+    ``tau_grid`` (default τ_i = 1: F = τ·I).
+
+    ``continuation`` — a range continuation (:class:`~.continuation.Continuation`, or just the
+    increasing fractions of the uncertainty ranges, e.g. ``(0.5, 0.6, 0.75, 0.975, 1.0)``):
+    the problem is solved at each fraction of the ranges in turn, each step warm-started
+    from the last (its controller as K0, scalings from its Theorem 5 analysis), which
+    reaches ranges where the alternation started from the H2 controller has no feasible
+    first step (Conway's example at 100 % of the printed ranges). ``max_iter`` is then per
+    step unless the Continuation says otherwise; the guaranteed cost of every step is in
+    ``history`` (entries with ``"continuation_step"``).
+
     Returns
     -------
     K : PeriodicSS
@@ -482,14 +516,25 @@ def periodic_gcsyn(Pu: UncertainPeriodicSS, nmeas: int | None = None, ncon: int 
     """
     if nmeas is not None and nmeas != Pu.nmeas or ncon is not None and ncon != Pu.ncon:
         raise SynthesisError(f"periodic_gcsyn: plant declares nmeas={Pu.nmeas}, ncon={Pu.ncon}")
+    if continuation is not None:
+        from .continuation import Continuation, gcsyn_continuation
+
+        c = continuation if isinstance(continuation, Continuation) else Continuation(
+            fractions=tuple(continuation), max_iter=max_iter, initial_scaling=initial_scaling)
+        res = gcsyn_continuation(Pu, c, L=L, R=R, K0=K0, rtol=rtol, eps=eps, tau_grid=tau_grid,
+                                 balance=balance)
+        history = [dict(h, continuation_step=j) for j, st in enumerate(res.continuation)
+                   for h in st.get("history", [])]
+        return res.K, res.CL, res.cost, history
     res = gcsyn_full(Pu, L=L, R=R, K0=K0, max_iter=max_iter, rtol=rtol, eps=eps, tau_grid=tau_grid,
-                     balance=balance, initial_analysis=initial_analysis)
+                     balance=balance, initial_analysis=initial_analysis,
+                     initial_scaling=initial_scaling)
     return res.K, res.CL, res.cost, res.history
 
 
 def gcsyn_full(Pu: UncertainPeriodicSS, L=None, R=None, K0=None, max_iter=10, rtol=1e-3,
                eps=1e-8, tau_grid=None, balance: bool = True,
-               initial_analysis: bool = True) -> GCResult:
+               initial_analysis: bool = True, initial_scaling=None) -> GCResult:
     """:func:`periodic_gcsyn` returning the full :class:`GCResult`.
 
     ``initial_analysis=False`` skips step 2 (the Theorem 5 analysis of K0) and initializes
@@ -529,10 +574,11 @@ def gcsyn_full(Pu: UncertainPeriodicSS, L=None, R=None, K0=None, max_iter=10, rt
         if F is None:
             best = None
             # balanced coordinates make tau ~ 1 natural; stop at the first feasible value
+            base = _block_scaling(initial_scaling, Pu.blocks)
             for tau in (tau_grid if tau_grid is not None else (1.0, 0.1, 10.0, 0.01, 100.0, 1e-3, 1e3)):
                 if best is not None:
                     break
-                Ft = {"AB": [tau * np.eye(Pu.nd)] * Pu.N, "CD": [tau * np.eye(Pu.nd)] * Pu.N}
+                Ft = {"AB": [tau * base] * Pu.N, "CD": [tau * base] * Pu.N}
                 try:
                     s = gc_synthesis_step(Pu, Lw, Rw, F_fixed=Ft, eps=eps)
                 except SynthesisError as exc:
@@ -545,12 +591,14 @@ def gcsyn_full(Pu: UncertainPeriodicSS, L=None, R=None, K0=None, max_iter=10, rt
                                      "initial scaling F = tau*I (uncertainty too large?)")
             F, first_s3 = best
             first_s3["tau"] = float(F["AB"][0][0, 0])
+            first_s3["initial_scaling"] = np.diag(F["AB"][0]).tolist()
         sol = None
         prev = np.inf
         for it in range(1, max_iter + 1):
             if it == 1 and first_s3 is not None:   # the line search already solved this step 3
                 s3 = first_s3
-                _rec(history, 3, it, s3, {"initial_scaling_tau": s3["tau"]})
+                _rec(history, 3, it, s3, {"initial_scaling_tau": s3["tau"],
+                                          "initial_scaling": s3["initial_scaling"]})
             else:
                 s3 = gc_synthesis_step(Pu, Lw, Rw, F_fixed=F, eps=eps)
                 _rec(history, 3, it, s3)
@@ -576,5 +624,6 @@ def gcsyn_full(Pu: UncertainPeriodicSS, L=None, R=None, K0=None, max_iter=10, rt
                              f"plant (spectral radius {nominal.spectral_radius():.6g})")
     history.append({"step": 6, "iteration": len(history), "total_time_s": time.perf_counter() - t_start,
                     "controller_spectral_radius": float(nominal.spectral_radius())})
+    F_final = {"AB": sol.get("F_AB"), "CD": sol.get("F_CD")} if Pu.nd else None
     return GCResult(K=K, CL=cl, cost=np.asarray(sol["rms"]), total=float(sol["total"]),
-                    history=history, K0=K0)
+                    history=history, K0=K0, F=F_final)

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SynthesisError
+from .continuation import Continuation, gcsyn_continuation
 from .gcsyn import GCResult, gcsyn_full
 from .montecarlo import monte_carlo
 from .system import PeriodicSS, apply_output_sampling, sampling_operator
@@ -69,6 +70,8 @@ class TrackFollowingDesign:
     max_spectral_radius: float = float("nan")
     time_s: float = float("nan")
     effort_weights: dict | None = None
+    continuation: list | None = None
+    certified_fraction: float = 1.0
 
     def to_dict(self) -> dict:
         """JSON-ready summary (no matrices)."""
@@ -79,6 +82,9 @@ class TrackFollowingDesign:
                 "controls": self.control_names, "units": self.units,
                 "uncertain_modes": self.uncertain_modes, "history": self.history,
                 "effort_weights_m_per_V": dict(self.effort_weights or {}),
+                "certified_fraction": self.certified_fraction,
+                "continuation": [{k: v for k, v in st.items() if k != "history"}
+                                 for st in (self.continuation or [])] or None,
                 "time_s": self.time_s}
 
 
@@ -308,7 +314,7 @@ def track_following_from_modal(modal, gage=None, *, rate_hz: float = 50e3, pes_d
                                modes=None, n_modes: int = 2, freq_uncertainty=0.02,
                                microactuator=True, max_iter: int = 1, n_samples: int = 400,
                                seed: int = 0, tau_grid=TAU_GRID, initial_analysis: bool = False,
-                               **plant_kw) -> TrackFollowingDesign:
+                               continuation=None, **plant_kw) -> TrackFollowingDesign:
     """Periodic guaranteed-cost track-following design for a suspension (Conway & Horowitz).
 
     Builds :func:`track_following_plant` (PES at ``rate_hz/pes_divisor``; RPES, gage and
@@ -329,6 +335,13 @@ def track_following_from_modal(modal, gage=None, *, rate_hz: float = 50e3, pes_d
     ±2 % on both modes is certifiable, ±3 % is not (no feasible initial scaling); mode 5
     alone tolerates ±10 % with the gage (table in docs/periodic.md).
 
+    ``continuation`` — a range continuation in the frequency uncertainty
+    (:class:`~.continuation.Continuation` or increasing fractions of ``freq_uncertainty``, e.g.
+    :data:`CONTINUATION`): each step is warm-started from the last, which certifies ranges the
+    alternation from the H2 controller cannot reach. With ``Continuation(strict=False)`` the
+    largest certified fraction is returned (``certified_fraction``; the Monte Carlo then samples
+    that range) instead of an error; ``continuation`` lists the guaranteed cost of every step.
+
     Returns
     -------
     TrackFollowingDesign
@@ -343,12 +356,20 @@ def track_following_from_modal(modal, gage=None, *, rate_hz: float = 50e3, pes_d
                                      n_modes=n_modes, freq_uncertainty=freq_uncertainty,
                                      microactuator=microactuator, **plant_kw)
     try:
-        res = gcsyn_full(Pu, max_iter=max_iter, tau_grid=tau_grid, initial_analysis=initial_analysis)
+        if continuation is not None:
+            c = continuation if isinstance(continuation, Continuation) else Continuation(
+                fractions=tuple(continuation), max_iter=max_iter)
+            res = gcsyn_continuation(Pu, c, tau_grid=tau_grid, initial_analysis=initial_analysis)
+        else:
+            res = gcsyn_full(Pu, max_iter=max_iter, tau_grid=tau_grid,
+                             initial_analysis=initial_analysis)
     except SynthesisError as exc:
-        if "no robustly stabilizing controller" not in str(exc):
+        if "no robustly stabilizing controller" not in str(exc) and "continuation:" not in str(exc):
             raise
         um = ", ".join(f"mode {m['mode']} ({m['f_hz']:.0f} Hz, zeta {z:.3g}, +-{100 * m['rel_uncertainty']:g} %)"
                        for m, z in zip(book["uncertain_modes"], book["zeta"]))
+        if "continuation:" in str(exc):
+            raise SynthesisError(f"periodic track following, uncertain {um}: {exc}") from None
         raise SynthesisError(
             f"periodic track following: no controller with a guaranteed cost for the frequency "
             f"uncertainty of {um} (gage {gage!r}). Theorem 5 treats the uncertainty as time-varying: "
@@ -369,4 +390,5 @@ def track_following_from_modal(modal, gage=None, *, rate_hz: float = 50e3, pes_d
         units=book["units"], uncertain_modes=book["uncertain_modes"], history=res.history,
         physical_plant=book["physical_plant"],
         max_spectral_radius=float(np.max(mc["spectral_radius"])) if len(mc["spectral_radius"]) else 0.0,
-        effort_weights=book["effort_weights"], time_s=time.perf_counter() - t0)
+        effort_weights=book["effort_weights"], time_s=time.perf_counter() - t0,
+        continuation=res.continuation, certified_fraction=float(res.fraction))

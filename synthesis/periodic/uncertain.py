@@ -113,6 +113,34 @@ class UncertainPeriodicSS:
             D.append(Dk[nd:, nd:] + Dk[nd:, :nd] @ Phi @ Dk[:nd, nd:])
         return PeriodicSS(A, B, C, D, P.dt)
 
+    def scaled_uncertainty(self, fraction) -> "UncertainPeriodicSS":
+        """The plant with every uncertainty range multiplied by ``fraction`` (one value, or
+        one per uncertainty): the w∞ input channels are scaled, which is exactly Δ → sΔ.
+
+        >>> from synthesis.periodic.conway import conway_plant
+        >>> P = conway_plant()
+        >>> Ph = P.scaled_uncertainty(0.5)
+        >>> import numpy as np
+        >>> bool(np.allclose(Ph.sample([1, -1, 0.5]).A[0], P.sample([0.5, -0.5, 0.25]).A[0]))
+        True
+        """
+        s = np.asarray(fraction, dtype=float).reshape(-1)
+        if s.size == 1:
+            s = np.repeat(s, len(self.blocks))
+        if s.size != len(self.blocks) or np.any(~np.isfinite(s)) or np.any(s < 0):
+            raise SynthesisError(f"scaled_uncertainty: one fraction >= 0 or one per uncertainty "
+                                 f"({len(self.blocks)}), got {np.asarray(fraction).tolist()!r}")
+        col = np.repeat(s, self.blocks)
+        P = self.plant
+        B = [b.copy() for b in P.B]
+        D = [d.copy() for d in P.D]
+        for k in range(P.N):
+            B[k][:, :self.nd] *= col
+            D[k][:, :self.nd] *= col
+        return UncertainPeriodicSS(PeriodicSS(P.A, B, P.C, D, P.dt), self.blocks, self.nmeas,
+                                   self.ncon, self.output_names, self.input_names,
+                                   self.delta_names)
+
     def random_deltas(self, n: int, seed: int | None = 0) -> np.ndarray:
         """(n, q) uniform samples of the uncertainties on [-1, 1]."""
         return np.random.default_rng(seed).uniform(-1.0, 1.0, size=(n, len(self.blocks)))

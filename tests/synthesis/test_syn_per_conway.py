@@ -115,14 +115,14 @@ def test_conway_example_registered():
 
 @pytest.mark.slow
 def test_conway_guaranteed_cost_design_one_cycle():
-    """One 3–4 cycle of the paper's design (50 % ranges, as the example): guaranteed ≥
-    sampled worst ≥ nominal per output, PES of a few nm, every sampled loop stable."""
+    """One 3–4 cycle of the paper's design at 50 % of the ranges (the first step of the
+    example's continuation): guaranteed ≥ sampled worst ≥ nominal per output, PES of a few
+    nm, every sampled loop stable."""
     import copy
 
-    from flexgage.examples.conway import UNCERTAINTY_SCALE
     from synthesis.periodic import gcsyn_full
     table = copy.deepcopy(TABLE1)
-    table["m"] = [(a * UNCERTAINTY_SCALE, b * UNCERTAINTY_SCALE) for a, b in table["m"]]
+    table["m"] = [(a * 0.5, b * 0.5) for a, b in table["m"]]
     Pu = conway_plant(table)
     res = gcsyn_full(Pu, L=L_WEIGHT, max_iter=1)
     mc = monte_carlo(res.CL, 100, seed=0)

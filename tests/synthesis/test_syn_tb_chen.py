@@ -92,29 +92,23 @@ def test_table_72_cnf_printed_fits_do_not_reproduce():
 
 
 def test_dual_stage_tables_91_92():
-    from flexgage.examples.chen_dual import KM, TABLE_9_1, TABLE_9_2
-    from synthesis.hdd.cnf import CNFReducedVCM, cnf_vcm_tuning
-    from synthesis.hdd.dual_stage import DualStage, dual_stage_plant
-    from synthesis.hdd.msc import MSC
-    from synthesis.hdd.ptos import PTOS
-    from synthesis.hdd.servo_sim import vcm_plant
+    """Tables 9.1a/9.2a at SL = 1 and 10 µm (dt = 2 µs: at 4 µs the MSC settling moves by 7 %): with the micro path on the VCM's error r − ŷ_v
+    (the reconstruction of the lost Fig. 9.4) the dual-stage times are within 4 % and the
+    improvements within 2.5 percentage points of the printed ones; the other reading (micro
+    loop on the head error r − y) gives about half the improvement at SL = 1 µm."""
+    from flexgage.examples.chen_dual import TABLE_9_1, TABLE_9_2, settling_pair
 
-    a = 6.4013e7
-    g = ptos_gains_from_poles([-959.19 + 469.98j, -959.19 - 469.98j], a, 3.0)
-    for method, table, tol in (("MSC", TABLE_9_1, 0.06), ("CNF", TABLE_9_2, 0.10)):
+    for method, table in (("MSC", TABLE_9_1), ("CNF", TABLE_9_2)):
         for SL in (1, 10):
-            def law():
-                if method == "MSC":
-                    return MSC(PTOS(g["k1"], g["k2"], a, 3.0, 0.62))
-                return CNFReducedVCM(*cnf_vcm_tuning(SL))
-            r1 = simulate(vcm_plant(), law(), float(SL), 0.005, 4e-6, u_max=3.0)
-            r2 = simulate(dual_stage_plant(), DualStage(law(), KM[method][SL]), float(SL),
-                          0.005, 4e-6, u_max=np.array([3.0, 2.0]))
-            t1 = settling_time(r1["t"], r1["y"], SL, 0.05) * 1e3
-            t2 = settling_time(r2["t"], r2["y"], SL, 0.05) * 1e3
+            t1, t2, um = settling_pair(method, SL, dt=2e-6, t_end=0.005)
+            p1, p2 = table[SL]
             assert t2 < t1                                  # the microactuator helps
-            assert abs(t2 - table[SL][1]) / table[SL][1] < tol, (method, SL, t2)
-            assert np.abs(r2["u"][:, 1]).max() <= 2.0 + 1e-12
+            assert abs(t2 * 1e3 - p2) / p2 < 0.04, (method, SL, t2)
+            assert abs((t1 - t2) / t1 - (p1 - p2) / p1) < 0.025, (method, SL, t1, t2)
+            assert um <= 2.0 + 1e-12
+        t1, t2, _ = settling_pair(method, 1, dt=2e-6, t_end=0.005)
+        _, t2h, _ = settling_pair(method, 1, dt=2e-6, t_end=0.005, micro_input="head_error")
+        assert (t1 - t2h) / t1 < 0.6 * (t1 - t2) / t1
 
 
 def test_cnf_beats_time_optimal():
