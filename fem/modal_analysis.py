@@ -42,6 +42,7 @@ from .errors import FemError
 from .modal import ModalResult, solve_modes
 from .modal_data import ModalData
 from .model import Model
+from .resources import DEFAULT_MODES_ESTIMATE, modal_bytes, require_memory
 from .strain import shell_geometry, surface_strain
 
 __all__ = ["ModalAnalysis", "PointForce", "Pressure", "modal_analysis"]
@@ -297,6 +298,10 @@ def modal_analysis(model: Model, n: int | None = None, f_max: float | None = Non
     ModalAnalysis
     """
     t0 = time.perf_counter()
+    n_dof = 6 * model.mesh.n_nodes
+    require_memory(modal_bytes(n_dof, n or DEFAULT_MODES_ESTIMATE),
+                   f"the modal analysis of {model.mesh.n_nodes:,} nodes ({n_dof:,} DOFs)",
+                   "use a coarser mesh (larger element sizes)")
     system = assemble(model)
     t1 = time.perf_counter()
     solver_options.setdefault("dof_groups", _dof_nodes(system.T))

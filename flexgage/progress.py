@@ -22,6 +22,8 @@ import time
 from contextlib import contextmanager
 from typing import TextIO
 
+from .limits import set_activity
+
 __all__ = ["Progress"]
 
 _WIDTH = 28
@@ -33,6 +35,7 @@ class Progress:
     def __init__(self, stage: str, stream: TextIO | None = None, quiet: bool = False,
                  tty: bool | None = None) -> None:
         self.stage = stage
+        set_activity(stage)  # named by --timeout
         self.stream = stream if stream is not None else sys.stderr
         self.quiet = quiet
         self.tty = self.stream.isatty() if tty is None else tty

@@ -159,6 +159,10 @@ def parse_config(raw: dict[str, Any], source: str = "placement.toml") -> Placeme
             if step > 90:
                 raise PlacementError(f"placement.theta_step_deg must be in (0, 90], got {step}")
             n = int(np.floor(180.0 / step - 1e-9)) + 1
+            from fem.resources import require_memory
+
+            require_memory(64.0 * n, f"placement.theta_step_deg = {step:g}: {n:,} angles",
+                           "gage alignment is not that precise; use a step of 0.1 deg or more")
             cfg.theta_deg = [round(k * step, 10) for k in range(n)]
         if "theta_deg" in raw:
             t = raw["theta_deg"]

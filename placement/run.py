@@ -8,6 +8,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from fem.resources import require_memory
+
 from .approx import oldham_cost, oldham_mdiag, validity, validity_spacing
 from .candidates import Candidates, candidate_set
 from .config import CRITERIA, PlacementConfig
@@ -75,6 +77,15 @@ def _plant(data, cfg: PlacementConfig) -> ModalPlant:
     return plant_from_modal(data, w=cfg.w, v=cfg.v, b=b, disturbances=cfg.disturbances)
 
 
+def placement_bytes(S: int, E: int, T: int, n: int, criteria) -> float:
+    """Estimated peak memory of :func:`run_placement`, bytes: one float map (S, E, T) per
+    criterion and the validity map, (S, E, T, n) modal norms per Gawronski criterion, and
+    about twice that again for ranking and the result tables."""
+    gaw = sum(c in ("h2", "hinf", "hankel") for c in criteria)
+    maps = len(criteria) - gaw + 1
+    return 3.0 * 8.0 * S * E * T * (maps + n * gaw)
+
+
 def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[int, int], None] | None = None) -> PlacementResult:
     """Evaluate every configured criterion on every candidate of ``data`` (a ModalData)."""
     cfg = cfg or PlacementConfig()
@@ -85,6 +96,9 @@ def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[
     cands = candidate_set(data, cfg.regions, tuple(cfg.surfaces), np.asarray(cfg.theta_deg), cfg.k_sense)
     S, E, T = cands.shape
     n = data.n_modes
+    require_memory(placement_bytes(S, E, T, n, cfg.criteria),
+                   f"placement: {S} surface(s) x {E:,} elements x {T:,} angles x {n} modes",
+                   "use a coarser theta_step_deg, fewer regions or fewer modes")
     eb = Eigenbasis.of(plant) if "lqg_exact" in cfg.criteria else None
     gaw = [c for c in cfg.criteria if c in ("h2", "hinf", "hankel")]
     maps = {c: np.empty((S, E, T)) for c in cfg.criteria if c not in gaw}

@@ -13,52 +13,25 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import sys
 
 NAME = "cache"
 HELP = "show (info) or clean (prune) the stage cache"
 
-_UNITS = {"": 1, "k": 1 << 10, "m": 1 << 20, "g": 1 << 30, "t": 1 << 40}
-
-
-def parse_size(text: str) -> int:
-    """``"500M"`` -> bytes (k, M, G, T are binary multiples; plain digits are bytes).
-
-    >>> parse_size("2G"), parse_size("1536"), parse_size("1.5k")
-    (2147483648, 1536, 1536)
-    """
-    m = re.fullmatch(r"\s*(\d+(?:\.\d+)?)\s*([kmgt]?)i?b?\s*", str(text), re.IGNORECASE)
-    if not m:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a size (e.g. 500M, 2G)")
-    return int(float(m.group(1)) * _UNITS[m.group(2).lower()])
-
-
-def _nonneg(kind):
-    def conv(text: str):
-        try:
-            v = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-        if not v >= 0:
-            raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
-        return v
-
-    return conv
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from flexgage.argtypes import integer, memory, real
+
     parser.add_argument("action", choices=("info", "prune"), help="info: list; prune: remove")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--cache", metavar="DIR", default=None,
                        help="cache root (default: $FLEXGAGE_CACHE, else RESULTS/.flexgage-cache)")
     where.add_argument("--out", metavar="RESULTS", default=None,
                        help="results folder whose cache is meant (when no shared root is set)")
-    parser.add_argument("--keep", type=_nonneg(int), default=None, metavar="N",
+    parser.add_argument("--keep", type=integer(0), default=None, metavar="N",
                         help="prune: keep the N most recently used entries of every stage")
-    parser.add_argument("--older-than", type=_nonneg(float), default=None, metavar="DAYS",
+    parser.add_argument("--older-than", type=real(0), default=None, metavar="DAYS",
                         dest="older_than", help="prune: remove entries unused for DAYS days")
-    parser.add_argument("--max-size", type=parse_size, default=None, metavar="SIZE",
+    parser.add_argument("--max-size", type=memory, default=None, metavar="SIZE",
                         dest="max_size", help="prune: least recently used first, down to SIZE")
     parser.add_argument("--all", action="store_true", dest="everything",
                         help="prune: remove every entry")

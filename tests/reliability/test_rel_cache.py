@@ -224,4 +224,4 @@ def test_rel_cache_command(tmp_path, capsys, monkeypatch):
     one_line_error(*cli(["cache", "info"], capsys)[::2], "give --cache DIR or --out RESULTS")
     with pytest.raises(SystemExit) as e:
         cli(["cache", "prune", "--cache", c.root, "--keep", "-1"], capsys)
-    assert e.value.code == 2 and "'-1' must be >= 0" in capsys.readouterr().err
+    assert e.value.code == 2 and "-1: must be an integer >= 0" in capsys.readouterr().err

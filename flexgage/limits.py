@@ -1,0 +1,81 @@
+"""Signals and time limits of a command: every exit path runs the cleanup.
+
+:func:`guarded` wraps one command. SIGTERM (``kill``, a batch scheduler, a container stop)
+raises :class:`Terminated` in the main thread, like Ctrl-C raises ``KeyboardInterrupt``, so
+the atomic writers remove their temporary files and folders instead of the process dying
+in the middle; ``--timeout SECONDS`` raises :class:`TimeLimitExceeded` after that wall time,
+naming the stage that was running (:func:`set_activity`, called by
+:class:`flexgage.progress.Progress`). Both derive from ``BaseException`` so that no
+``except Exception`` in a library swallows them.
+
+Python delivers signals between bytecodes: a single long call into compiled code (one
+sparse factorization, one interior-point solve) finishes before the exception is raised.
+
+>>> import time
+>>> try:
+...     with guarded(timeout=0.05):
+...         set_activity("modes")
+...         time.sleep(1)
+... except TimeLimitExceeded as exc:
+...     print(exc)
+time limit of 0.05 s reached (--timeout) during the modes stage
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+from collections.abc import Iterator
+
+__all__ = ["Terminated", "TimeLimitExceeded", "guarded", "set_activity"]
+
+_activity: list[str] = [""]
+
+
+class Terminated(BaseException):
+    """The process received SIGTERM (or SIGHUP); exit status 128 + signal number."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"terminated by {signal.Signals(signum).name}")
+        self.signum = signum
+
+
+class TimeLimitExceeded(BaseException):
+    """The command ran longer than ``--timeout``."""
+
+
+def set_activity(name: str) -> None:
+    """Record what is running (a stage name), for the time-limit message."""
+    _activity[0] = name
+
+
+@contextlib.contextmanager
+def guarded(timeout: float | None = None) -> Iterator[None]:
+    """Turn SIGTERM/SIGHUP into :class:`Terminated` and ``timeout`` seconds of wall time into
+    :class:`TimeLimitExceeded` for the body (main thread only; elsewhere a no-op)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def on_term(signum, frame):
+        raise Terminated(signum)
+
+    def on_alarm(signum, frame):
+        where = f" during the {_activity[0]} stage" if _activity[0] else ""
+        raise TimeLimitExceeded(f"time limit of {timeout:g} s reached (--timeout){where}")
+
+    sigs = [signal.SIGTERM] + ([signal.SIGHUP] if hasattr(signal, "SIGHUP") else [])
+    old = {s: signal.signal(s, on_term) for s in sigs}
+    timed = timeout is not None and hasattr(signal, "setitimer")
+    if timed:
+        old[signal.SIGALRM] = signal.signal(signal.SIGALRM, on_alarm)
+        signal.setitimer(signal.ITIMER_REAL, timeout)
+    set_activity("")
+    try:
+        yield
+    finally:
+        if timed:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+        for s, h in old.items():
+            signal.signal(s, h)
