@@ -103,6 +103,8 @@ def _read(path: Path, units: str, merge_tolerance: float | None, fix_orientation
     src = str(path)
     if units not in UNITS:
         raise MeshError(f"{src}: unknown length unit {units!r}; use one of {', '.join(UNITS)}")
+    if path.is_dir():
+        raise MeshError(f"{src}: is a folder, not a mesh file")
     if not path.is_file():
         raise MeshError(f"{src}: no such file")
     suffix = path.suffix.lower()
@@ -196,6 +198,17 @@ def _msh_precheck(path: Path) -> None:
             raise MeshError(f"{path}, line {i}: {what} declares {n} lines, but the file has only "
                             f"{len(lines) - i} left")
 
+    tags: dict[int, int] = {}  # node tag -> line number (1-based)
+
+    def node_tag(t: int) -> None:
+        (tag,) = ints(t, 1) or [None]
+        if tag is None:
+            return
+        if tag in tags:
+            raise MeshError(f"{path}, line {t + 1}: node {tag} is defined twice (first on line "
+                            f"{tags[tag]})")
+        tags[tag] = t + 1
+
     i = 0
     while i < len(lines):
         head = lines[i].strip()
@@ -211,14 +224,14 @@ def _msh_precheck(path: Path) -> None:
                         raise MeshError(f"{path}, line {j + 1}: malformed node block header")
                     need(j + 1, 2 * blk[3], "a node block")
                     for t in range(j + 1, j + 1 + blk[3]):
-                        ints(t, 1)
+                        node_tag(t)
                     j += 1 + 2 * blk[3]
                 i = j
             else:
                 (n,) = ints(i + 1, 1) or [0]
                 need(i + 2, n, "$Nodes")
                 for t in range(i + 2, i + 2 + n):
-                    ints(t, 1)
+                    node_tag(t)
                 i += 2 + n
             continue
         if head == b"$Elements":

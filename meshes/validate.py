@@ -44,6 +44,12 @@ def _ids(ids: np.ndarray) -> str:
     return head + (f", ... ({len(ids)} in all)" if len(ids) > _MAX_LISTED else "")
 
 
+def _nonfinite(v: np.ndarray) -> str:
+    """'NaN', 'infinite' or 'NaN or infinite', whichever ``v`` holds."""
+    nan, inf = bool(np.isnan(v).any()), bool(np.isinf(v).any())
+    return "NaN or infinite" if nan and inf else "NaN" if nan else "infinite"
+
+
 def _plural(n: int, word: str) -> str:
     return f"{word}{'s' if n != 1 else ''}"
 
@@ -86,7 +92,7 @@ def validate(
     bad = ~np.isfinite(x).all(axis=1)
     if bad.any():
         raise MeshError(f"{src}: {_plural(int(bad.sum()), 'node')} {_ids(mesh.node_ids[bad])} "
-                        f"{'have' if bad.sum() > 1 else 'has'} NaN or infinite coordinates")
+                        f"{'have' if bad.sum() > 1 else 'has'} {_nonfinite(x[bad])} coordinates")
     if sum(len(c) for c in mesh.cells.values()) == 0:
         raise MeshError(f"{src}: the mesh has no cells")
     for kind, conn in mesh.cells.items():

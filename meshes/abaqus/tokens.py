@@ -100,7 +100,7 @@ def read_cards(path: Path, depth: int = 0) -> list[Card]:
     if depth > 10:
         raise MeshError(f"{path}: *INCLUDE nested too deeply")
     try:
-        text = path.read_text(errors="replace")
+        text = path.read_text(encoding="utf-8-sig", errors="replace")  # a BOM is no card
     except OSError as exc:
         raise MeshError(f"{path}: cannot read ({exc.strerror})") from None
     text = "\n".join(text.splitlines())  # one line separator; numbering as str.splitlines
@@ -149,7 +149,8 @@ def to_float(tok: str, card: Card, k: int | None, what: str) -> float:
     except ValueError:
         raise MeshError(f"{card.where(k)}: *{card.name}: {what} {tok!r} is not a number") from None
     if not np.isfinite(v):
-        raise MeshError(f"{card.where(k)}: *{card.name}: {what} is not finite")
+        raise MeshError(f"{card.where(k)}: *{card.name}: {what} is {tok.strip()!r} "
+                        f"({'NaN' if np.isnan(v) else 'infinite'})")
     return v
 
 

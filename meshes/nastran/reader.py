@@ -34,7 +34,7 @@ def read_nastran(path: str | Path) -> Mesh:
     """
     src = str(path)
     try:
-        text = Path(path).read_bytes().decode("latin-1")
+        text = Path(path).read_bytes().removeprefix(b"\xef\xbb\xbf").decode("latin-1")  # BOM
     except OSError as e:
         raise MeshError(f"{src}: cannot read: {e}") from None
     lines = text.splitlines()

@@ -1,0 +1,103 @@
+"""Messages name the real problem (issue 15): a folder is not "no such file", a duplicate
+node id is not an inverted cell, NaN is called NaN, a UTF-8 byte-order mark is no card,
+a garbage STL is a bad file (not a missing module), permission errors name the path."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+import meshes
+from meshes.errors import MeshError
+
+TRI = "*NODE\n1, 0, 0, 0\n2, 1, 0, 0\n3, 1, 1, 0\n*ELEMENT, TYPE=S3, ELSET=E\n1, 1, 2, 3\n"
+MSH = """$MeshFormat
+2.2 0 8
+$EndMeshFormat
+$Nodes
+4
+1 0 0 0
+2 1 0 0
+{dup} 1 1 0
+4 0 1 0
+$EndNodes
+$Elements
+2
+1 2 2 1 1 1 2 3
+2 2 2 1 1 1 3 4
+$EndElements
+"""
+
+
+def _error(path) -> str:
+    with pytest.raises(MeshError) as e:
+        meshes.read(path)
+    return str(e.value)
+
+
+def test_rel_mesh_messages(tmp_path):
+    (tmp_path / "d.msh").mkdir()
+    assert _error(tmp_path / "d.msh").endswith("is a folder, not a mesh file")
+    (tmp_path / "dup.msh").write_text(MSH.format(dup=2))
+    assert "line 8: node 2 is defined twice (first on line 7)" in _error(tmp_path / "dup.msh")
+    (tmp_path / "ok.msh").write_text(MSH.format(dup=3))
+    assert meshes.read(tmp_path / "ok.msh").n_nodes == 4
+    (tmp_path / "nan.inp").write_text(TRI.replace("2, 1, 0, 0", "2, NaN, 0, 0"))
+    assert "nan.inp:3: *NODE: coordinate is 'NaN' (NaN)" in _error(tmp_path / "nan.inp")
+    (tmp_path / "inf.inp").write_text(TRI.replace("2, 1, 0, 0", "2, inf, 0, 0"))
+    assert "(infinite)" in _error(tmp_path / "inf.inp")
+    (tmp_path / "nan.msh").write_text(MSH.format(dup=3).replace("2 1 0 0", "2 nan 0 0"))
+    assert "node 2 has NaN coordinates" in _error(tmp_path / "nan.msh")
+    (tmp_path / "g.stl").write_bytes(os.urandom(300))
+    msg = _error(tmp_path / "g.stl")
+    assert "g.stl" in msg and "module" not in msg and "import" not in msg.lower()
+
+
+def test_rel_utf8_bom_decks(tmp_path):
+    (tmp_path / "bom.inp").write_text(TRI, encoding="utf-8-sig")
+    assert meshes.read(tmp_path / "bom.inp").n_nodes == 3
+    bdf = ("GRID,1,,0.,0.,0.\nGRID,2,,1.,0.,0.\nGRID,3,,1.,1.,0.\nCTRIA3,1,1,1,2,3\n"
+           "PSHELL,1,1,1e-4\nMAT1,1,2e11,,0.3,7800.\n")
+    (tmp_path / "bom.bdf").write_text(bdf, encoding="utf-8-sig")
+    assert meshes.read(tmp_path / "bom.bdf").n_nodes == 3
+
+
+def _unprivileged() -> list[str]:
+    """A command prefix without the power to read or write others' files: none as a normal
+    user; as root, ``setpriv`` dropping CAP_DAC_OVERRIDE/CAP_DAC_READ_SEARCH."""
+    if os.geteuid() != 0:
+        return []
+    setpriv = shutil.which("setpriv")
+    if setpriv is None:
+        pytest.skip("root reads every file and setpriv (Debian util-linux) is missing")
+    caps = "-dac_override,-dac_read_search"
+    return [setpriv, "--bounding-set", caps, "--inh-caps", caps]
+
+
+def test_rel_permission_errors_name_the_path(tmp_path):
+    from rel_helpers import env
+
+    os.chmod(tmp_path, 0o755)
+    deck = tmp_path / "secret.inp"
+    deck.write_text(TRI)
+    deck.chmod(0)
+    locked = tmp_path / "locked"
+    locked.mkdir(mode=0o555)
+    (tmp_path / "d.toml").write_text("[geometry]\nkind = \"file\"\nfile = \"secret.inp\"\n"
+                                     "[placement]\nenabled = false\n[synthesis]\nenabled = false\n")
+    pre = _unprivileged()
+    for argv, path in ((["modes", deck], deck), (["run", tmp_path / "d.toml", "--stage", "mesh",
+                                                  "--out", locked / "res"], deck)):
+        r = subprocess.run([*pre, sys.executable, "-m", "flexgage", *map(str, argv)],
+                           capture_output=True, text=True, env=env(), timeout=300)
+        assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+        assert str(path) in r.stderr.strip().splitlines()[-1], r.stderr
+    deck.chmod(0o644)
+    r = subprocess.run([*pre, sys.executable, "-m", "flexgage", "run", str(tmp_path / "d.toml"),
+                        "--stage", "mesh", "--out", str(locked / "res")],
+                       capture_output=True, text=True, env=env(), timeout=300)
+    assert r.returncode == 2 and "Permission denied" in r.stderr and str(locked) in r.stderr, r.stderr
