@@ -83,6 +83,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .limits import Terminated, TimeLimitExceeded, guarded
 
     memory = contextlib.nullcontext()
+    saved_env = os.environ.get(MEMORY_ENV)
     if args.max_memory is not None:
         os.environ[MEMORY_ENV] = str(args.max_memory)  # also for worker processes
         memory = max_memory(args.max_memory)
@@ -120,3 +121,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"flexgage: error: {msg}", file=sys.stderr)
         return 2
+    finally:
+        if args.max_memory is not None:  # main() may run again in this process (tests)
+            if saved_env is None:
+                os.environ.pop(MEMORY_ENV, None)
+            else:
+                os.environ[MEMORY_ENV] = saved_env

@@ -395,7 +395,9 @@ def _build_mesh(p: SuspensionParameters) -> tuple[Mesh, dict[str, Any]]:
     mm = 1e3  # geometry is built in millimetres (better conditioned for OCC tolerances)
     own = not gmsh.isInitialized()
     if own:
-        gmsh.initialize(readConfigFiles=False)
+        from .gmsh_init import initialize
+
+        initialize(gmsh)  # keeps the signal handlers
     gmsh.option.setNumber("General.Terminal", 0)
     name = f"flexgage_suspension_{id(p)}"
     gmsh.model.add(name)

@@ -165,7 +165,9 @@ def write_msh(mesh: Mesh, path: str | Path, version: str = "4.1", binary: bool =
     path = Path(path)
     own = not gmsh.isInitialized()
     if own:
-        gmsh.initialize(readConfigFiles=False)
+        from .gmsh_init import initialize
+
+        initialize(gmsh)  # keeps the signal handlers
     gmsh.option.setNumber("General.Terminal", 0)
     gmsh.model.add(f"flexgage_write_{id(mesh)}")
     try:

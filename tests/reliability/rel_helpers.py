@@ -52,6 +52,7 @@ def env() -> dict[str, str]:
     e = dict(os.environ)
     e["PYTHONPATH"] = str(REPO) + os.pathsep + e.get("PYTHONPATH", "")
     e.pop("FLEXGAGE_CACHE", None)
+    e.pop("FLEXGAGE_MAX_MEMORY", None)
     return e
 
 
