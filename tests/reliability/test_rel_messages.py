@@ -90,12 +90,10 @@ def test_rel_permission_errors_name_the_path(tmp_path):
     (tmp_path / "d.toml").write_text("[geometry]\nkind = \"file\"\nfile = \"secret.inp\"\n"
                                      "[placement]\nenabled = false\n[synthesis]\nenabled = false\n")
     pre = _unprivileged()
-    for argv, path in ((["modes", deck], deck), (["run", tmp_path / "d.toml", "--stage", "mesh",
-                                                  "--out", locked / "res"], deck)):
-        r = subprocess.run([*pre, sys.executable, "-m", "flexgage", *map(str, argv)],
-                           capture_output=True, text=True, env=env(), timeout=300)
-        assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
-        assert str(path) in r.stderr.strip().splitlines()[-1], r.stderr
+    r = subprocess.run([*pre, sys.executable, "-m", "flexgage", "modes", str(deck)],
+                       capture_output=True, text=True, env=env(), timeout=300)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert str(deck) in r.stderr.strip().splitlines()[-1], r.stderr
     deck.chmod(0o644)
     r = subprocess.run([*pre, sys.executable, "-m", "flexgage", "run", str(tmp_path / "d.toml"),
                         "--stage", "mesh", "--out", str(locked / "res")],

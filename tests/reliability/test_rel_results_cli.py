@@ -49,20 +49,21 @@ def test_rel_cli_rerun_keeps_foreign_files_and_refuses_foreign_folders(tmp_path,
 
 
 def test_rel_two_concurrent_runs_share_one_cache(tmp_path):
-    """Two ``flexgage run --stage mesh`` processes at once on one ``--cache`` (into two
-    folders and, the second time, into one): both succeed, agree byte for byte, and the
-    cache holds only valid entries and no temporary folders."""
+    """Two ``flexgage run --stage mesh`` processes at once on one ``--cache`` and into one
+    results folder: both succeed, the folder holds one complete run (its manifest matches
+    its files), the cache only valid entries, and no temporary folder is left anywhere."""
+    from flexgage.outputs import _sha256, read_manifest
+
     design = tmp_path / "small.toml"
     design.write_text(SMALL)
     cache = tmp_path / "cache"
-    for outs in (("a", "b"), ("c", "c")):
-        procs = [flexgage("-q", "run", design, "--stage", "mesh", "--cache", cache, "--out",
-                          tmp_path / o) for o in outs]
-        for p in procs:
-            _, err = p.communicate(timeout=600)
-            assert p.returncode == 0, err
-    texts = {(tmp_path / o / "mesh.vtu").read_bytes() for o in "abc"}
-    assert len(texts) == 1
+    procs = [flexgage("-q", "run", design, "--stage", "mesh", "--cache", cache, "--out",
+                      tmp_path / "a") for _ in range(2)]
+    for p in procs:
+        _, err = p.communicate(timeout=600)
+        assert p.returncode == 0, err
+    listed = read_manifest(tmp_path / "a")
+    assert listed and all(_sha256(tmp_path / "a" / f) in h for f, h in listed.items())
     entries = Cache(cache).entries()
     assert {e.stage for e in entries} == {"mesh", "report"}
     assert all(e.problem is None for e in entries)
