@@ -61,7 +61,7 @@ def test_rel_utf8_bom_decks(tmp_path):
     (tmp_path / "bom.inp").write_text(TRI, encoding="utf-8-sig")
     assert meshes.read(tmp_path / "bom.inp").n_nodes == 3
     bdf = ("GRID,1,,0.,0.,0.\nGRID,2,,1.,0.,0.\nGRID,3,,1.,1.,0.\nCTRIA3,1,1,1,2,3\n"
-           "PSHELL,1,1,1e-4\nMAT1,1,2e11,,0.3,7800.\n")
+           "PSHELL,1,1,1e-4,1\nMAT1,1,2e11,,0.3,7800.\n")
     (tmp_path / "bom.bdf").write_text(bdf, encoding="utf-8-sig")
     assert meshes.read(tmp_path / "bom.bdf").n_nodes == 3
 
