@@ -37,6 +37,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from .assembly import System, assemble, full_matrices
+from .conditioning import check_conditioning
 from .damping import modal_damping
 from .errors import FemError
 from .modal import ModalResult, solve_modes
@@ -302,6 +303,7 @@ def modal_analysis(model: Model, n: int | None = None, f_max: float | None = Non
     require_memory(modal_bytes(n_dof, n or DEFAULT_MODES_ESTIMATE),
                    f"the modal analysis of {model.mesh.n_nodes:,} nodes ({n_dof:,} DOFs)",
                    "use a coarser mesh (larger element sizes)")
+    check_conditioning(model)  # a 1 nm hinge: refused with the reason, not minutes of solve
     system = assemble(model)
     t1 = time.perf_counter()
     solver_options.setdefault("dof_groups", _dof_nodes(system.T))

@@ -67,6 +67,9 @@ def guarded(timeout: float | None = None) -> Iterator[None]:
 
     sigs = [signal.SIGTERM] + ([signal.SIGHUP] if hasattr(signal, "SIGHUP") else [])
     old = {s: signal.signal(s, on_term) for s in sigs}
+    # Ctrl-C raises KeyboardInterrupt even if a library left SIGINT at SIG_DFL (gmsh's
+    # Python module does so between initialize() and finalize())
+    old[signal.SIGINT] = signal.signal(signal.SIGINT, signal.default_int_handler)
     timed = timeout is not None and hasattr(signal, "setitimer")
     if timed:
         old[signal.SIGALRM] = signal.signal(signal.SIGALRM, on_alarm)

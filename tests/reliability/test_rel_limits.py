@@ -149,3 +149,13 @@ def test_rel_sigterm_to_a_running_process(tmp_path):
     assert "terminated by SIGTERM" in err and "Traceback" not in err
     assert not out.exists() or {q.name for q in out.iterdir()} <= {".flexgage-cache"}
     assert [q.name for q in tmp_path.iterdir() if q.name.startswith(".")] == []
+
+
+def test_rel_one_nanometre_hinge_refused_with_the_reason(tmp_path, capsys):
+    """A pathological but valid input: refused before the eigen solve, naming the region."""
+    d = tmp_path / "hinge.toml"
+    d.write_text(SMALL.replace("[modes]", "hinge_thickness = 1e-9\n[modes]"))
+    one_line_error(*cli(["run", d, "--stage", "modes", "--out", tmp_path / "res"], capsys)[::2],
+                   "region 'hinge' (thickness 1e-09 m", "times softer than region",
+                   "beyond what a double-precision eigen solver resolves")
+    assert not (tmp_path / "res" / "manifest.json").exists()

@@ -1,0 +1,93 @@
+"""Is the shell model solvable in double precision? A check before the eigen solve.
+
+A shell region's stiffness scales with its membrane rigidity ``E t`` and its bending
+rigidity over the element size squared, ``D / h^2 = E t^3 / (12 (1 - nu^2) h^2)`` (the
+diagonal entries of the element matrices, :mod:`fem.plate`, :mod:`fem.membrane`). The ratio
+of the largest to the smallest of these over the model bounds the condition number of the
+stiffness matrix from below. When it exceeds :data:`MAX_SPREAD` (about 1e-4 / eps of
+float64), the soft part's modes drown in round-off: a 1 nm hinge on a 0.25 mm mesh next to a
+0.2 mm base plate (spread ~1e17) gives rigid-body-like modes, or a solver that iterates for
+minutes without an answer. Such a model is refused with the reason before any work.
+
+>>> import numpy as np
+>>> bending_spread(np.array([30e-6, 200e-6]), np.array([193e9] * 2), np.array([0.3] * 2),
+...                np.array([0.15e-3, 0.5e-3])) < 1e6
+True
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import FemError
+
+__all__ = ["MAX_SPREAD", "bending_spread", "check_conditioning"]
+
+#: Largest stiffness spread a modal analysis is attempted with (float64 eps = 2.2e-16, and
+#: shift-invert Lanczos needs about four digits of the soft part's stiffness left).
+MAX_SPREAD = 1e12
+
+
+def bending_spread(t: np.ndarray, E: np.ndarray, nu: np.ndarray, h: np.ndarray) -> float:
+    """max(E t, D/h^2) / min(E t, D/h^2) over regions (arrays of one value per region, SI)."""
+    membrane = E * t
+    bending = E * t**3 / (12.0 * (1.0 - nu**2) * h**2)
+    scales = np.concatenate([membrane, bending])
+    return float(scales.max() / scales.min())
+
+
+def check_conditioning(model) -> None:
+    """Refuse a shell model whose stiffness spread exceeds :data:`MAX_SPREAD`.
+
+    Parameters
+    ----------
+    model : fem.Model
+        Shell regions with sections; other elements (beams, springs, rigid bodies) are not
+        part of the estimate.
+
+    Raises
+    ------
+    FemError
+        Names the softest region (thickness, element size), the stiffest one, the spread and
+        the limit.
+    """
+    mesh = model.mesh
+    conn, kind, _ = mesh.shell_cells()
+    if len(conn) == 0 or not model.shell_sections:
+        return
+    x = mesh.nodes
+    a, b, c = (x[conn[:, k]] for k in range(3))
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    quad = kind == 4
+    if quad.any():
+        d = x[conn[quad, 3]]
+        area[quad] += 0.5 * np.linalg.norm(np.cross(c[quad] - a[quad], d - a[quad]), axis=1)
+    rows = []
+    for region, sec in model.shell_sections.items():
+        idx = mesh.shell_region_index(region)
+        if idx.size == 0:
+            continue
+        t = np.asarray(sec.thickness, dtype=float).reshape(-1)
+        ratio = np.asarray(sec.bending_ratio, dtype=float).reshape(-1)
+        h = float(np.sqrt(np.median(area[idx]) * (2.0 if not quad[idx].any() else 1.0)))
+        m = sec.material
+        if not (np.all(t > 0) and np.all(np.isfinite(t)) and m.E > 0 and h > 0):
+            continue  # invalid sections are the model checks' business
+        rows.append((region, float(t.min()), float(t.max()), h, m.E, m.nu, float(ratio.min())))
+    if len(rows) == 0:
+        return
+    names = [r[0] for r in rows]
+    t_min, t_max, h, E, nu, ratio = (np.array([r[k] for r in rows]) for k in range(1, 7))
+    membrane = E * t_max
+    bending = ratio * E * t_min**3 / (12.0 * (1.0 - nu**2) * h**2)
+    stiff = int(np.argmax(np.maximum(membrane, bending)))
+    soft = int(np.argmin(np.minimum(membrane, bending)))
+    hi = max(membrane[stiff], bending[stiff])
+    lo = min(membrane[soft], bending[soft])
+    spread = hi / lo
+    if spread > MAX_SPREAD:
+        raise FemError(
+            f"region {names[soft]!r} (thickness {t_min[soft]:.3g} m on {h[soft]:.3g} m elements) "
+            f"is {spread:.2g} times softer than region {names[stiff]!r}: beyond what a "
+            f"double-precision eigen solver resolves (limit {MAX_SPREAD:.0e}); check the "
+            f"thickness of {names[soft]!r}")
