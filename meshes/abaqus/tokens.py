@@ -88,19 +88,21 @@ def _parse_star_line(line: str) -> tuple[str, dict[str, str]]:
     return name, params
 
 
-def read_cards(path: Path, depth: int = 0) -> list[Card]:
+def read_cards(path: Path, depth: int = 0, warnings: list[str] | None = None) -> list[Card]:
     """The cards of ``path`` with ``*INCLUDE, INPUT=`` files spliced in.
+
+    Text before a file's first card is ignored, as CalculiX does, with a line in ``warnings``.
 
     Raises
     ------
     MeshError
         Unreadable file, includes nested deeper than 10, ``*INCLUDE`` without ``INPUT=``,
-        a data line before the first card.
+        a data line right after an ``*INCLUDE``.
     """
     if depth > 10:
         raise MeshError(f"{path}: *INCLUDE nested too deeply")
     try:
-        text = path.read_text(errors="replace")
+        text = path.read_text(encoding="utf-8-sig", errors="replace")  # a BOM is no card
     except OSError as exc:
         raise MeshError(f"{path}: cannot read ({exc.strerror})") from None
     text = "\n".join(text.splitlines())  # one line separator; numbering as str.splitlines
@@ -113,9 +115,15 @@ def read_cards(path: Path, depth: int = 0) -> list[Card]:
         chunk = text[pos:end]
         if not chunk.strip():
             return
+        k = next(i for i, s in enumerate(chunk.split("\n")) if s.strip())
+        if not cards:
+            if warnings is not None:
+                text1 = chunk.split("\n")[k].strip()
+                warnings.append(f"{src}:{line + k}: text before the first card ignored (as CalculiX "
+                                f"does): {text1[:40]!r}")
+            return
         if cur is None:
-            k = next(i for i, s in enumerate(chunk.split("\n")) if s.strip())
-            raise MeshError(f"{src}:{line + k}: data line before the first card")
+            raise MeshError(f"{src}:{line + k}: data line after an *INCLUDE (no card to belong to)")
         cur.blocks.append((line, chunk))
 
     for m in _STAR_LINE.finditer(text):
@@ -132,7 +140,7 @@ def read_cards(path: Path, depth: int = 0) -> list[Card]:
             inc = params.get("INPUT")
             if not inc:
                 raise MeshError(f"{src}:{here}: *INCLUDE without INPUT=")
-            cards.extend(read_cards((path.parent / inc.strip('"')).resolve(), depth + 1))
+            cards.extend(read_cards((path.parent / inc.strip('"')).resolve(), depth + 1, warnings))
             cur = None
             continue
         cur = Card(name, params, src, here)
@@ -149,7 +157,8 @@ def to_float(tok: str, card: Card, k: int | None, what: str) -> float:
     except ValueError:
         raise MeshError(f"{card.where(k)}: *{card.name}: {what} {tok!r} is not a number") from None
     if not np.isfinite(v):
-        raise MeshError(f"{card.where(k)}: *{card.name}: {what} is not finite")
+        raise MeshError(f"{card.where(k)}: *{card.name}: {what} is {tok.strip()!r} "
+                        f"({'NaN' if np.isnan(v) else 'infinite'})")
     return v
 
 
