@@ -132,6 +132,10 @@ def theta_grid(step_deg: float) -> list[float]:
     [0.0, 45.0, 90.0, 135.0]
     """
     n = int(math.floor(180.0 / step_deg - 1e-9)) + 1
+    from fem.resources import require_memory
+
+    require_memory(64.0 * n, f"placement.theta_step_deg = {step_deg:g}: {n:,} angles",
+                   "gage alignment is not that precise; use a step of 0.1 deg or more")
     return [round(k * step_deg, 10) for k in range(n)]
 
 

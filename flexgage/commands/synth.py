@@ -44,6 +44,7 @@ log = logging.getLogger("flexgage.synth")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from flexgage.argtypes import integer
     from flexgage.schema import SCHEMA
 
     parser.add_argument("modal", help="modal data file (modal.npz with its JSON sidecar)")
@@ -51,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="strain gage fed back: element id, top|bottom, angle in degrees "
                              "(repeatable; none: PES only)")
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    parser.add_argument("--modes", type=int, default=None, metavar="N",
+    parser.add_argument("--modes", type=integer(1), default=None, metavar="N",
                         help="keep the first N modes of the modal data")
     types = {"float": float, "optfloat": float, "int": int, "str": str}
     for dotted, flags in OPTIONS.items():
@@ -111,8 +112,6 @@ def run(args: argparse.Namespace) -> int:
         raise DesignError("--method periodic takes at most one --gage")
     modal = load_modal(args.modal)
     if args.modes is not None:
-        if args.modes < 1:
-            raise DesignError(f"--modes must be >= 1, got {args.modes}")
         modal = modal.select_modes(np.arange(min(args.modes, modal.n_modes)))
     prog = Progress("synthesis", quiet=bool(getattr(args, "quiet", False)))
     value = synthesize(spec, modal, [{"element": g.element, "surface": g.surface,
