@@ -15,8 +15,8 @@ from .norms import l2seminorm_lemma1, l2seminorm_lemma2, l2seminorm_lifted, l2se
 from .riccati import periodic_control_riccati, periodic_filter_riccati, periodic_h2_riccati
 from .uncertain import ClosedLoopLFT, UncertainPeriodicSS, close_uncertain_loop
 from .gcsyn import (GCResult, balance_plant, gc_analysis, gc_synthesis_step, gcsyn_full,
-                    periodic_gcsyn, reconstruct_controller)
-from .continuation import Continuation, gcsyn_continuation
+                    reconstruct_controller)
+from .continuation import Continuation, gcsyn_continuation, periodic_gcsyn
 from .montecarlo import batched_output_rms, monte_carlo
 from .api import periodic_h2syn
 from .track_following import TrackFollowingDesign, track_following_from_modal, track_following_plant

@@ -15,6 +15,9 @@ scalings (:func:`~.gcsyn.gcsyn_full` ``initial_scaling``).  A step that fails is
 range halved towards the last certified one) up to ``max_splits`` times.  The guaranteed cost
 of every step is recorded; the last step's certificate is the result's.
 
+:func:`periodic_gcsyn` is the front door: steps 1–6 (:func:`~.gcsyn.gcsyn_full`), or over a
+range continuation.
+
 The scaling of the range is exact: :meth:`UncertainPeriodicSS.scaled_uncertainty` multiplies
 the w∞ input channels by s, i.e. Δ → sΔ.
 """
@@ -30,9 +33,11 @@ import numpy as np
 
 from ..errors import SynthesisError
 from .gcsyn import GCResult, gcsyn_full
+from .system import PeriodicSS
 from .uncertain import UncertainPeriodicSS
 
-__all__ = ["Continuation", "DEFAULT_FRACTIONS", "gcsyn_continuation", "per_block_scaling"]
+__all__ = ["Continuation", "DEFAULT_FRACTIONS", "gcsyn_continuation", "per_block_scaling",
+           "periodic_gcsyn"]
 
 log = logging.getLogger(__name__)
 
@@ -167,3 +172,56 @@ def gcsyn_continuation(Pu: UncertainPeriodicSS, cont: Continuation | Sequence[fl
     best.fraction = last
     # the closed loop and the certificate refer to the range reached
     return best
+
+
+def periodic_gcsyn(Pu: UncertainPeriodicSS, nmeas: int | None = None, ncon: int | None = None,
+                   L=None, R=None, K0: PeriodicSS | None = None, max_iter: int = 10,
+                   rtol: float = 1e-3, eps: float = 1e-8, tau_grid=None, balance: bool = True,
+                   initial_analysis: bool = True, initial_scaling=None,
+                   continuation=None) -> tuple:
+    """Guaranteed-cost periodic output-feedback synthesis, steps 1–6 of Conway & Horowitz.
+
+    1. initial controller K0 (default: the periodic H2-optimal design of the nominal plant
+       by periodic Riccati equations, :func:`periodic_h2_riccati`);
+    2. initial scalings F^AB, F^CD from Theorem 5 with K0 inside the loop (if that analysis is
+       infeasible — K0 not robust for any scaling — the scalings are initialized by a line
+       search over F = τ·I in step 3 instead; ``initial_analysis=False`` goes to the line
+       search directly);
+    3. synthesis with the scalings fixed; 4. synthesis with Y_k (and B̂, D̂ where D³¹ ≠ 0)
+       fixed, scalings free; 5. stop when the guaranteed cost improved by less than ``rtol``
+       (relative) over one 3–4 cycle or after ``max_iter`` cycles; 6. reconstruct K by (12)–(13).
+
+    ``initial_scaling`` — per-uncertainty initial scalings: one τ_i per uncertainty block (or
+    one τ for all), so that the line search tries F = g·diag(τ_i I_m(i)) for g in
+    ``tau_grid`` (default τ_i = 1: F = τ·I).
+
+    ``continuation`` — a range continuation (:class:`Continuation`, or just the
+    increasing fractions of the uncertainty ranges, e.g. ``(0.5, 0.6, 0.75, 0.975, 1.0)``):
+    the problem is solved at each fraction of the ranges in turn, each step warm-started
+    from the last (its controller as K0, scalings from its Theorem 5 analysis), which
+    reaches ranges where the alternation started from the H2 controller has no feasible
+    first step (Conway's example at 100 % of the printed ranges). ``max_iter`` is then per
+    step unless the Continuation says otherwise; the guaranteed cost of every step is in
+    ``history`` (entries with ``"continuation_step"``).
+
+    Returns
+    -------
+    K : PeriodicSS
+    CL : ClosedLoopLFT
+    cost : (nzL,) guaranteed worst-case RMS of each weighted performance output
+    history : list of dict (one per convex step; ``rms`` per output after every step)
+    """
+    if nmeas is not None and nmeas != Pu.nmeas or ncon is not None and ncon != Pu.ncon:
+        raise SynthesisError(f"periodic_gcsyn: plant declares nmeas={Pu.nmeas}, ncon={Pu.ncon}")
+    if continuation is not None:
+        c = continuation if isinstance(continuation, Continuation) else Continuation(
+            fractions=tuple(continuation), max_iter=max_iter, initial_scaling=initial_scaling)
+        res = gcsyn_continuation(Pu, c, L=L, R=R, K0=K0, rtol=rtol, eps=eps, tau_grid=tau_grid,
+                                 balance=balance)
+        history = [dict(h, continuation_step=j) for j, st in enumerate(res.continuation)
+                   for h in st.get("history", [])]
+        return res.K, res.CL, res.cost, history
+    res = gcsyn_full(Pu, L=L, R=R, K0=K0, max_iter=max_iter, rtol=rtol, eps=eps, tau_grid=tau_grid,
+                     balance=balance, initial_analysis=initial_analysis,
+                     initial_scaling=initial_scaling)
+    return res.K, res.CL, res.cost, res.history
