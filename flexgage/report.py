@@ -143,6 +143,8 @@ def _summary(design, ctx) -> str:
            "<h3>Node sets</h3>",
            table(["node set", "nodes"], [[k, v] for k, v in s["node_sets"].items()]),
            img(ctx.get("figures"), "mesh")]
+    # what the reader skipped or chose (decks): the same notes as `flexgage modes FILE`
+    out += [_note(f"Reader: {n}") for n in s.get("info", {}).get("notes", [])]
     return "\n".join(out)
 
 

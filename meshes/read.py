@@ -187,7 +187,8 @@ def deck_format(path: Path) -> str | None:
             continue
         if t.startswith("*"):
             return "abaqus"
-        word = t.split(",")[0].split()[0].upper() if t.split() else ""
+        head = t.split(",")[0].split()
+        word = head[0].upper() if head else ""
         if word in ("SOL", "ID", "TIME", "CEND", "BEGIN", "GRID", "GRID*", "INIT", "ASSIGN", "NASTRAN",
                     "INCLUDE", "CQUAD4", "CTRIA3", "PARAM", "TITLE", "SUBCASE"):
             return "nastran"

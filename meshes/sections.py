@@ -79,8 +79,8 @@ def _positive(name: str, dims, n: int) -> list[float]:
     d = [float(x) for x in dims]
     if len(d) != n:
         raise SectionError(f"{name} needs {n} dimensions, got {len(d)}")
-    if not all(np.isfinite(x) and x > 0 for x in d):
-        raise SectionError(f"{name} dimensions must be > 0, got {d}")
+    if not all(np.isfinite(x) and 0 < x < 1e60 for x in d):
+        raise SectionError(f"{name} dimensions must be > 0 (and of a physical size), got {d}")
     return d
 
 
@@ -206,6 +206,8 @@ def abaqus_section(shape: str, dims) -> SectionConstants:
         return _box(b, a, t2, t1, t4, t3, s)  # width along z, height along y
     if s == "I":  # symmetric about the 2-axis: in our frame the web runs along z (local 2)
         l_off = float(dims[0])
+        if not (np.isfinite(l_off) and abs(l_off) < 1e60):
+            raise SectionError(f"I: the origin offset l = {l_off} is not a physical size")
         h, b1, b2, t1, t2, t3 = d
         c = _i_shape(h, b1, b2, t3, t1, t2, -l_off, s)  # built with the height along "y"
         return SectionConstants(c.A, c.I2, c.I1, c.I12, c.J, (c.centroid[1], c.centroid[0]))

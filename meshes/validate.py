@@ -279,29 +279,58 @@ def shell_edges(mesh: Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return edges, cell, key
 
 
-def _topology(mesh: Mesh, *, fix_orientation: bool, allow_nonmanifold: bool, keep_orientation: bool = False) -> None:
+def _propagate_signs(gabs, n: int, pk_sorted: np.ndarray, sign_sorted: np.ndarray) -> np.ndarray:
+    """Orientation (+-1) of every shell relative to the root of its connected sheet: one breadth-first
+    tree over all sheets (a virtual root joined to each sheet's first cell), then the product of
+    the edge signs along each cell's path to the root by pointer jumping (log2(depth) steps)."""
     import scipy.sparse as sp
     from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+    if n == 0:
+        return np.zeros(0)
+    _, lab = connected_components(gabs, directed=False)
+    roots = np.unique(lab, return_index=True)[1]
+    ext = sp.bmat([[gabs, sp.csr_matrix((np.ones(len(roots)), (roots, np.zeros(len(roots), int))), shape=(n, 1))],
+                   [None, sp.csr_matrix((1, 1))]], format="csr")
+    _, pred = breadth_first_order(ext, n, directed=False, return_predecessors=True)
+    pred = pred[:n].astype(np.int64)
+    val = np.ones(n + 1)
+    child = np.flatnonzero(pred != n)
+    par = pred[child]
+    k = np.minimum(par, child) * np.int64(n) + np.maximum(par, child)
+    val[child] = sign_sorted[np.searchsorted(pk_sorted, k)]
+    anc = np.concatenate([pred, [n]])
+    while np.any(anc[:n] != n):
+        val = val * val[anc]
+        anc = anc[anc]
+    return val[:n]
+
+
+def _topology(mesh: Mesh, *, fix_orientation: bool, allow_nonmanifold: bool, keep_orientation: bool = False) -> None:
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
 
     src = mesh.source or "mesh"
     conn, kind, ids = mesh.shell_cells()
     n_shell = len(conn)
     # components over all cells (shells, beams, points) via node sharing
-    rows, cols = [], []
-    offset = 0
+    # cells sharing a node are connected: components of the node graph that joins each cell's
+    # nodes in a chain (n_nodes-sized, cheaper than the cell-cell adjacency)
     n = mesh.n_nodes
+    a_l, b_l, first_node = [], [], []
     for k, c in mesh.cells.items():
         if len(c) == 0:
             continue
-        cell_idx = np.repeat(np.arange(offset, offset + len(c)), c.shape[1])
-        rows.append(cell_idx)
-        cols.append(c.ravel())
-        offset += len(c)
-    r = np.concatenate(rows)
-    cidx = np.concatenate(cols)
-    inc = sp.coo_matrix((np.ones(len(r)), (r, cidx)), shape=(offset, n)).tocsr()
-    adj = inc @ inc.T
-    ncomp, lab = connected_components(adj, directed=False)
+        first_node.append(c[:, 0])
+        if c.shape[1] > 1:
+            a_l.append(c[:, :-1].ravel())
+            b_l.append(c[:, 1:].ravel())
+    a = np.concatenate(a_l) if a_l else np.zeros(0, np.int64)
+    b = np.concatenate(b_l) if b_l else np.zeros(0, np.int64)
+    graph = sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n)).tocsr()
+    _, node_lab = connected_components(graph, directed=False)
+    lab = node_lab[np.concatenate(first_node)]
+    lab = np.unique(lab, return_inverse=True)[1]
     sizes = np.sort(np.bincount(lab))[::-1]
     mesh.info["components"] = [int(s) for s in sizes]
     if n_shell == 0:
@@ -336,21 +365,7 @@ def _topology(mesh: Mesh, *, fix_orientation: bool, allow_nonmanifold: bool, kee
     pair_key = np.minimum(ca, cb) * np.int64(n_shell) + np.maximum(ca, cb)
     korder = np.argsort(pair_key)
     pk_sorted, sign_sorted = pair_key[korder], sign[korder]
-    o = [0.0] * n_shell
-    for root in range(n_shell):
-        if o[root] != 0:
-            continue
-        nodes, pred = breadth_first_order(gabs, root, directed=False, return_predecessors=True)
-        o[root] = 1.0
-        if len(nodes) == 1:
-            continue
-        child = nodes[1:]
-        par = pred[child]
-        k = np.minimum(par, child) * np.int64(n_shell) + np.maximum(par, child)
-        s_tree = sign_sorted[np.searchsorted(pk_sorted, k)]
-        for v, pv, sv in zip(child.tolist(), par.tolist(), s_tree.tolist()):
-            o[v] = o[pv] * sv
-    orient = np.asarray(o)
+    orient = _propagate_signs(gabs, n_shell, pk_sorted, sign_sorted)
     ok = orient[ca] * orient[cb] * sign > 0
     if keep_orientation:  # decks: every element keeps its own normal, as CalculiX and Nastran do
         mesh.info["inconsistent_orientation_edges"] = int((sign < 0).sum())

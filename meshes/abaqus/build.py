@@ -74,13 +74,13 @@ def build_mesh(st: DeckState) -> Mesh:
                         "element normals ignored (they only steer CalculiX's shell expansion)")
 
     nsets, elsets = st.nsets, st.elsets
-    if nsets.get("NALL") is None:  # CalculiX's automatic sets
-        nsets.add("NALL", nid.tolist())
-    if elsets.get("EALL") is None and len(elements.ids):
-        elsets.add("EALL", elements.ids.tolist())
+    if "NALL" not in nsets.names:  # CalculiX's automatic sets
+        nsets.add("NALL", nid)
+    if "EALL" not in elsets.names and len(elements.ids):
+        elsets.add("EALL", elements.ids)
     node_sets = {}
     for key, name in nsets.names.items():
-        ids = _unique_in_order(nsets.ids[key])
+        ids = _unique_in_order(nsets.array(key))
         rows = nodes.find(ids)
         if (rows < 0).any():
             raise MeshError(f"{src}: node set {name!r} refers to undefined node {int(ids[rows < 0][0])}")
@@ -169,10 +169,10 @@ def _regions(st: DeckState, elements: _Elements) -> dict[str, dict[str, np.ndarr
     regions: dict[str, dict[str, np.ndarray]] = {}
     disc = np.fromiter(st.discrete, dtype=np.int64, count=len(st.discrete))
     for key, name in st.elsets.names.items():
-        listed = st.elsets.ids[key]
+        listed = st.elsets.array(key)
         members = _unique_in_order(listed)
         members = members[~np.isin(members, disc)]
-        if not members.size and listed:
+        if not members.size and len(listed):
             continue
         k, missing = elements.rows_of(members)
         if missing.size:

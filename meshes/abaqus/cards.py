@@ -70,7 +70,7 @@ def node(st: DeckState, card: Card) -> None:
     st.coords.append(xyz)
     st.node_cards.append(card)
     if "NSET" in card.params:
-        st.nsets.add(card.params["NSET"], ids.tolist())
+        st.nsets.add(card.params["NSET"], ids)
 
 
 def element(st: DeckState, card: Card) -> None:
@@ -97,7 +97,7 @@ def element(st: DeckState, card: Card) -> None:
     if et in _READ_AS:
         st.note_skip(f"{et} read as {_READ_AS[et]}")
     if "ELSET" in card.params:
-        st.elsets.add(card.params["ELSET"], ids.tolist())
+        st.elsets.add(card.params["ELSET"], ids)
 
 
 def _element_rows(card: Card, et: str, nn: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

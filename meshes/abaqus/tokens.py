@@ -198,46 +198,94 @@ def numeric_table(card: Card, width: int) -> np.ndarray | None:
     for _, text in card.blocks:
         if "d" in text or "D" in text:
             return None
-        parts.append(text)
+        parts.append(text.strip("\n"))
     text = "\n".join(parts)
-    lines = [s for s in text.split("\n") if s.strip()]
-    if not lines:
+    if not text.strip():
         return np.zeros((0, width))
-    joined = ",".join(lines)
-    if joined.count(",") != len(lines) * width - 1:
+    b = np.frombuffer(text.encode("latin-1", "replace"), dtype=np.uint8)
+    newline = b == 10
+    n_lines = int(newline.sum()) + 1
+    line_of = np.cumsum(newline)  # line of every byte (a newline counts to the next line)
+    # every line holds width - 1 commas and something else than blanks (else: line by line)
+    comma = b == 44
+    if np.any(np.bincount(line_of[comma], minlength=n_lines) != width - 1):
         return None
-    if sum(1 for s in lines if s.count(",") != width - 1):
+    other = ~(comma | newline | (b == 32))
+    if np.any(np.bincount(line_of[other], minlength=n_lines) == 0):
         return None
+    ints = _int_tokens(b, comma | newline, other, n_lines * width)
+    if ints is not None:
+        return ints.reshape(n_lines, width)
     with np.errstate(all="ignore"):
         try:
             import warnings
 
             with warnings.catch_warnings():
                 warnings.simplefilter("error")
-                vals = np.fromstring(joined, dtype=float, sep=",")
+                vals = np.fromstring(text.replace("\n", ","), dtype=float, sep=",")
         except (ValueError, DeprecationWarning):
             return None
-    if vals.size != len(lines) * width or not np.all(np.isfinite(vals)):
+    if vals.size != n_lines * width or not np.all(np.isfinite(vals)):
         return None
-    return vals.reshape(len(lines), width)
+    return vals.reshape(n_lines, width)
+
+
+_POW10 = 10.0 ** np.arange(16)
+
+
+def _int_tokens(b: np.ndarray, sep: np.ndarray, other: np.ndarray, n_tokens: int) -> np.ndarray | None:
+    """Separated integer tokens of a byte array as floats (exact below 2^53), or None if any
+    token holds more than digits and a leading sign (then numpy's float parser reads them)."""
+    digit = (b >= 48) & (b <= 57)
+    minus = b == 45
+    if np.any(other & ~digit & ~minus & (b != 43)):
+        return None
+    tok = np.cumsum(sep)
+    if tok[-1] + 1 != n_tokens:
+        return None
+    p = np.flatnonzero(digit)
+    tp = tok[p]
+    cnt = np.bincount(tp, minlength=n_tokens)
+    if np.any(cnt == 0) or np.any(cnt > 15):
+        return None
+    first = np.cumsum(cnt) - cnt
+    fd, ld = p[first], p[first + cnt - 1]  # first and last digit of each token
+    if np.any(ld - fd + 1 != cnt):
+        return None  # digits apart ("1 2"): the line-by-line path says what is wrong
+    sign = np.flatnonzero(minus | (b == 43))
+    if sign.size and (np.any(sign > fd[tok[sign]]) or np.any(np.bincount(tok[sign], minlength=n_tokens) > 1)):
+        return None
+    power = cnt[tp] - (np.arange(p.size) - first[tp]) - 1
+    vals = np.bincount(tp, weights=(b[p] - 48) * _POW10[power], minlength=n_tokens)
+    neg = np.zeros(n_tokens, bool)
+    neg[tok[minus]] = True
+    return np.where(neg, -vals, vals)
 
 
 class Sets:
-    """Case-insensitive named sets of ids (in insertion order, duplicates kept)."""
+    """Case-insensitive named sets of ids (in insertion order, duplicates kept), stored as arrays."""
 
     def __init__(self) -> None:
         self.names: dict[str, str] = {}
-        self.ids: dict[str, list[int]] = {}
+        self._parts: dict[str, list[np.ndarray]] = {}
 
     def add(self, name: str, ids) -> None:
         key = name.upper()
         if key not in self.names:
             self.names[key] = name
-            self.ids[key] = []
-        self.ids[key].extend(int(i) for i in ids)
+            self._parts[key] = []
+        self._parts[key].append(np.asarray(ids, dtype=np.int64).reshape(-1))
+
+    def array(self, key: str) -> np.ndarray:
+        """The ids of the set with upper-case name ``key``."""
+        parts = self._parts[key]
+        if len(parts) > 1:
+            self._parts[key] = parts = [np.concatenate(parts)]
+        return parts[0] if parts else np.zeros(0, np.int64)
 
     def get(self, name: str) -> list[int] | None:
-        return self.ids.get(name.upper())
+        key = name.upper()
+        return self.array(key).tolist() if key in self.names else None
 
 
 def set_members(card: Card, sets: Sets, kind: str) -> list[int]:

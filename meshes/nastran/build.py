@@ -19,24 +19,87 @@ _SUPPORTED = ("CQUAD4, CTRIA3 (and CQUADR/CTRIAR), CBAR, CBEAM, CROD, CTUBE, CON
               "CONM1/2, RBE2, RBAR, RBE3")
 
 
+class _LazyWhere:
+    """``where[k]`` computed on demand (no string per grid)."""
+
+    def __init__(self, fn) -> None:
+        self.fn = fn
+
+    def __getitem__(self, k) -> str:
+        return self.fn(int(k))
+
+
+class Shells:
+    """The shell elements of one kind (card path and fast path), in deck order: ids, property ids,
+    grids, ZOFFS (NaN: blank), TFLAG, corner thicknesses (NaN: blank)."""
+
+    def __init__(self, st: NastranState, kind: str) -> None:
+        rows, blocks = st.shells[kind], st.shell_blocks[kind]
+        k = 3 if kind == "tri3" else 4
+        n_b = sum(len(b["eid"]) for b in blocks)
+        seq = np.concatenate([np.array([r.seq for r in rows], np.int64)] + [b["seq"] for b in blocks])
+        order = np.argsort(seq, kind="stable")
+        self.eid = np.concatenate([np.array([r.eid for r in rows], np.int64)] + [b["eid"] for b in blocks])[order]
+        self.pid = np.concatenate([np.array([r.pid for r in rows], np.int64)] + [b["pid"] for b in blocks])[order]
+        self.conn = np.concatenate([np.array([r.grids for r in rows], np.int64).reshape(-1, k)]
+                                   + [b["conn"] for b in blocks])[order]
+        zo = np.full(len(seq), np.nan)
+        zo[:len(rows)] = [np.nan if r.zoffs is None else r.zoffs for r in rows]
+        tf = np.zeros(len(seq), np.int64)
+        tf[:len(rows)] = [r.tflag for r in rows]
+        tc = np.full((len(seq), k), np.nan)
+        if rows:
+            tc[:len(rows)] = [[np.nan if x is None else x for x in r.corners] for r in rows]
+        self.zoffs, self.tflag, self.corners = zo[order], tf[order], tc[order]
+        self._src = np.concatenate([np.arange(len(rows)), -1 - np.arange(n_b)])[order]
+        self._rows, self._blocks, self._name = rows, blocks, "CTRIA3" if k == 3 else "CQUAD4"
+
+    def __len__(self) -> int:
+        return len(self.eid)
+
+    def where(self, i: int) -> str:
+        g = int(self._src[i])
+        if g >= 0:
+            return self._rows[g].where
+        j = -1 - g
+        for b in self._blocks:
+            if j < len(b["eid"]):
+                return f"{b['file']}, line {int(b['lines'][j])}, {self._name}"
+            j -= len(b["eid"])
+        return self._name  # pragma: no cover
+
+
 class Grids:
     """Grid ids, basic positions (n, 3) and output frames, with id lookups naming the card."""
 
     def __init__(self, st: NastranState) -> None:
         src = st.src
-        if not st.grid_ids:
+        if not st.grid_ids and not st.grid_blocks:
             raise MeshError(f"{src}: no GRID cards found (is this a Nastran bulk-data deck?)")
-        self.index = IdIndex(np.asarray(st.grid_ids, dtype=np.int64))
+        parts = [(np.asarray(st.grid_ids, np.int64), np.asarray(st.grid_cp, np.int64),
+                  np.asarray(st.grid_x, float).reshape(-1, 3), np.asarray(st.grid_cd, np.int64),
+                  np.asarray(st.grid_seq, np.int64))]
+        parts += [(b["ids"], b["cp"], b["x"], b["cd"], b["seq"]) for b in st.grid_blocks]
+        seq = np.concatenate([p[4] for p in parts])
+        order = np.argsort(seq, kind="stable")
+        self._generic = np.concatenate([np.arange(len(st.grid_ids)),
+                                        -1 - np.arange(sum(len(b["ids"]) for b in st.grid_blocks))])[order]
+        self._blocks = st.grid_blocks
+        self._generic_where = st.grid_where
+        self.index = IdIndex(np.concatenate([p[0] for p in parts])[order])
+        self.ids = self.index.ids
         dup = self.index.duplicates()
         if len(dup):
             k = int(dup[0])
-            raise MeshError(f"{st.grid_where[k]}: GRID {self.index.ids[k]} is defined twice")
-        self.ids = self.index.ids
-        self.cp = np.asarray(st.grid_cp, dtype=np.int64)
-        self.cd = np.asarray(st.grid_cd, dtype=np.int64)
-        self.raw = np.asarray(st.grid_x, dtype=float).reshape(-1, 3)
-        self.where = st.grid_where
+            raise MeshError(f"{self.where_of(k)}: GRID {self.ids[k]} is defined twice")
+        self.cp = np.concatenate([p[1] for p in parts])[order]
+        self.raw = np.concatenate([p[2] for p in parts])[order]
+        self.cd = np.concatenate([p[3] for p in parts])[order]
+        ps = np.full(len(seq), "", dtype=object)
+        ps[:len(st.grid_ps)] = st.grid_ps
+        self.ps = ps[order]
         self.coords = st.coords
+        self.where = _LazyWhere(self.where_of)
         self.xyz = np.full_like(self.raw, np.nan)
         self._done = self.cp == 0
         self.xyz[self._done] = self.raw[self._done]
@@ -52,6 +115,18 @@ class Grids:
             F = st.coords.frames(int(cd), self.xyz[sel], self.where[int(sel[0])])
             for k, f in zip(sel.tolist(), F):
                 self.frames[int(self.ids[k])] = f
+
+    def where_of(self, k: int) -> str:
+        """``file, line n, GRID`` of row ``k``."""
+        g = int(self._generic[k])
+        if g >= 0:
+            return self._generic_where[g]
+        j = -1 - g
+        for b in self._blocks:
+            if j < len(b["ids"]):
+                return f"{b['file']}, line {int(b['lines'][j])}, GRID"
+            j -= len(b["ids"])
+        return "GRID"  # pragma: no cover
 
     def position(self, gid: int, where: str) -> np.ndarray:
         """Basic position of grid ``gid`` (resolving its CP on demand, for CORD1 systems)."""
@@ -103,22 +178,31 @@ def build_mesh(st: NastranState, control: Control, has_case_control: bool) -> Me
     cell_ids: dict[str, np.ndarray] = {}
     regions: dict[str, dict[str, np.ndarray]] = {}
     shell_rows: dict[str, list] = {}
-    for kind, rows in st.shells.items():
-        if not rows:
+    ids_all = [np.fromiter(st.element_ids, dtype=np.int64, count=len(st.element_ids))]
+    for kind in ("tri3", "quad4"):
+        sh = Shells(st, kind)
+        if not len(sh):
             continue
-        conn = np.array([r.grids for r in rows], dtype=np.int64)
-        rr = grids.index.find(conn)
+        rr = grids.index.find(sh.conn)
         if (rr < 0).any():
             e = int(np.flatnonzero((rr < 0).any(axis=1))[0])
-            g = int(conn[e][rr[e] < 0][0])
-            raise MeshError(f"{rows[e].where}: element {rows[e].eid} refers to grid {g}, which is not defined")
+            g = int(sh.conn[e][rr[e] < 0][0])
+            raise MeshError(f"{sh.where(e)}: element {sh.eid[e]} refers to grid {g}, which is not defined")
         cells[kind] = rr
-        cell_ids[kind] = np.array([r.eid for r in rows], dtype=np.int64)
-        pids = np.array([r.pid for r in rows], dtype=np.int64)
-        for pid in np.unique(pids):
-            sel = np.flatnonzero(pids == pid)
+        cell_ids[kind] = sh.eid
+        fast_ids = np.concatenate([b["eid"] for b in st.shell_blocks[kind]]) if st.shell_blocks[kind] else None
+        if fast_ids is not None:
+            ids_all.append(fast_ids)
+        order = np.argsort(sh.pid, kind="stable")
+        bounds = np.flatnonzero(np.diff(sh.pid[order])) + 1
+        for sel in np.split(order, bounds):
+            pid = int(sh.pid[sel[0]])
             regions.setdefault(f"PSHELL_{pid}", {})[kind] = sel
-            shell_rows.setdefault(f"PSHELL_{pid}", []).extend(rows[i] for i in sel)
+            shell_rows.setdefault(f"PSHELL_{pid}", []).append((sh, sel))
+    allid = IdIndex(np.concatenate(ids_all))
+    if len(allid.duplicates()):
+        eid = int(allid.ids[allid.duplicates()[0]])
+        raise MeshError(f"{src}: element id {eid} is used twice")
     line_regions: dict[str, list[int]] = {}
     if st.lines:
         conn = np.array([r.grids for r in st.lines], dtype=np.int64)

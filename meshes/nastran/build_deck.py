@@ -75,14 +75,15 @@ def deck_cards(st: NastranState, control: Control, has_case_control: bool, grids
 # -- shells --------------------------------------------------------------------------------
 def _shell_sections(st, deck, shell_rows, material, notes) -> None:
     mid3 = 0
-    for region, rows in shell_rows.items():
+    for region, parts in shell_rows.items():
         pid = int(region.split("_")[1])
-        where = rows[0].where
+        sh0, sel0 = parts[0]
+        where, eid0 = sh0.where(int(sel0[0])), int(sh0.eid[sel0[0]])
         if pid not in st.properties:
-            raise MeshError(f"{where}: element {rows[0].eid} refers to property {pid}, which is not defined")
+            raise MeshError(f"{where}: element {eid0} refers to property {pid}, which is not defined")
         card, p, pw = st.properties[pid]
         if card != "PSHELL":
-            raise MeshError(f"{where}: element {rows[0].eid} refers to {card} {pid}; shells need a PSHELL")
+            raise MeshError(f"{where}: element {eid0} refers to {card} {pid}; shells need a PSHELL")
         if not p["mid1"]:
             raise MeshError(f"{pw}: PSHELL {pid} without MID1 (a bending-only plate) is not supported")
         if p["mid2"] in (0, -1):
@@ -102,27 +103,34 @@ def _shell_sections(st, deck, shell_rows, material, notes) -> None:
             ratio *= m2.E / m1.E
         mid3 += bool(p["mid3"])
         T = p["t"]
-        t_el = np.full(len(rows), np.nan)
-        bend = np.ones(len(rows))
-        zo = np.zeros(len(rows))
-        for i, r in enumerate(rows):
-            if r.zoffs is not None:
-                zo[i] = r.zoffs
-            if any(x is not None for x in r.corners):
-                if r.tflag == 1:  # ratios of T; a blank one is 1
-                    tc = T * np.array([1.0 if x is None else x for x in r.corners])
-                else:
-                    tc = np.array([T if x is None else x for x in r.corners], dtype=float)
-                if not np.all(np.isfinite(tc)) or np.any(tc <= 0):
-                    raise MeshError(f"{r.where}: element {r.eid}: corner thicknesses must be > 0 (and PSHELL "
-                                    f"{pid} T given for blank ones)")
-                t_el[i] = tc.mean()
-                bend[i] = np.mean(tc**3) / t_el[i] ** 3  # bending of the corner-average thickness
+        zo = np.concatenate([sh.zoffs[sel] for sh, sel in parts])
+        tflag = np.concatenate([sh.tflag[sel] for sh, sel in parts])
+        nk = max(sh.corners.shape[1] for sh, _ in parts)
+        tc = np.full((len(zo), nk), np.nan)
+        n = 0
+        for sh, sel in parts:
+            tc[n:n + len(sel), :sh.corners.shape[1]] = sh.corners[sel]
+            n += len(sel)
+        k_of = np.concatenate([np.full(len(sel), sh.corners.shape[1]) for sh, sel in parts])
+        given = np.isfinite(tc).any(axis=1)
+        t_el = np.full(len(zo), np.nan)
+        bend = np.ones(len(zo))
+        if given.any():
+            rel = tflag == 1  # TFLAG 1: ratios of T, a blank one is 1
+            full = np.where(np.isnan(tc), np.where(rel[:, None], 1.0, T), tc)
+            full = np.where(rel[:, None], full * T, full)
+            full = np.where(np.arange(nk)[None, :] < k_of[:, None], full, np.nan)
+            sub = full[given]
+            if not np.all(np.isfinite(sub[~np.isnan(sub)])) or np.any(sub[~np.isnan(sub)] <= 0) or (
+                    np.isnan(T) and np.isnan(tc[given]).any()):
+                raise MeshError(f"{pw}: PSHELL {pid}: corner thicknesses must be > 0 (and T given for blank ones)")
+            t_el[given] = np.nanmean(sub, axis=1)
+            bend[given] = np.nanmean(sub**3, axis=1) / t_el[given] ** 3  # bending of the corner-average thickness
         if np.isnan(T) and np.isnan(t_el).any():
-            raise MeshError(f"{pw}: PSHELL {pid} without T, and element {rows[int(np.flatnonzero(np.isnan(t_el))[0])].eid} "
-                            "has no corner thicknesses")
+            raise MeshError(f"{pw}: PSHELL {pid} without T, and elements without corner thicknesses")
         if not np.isnan(T) and not T > 0:
             raise MeshError(f"{pw}: PSHELL {pid} thickness must be > 0, got {T:g}")
+        zo = np.where(np.isnan(zo), 0.0, zo)
         sec = ShellSectionCard(region, m1.name, float(T) if not np.isnan(T) else float(np.nanmean(t_el)),
                                element_thickness=t_el if np.isfinite(t_el).any() else None,
                                element_offset=zo if np.any(zo) else None,
@@ -350,9 +358,8 @@ def _spcs(st, deck, control, has_cc, grids, notes) -> dict[str, np.ndarray]:
     node_sets: dict[str, np.ndarray] = {}
     entries: list[tuple[str, list[int], str, str]] = []
     ps = {}
-    for k, comp in enumerate(st.grid_ps):
-        if comp:
-            ps.setdefault(comp, []).append(st.grid_ids[k])
+    for k in np.flatnonzero(grids.ps != "").tolist():
+        ps.setdefault(grids.ps[k], []).append(int(grids.ids[k]))
     for comp, ids in ps.items():
         entries.append((f"PS_{comp}", ids, comp, "GRID PS"))
     sid = _select("SPC", control.spc, list(st.spcs) + list(st.spcadd), st.spcadd, has_cc, st.src, notes)

@@ -15,7 +15,7 @@ import numpy as np
 from ..errors import MeshError
 from . import constraints, elements, properties
 from .state import NastranState
-from .tokens import BulkCard, number
+from .tokens import BulkCard, FastBlock, bulk_cards, number
 
 __all__ = ["HANDLERS", "SKIPPED", "REFUSED_ELEMENTS", "dispatch"]
 
@@ -43,6 +43,7 @@ def grid(st: NastranState, c: BulkCard) -> None:
     st.grid_cd.append(cd)
     st.grid_x.append(tuple(number(c.field(i), w + f" {gid} X{i - 2}", float, 0.0) for i in (3, 4, 5)))
     st.grid_where.append(w)
+    st.grid_seq.append(c.seq)
 
 
 def grdset(st: NastranState, c: BulkCard) -> None:
@@ -193,6 +194,36 @@ HANDLERS: dict[str, Handler] = {
     **{name: _refused_element for name in REFUSED_ELEMENTS},
     **{name: _refused_card for name in _REFUSED_CARDS if _REFUSED_CARDS[name]},
 }
+
+
+def fast(st: NastranState, b: FastBlock) -> None:
+    """GRID/CQUAD4/CTRIA3 lines read as one array; rows that do not parse cleanly (or use
+    fields the fast path leaves alone) go through the card handlers."""
+    from .fastpath import grid_fields, shell_fields
+
+    if b.name == "GRID":
+        gid, cp, xyz, cd, ok = grid_fields(b.lines, b.rows)
+        d = st.grdset
+        cp = np.where(cp < 0, d.get("cp", 0), cp)
+        cd = np.where(cd < 0, d.get("cd", 0), cd)
+        if d.get("ps") or d.get("seid"):
+            ok[:] = False
+        if ok.any():
+            st.grid_blocks.append({"ids": gid[ok], "cp": cp[ok], "x": xyz[ok], "cd": cd[ok], "file": b.file,
+                                   "lines": b.line_numbers[ok], "seq": b.seq[ok]})
+    else:
+        k = 4 if b.name == "CQUAD4" else 3
+        eid, pid, g, ok = shell_fields(b.lines, b.rows, k)
+        pid = np.where(pid < 0, eid, pid)
+        if ok.any():
+            st.shell_blocks["quad4" if k == 4 else "tri3"].append(
+                {"eid": eid[ok], "pid": pid[ok], "conn": g[ok], "file": b.file,
+                 "lines": b.line_numbers[ok], "seq": b.seq[ok]})
+    for i in np.flatnonzero(~ok).tolist():  # the card-by-card path names what is wrong
+        line = int(b.line_numbers[i])
+        for c in bulk_cards([(b.file, line, b.text(i))], fast=False):
+            c.seq = int(b.seq[i])
+            dispatch(st, c)
 
 
 def dispatch(st: NastranState, c: BulkCard) -> None:

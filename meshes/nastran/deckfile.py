@@ -21,6 +21,26 @@ _SPECIAL = re.compile(r"^[ \t]*(INCLUDE|ENDDATA|BEGIN|CEND)\b.*$", re.M | re.I)
 _MAX_DEPTH = 10
 
 
+def _specials(text: str) -> list[re.Match]:
+    """The INCLUDE/ENDDATA/BEGIN/CEND statements of ``text``: ``str.find`` of the words in the
+    upper-cased text (fast on large decks), then the anchored pattern at their line starts."""
+    up = text.upper()
+    starts = set()
+    for word in ("INCLUDE", "ENDDATA", "BEGIN", "CEND"):
+        i = up.find(word)
+        while i >= 0:
+            ls = text.rfind("\n", 0, i) + 1
+            if not text[ls:i].strip(" \t"):
+                starts.add(ls)
+            i = up.find(word, i + 1)
+    out = []
+    for ls in sorted(starts):
+        m = _SPECIAL.match(text, ls)
+        if m is not None:
+            out.append(m)
+    return out
+
+
 @dataclass
 class Chunk:
     """Consecutive lines of one file: ``text`` (lines joined by ``\\n``) starting at ``line``."""
@@ -56,11 +76,13 @@ class _Reader:
             raw = path.read_bytes()
         except OSError as e:
             raise MeshError(f"{where}: cannot read {path}: {e.strerror or e}") from None
-        text = "\n".join(raw.decode("latin-1").splitlines())
+        text = raw.decode("latin-1")
+        if "\r" in text:
+            text = text.replace("\r\n", "\n").replace("\r", "\n")
         src = str(path)
         self.out.files.append(src)
         pos, line = 0, 1
-        specials = list(_SPECIAL.finditer(text))
+        specials = _specials(text)
         k = 0
         while k < len(specials) and not self.done:
             m = specials[k]

@@ -32,7 +32,7 @@ def shell(st: NastranState, c: BulkCard) -> None:
     corners = [number(c.field(12 + i), w + f" {eid} T{i + 1}", float) if c.field(12 + i).strip() else None
                for i in range(k)]
     st.new_element(eid, w)
-    st.shells[kind].append(ElementRow(eid, pid, g, zoffs, tflag, corners, w))
+    st.shells[kind].append(ElementRow(eid, pid, g, zoffs, tflag, corners, w, c.seq))
     if c.name.endswith("R"):
         st.skipped[f"{c.name} (read as {c.name[:-1]})"] = st.skipped.get(f"{c.name} (read as {c.name[:-1]})", 0) + 1
 

@@ -148,7 +148,7 @@ def prod(st: NastranState, c: BulkCard) -> None:
             raise MeshError(f"{w} {pid}: tapered PTUBE is not supported")
         if not (od > 0 and 0 < t <= od / 2):
             raise MeshError(f"{w} {pid}: OD must be > 0 and 0 < T <= OD/2")
-        ro, ri = od / 2, od / 2 - t
+        ro, ri = np.float64(od) / 2, np.float64(od) / 2 - t  # numpy floats: overflow is inf, not an error
         v = {"mid": mid, "A": np.pi * (ro**2 - ri**2), "J": np.pi * (ro**4 - ri**4) / 2,
              "nsm": number(c.field(5), w + f" {pid} NSM", float, 0.0)}
     _new(st, pid, c.name, v, w)

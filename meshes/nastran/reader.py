@@ -8,11 +8,11 @@ from pathlib import Path
 from ..errors import MeshError
 from ..mesh import Mesh
 from .build import build_mesh
-from .cards import dispatch
+from .cards import dispatch, fast
 from .control import parse_control
 from .deckfile import read_deck_text
 from .state import NastranState
-from .tokens import bulk_cards
+from .tokens import FastBlock, bulk_cards
 
 __all__ = ["read_nastran"]
 
@@ -45,10 +45,13 @@ def read_nastran(path: str | Path) -> Mesh:
     text = read_deck_text(path)
     control = parse_control(text.executive, text.case)
     st = NastranState(src)
-    for card in bulk_cards((c.file, c.line, c.text) for c in text.bulk):
-        if card.name == "ENDDATA":
+    for card in bulk_cards([(c.file, c.line, c.text) for c in text.bulk]):
+        if isinstance(card, FastBlock):
+            fast(st, card)
+        elif card.name == "ENDDATA":
             break
-        dispatch(st, card)
+        else:
+            dispatch(st, card)
     if not text.enddata and text.begin_bulk is not None:
         st.notes.append(f"{src}: no ENDDATA (read to the end of the file)")
     return build_mesh(st, control, bool(text.executive or text.case))

@@ -26,6 +26,7 @@ class ElementRow:
     tflag: int
     corners: list[float | None]
     where: str
+    seq: int = 0
 
 
 @dataclass
@@ -56,6 +57,10 @@ class NastranState:
     grid_cd: list[int] = field(default_factory=list)
     grid_ps: list[str] = field(default_factory=list)
     grid_where: list[str] = field(default_factory=list)
+    grid_seq: list[int] = field(default_factory=list)
+    #: GRIDs and shells read by the fast path: dicts of arrays (see fastpath)
+    grid_blocks: list[dict] = field(default_factory=list)
+    shell_blocks: dict[str, list[dict]] = field(default_factory=lambda: {"tri3": [], "quad4": []})
     grdset: dict[str, Any] = field(default_factory=dict)
     coords: CoordSystems = field(default_factory=CoordSystems)
     shells: dict[str, list[ElementRow]] = field(default_factory=lambda: {"tri3": [], "quad4": []})

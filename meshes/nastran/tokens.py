@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import MeshError
 
-__all__ = ["BulkCard", "bulk_cards", "number", "is_real", "components"]
+__all__ = ["BulkCard", "FastBlock", "bulk_cards", "number", "is_real", "components"]
 
 _REAL = re.compile(r"^([+-]?(?:\d+\.?\d*|\.\d+))([+-]\d+)$")
 
@@ -25,6 +25,7 @@ class BulkCard:
     fields: list[str]
     file: str
     line: int
+    seq: int = 0  # deck order: (chunk index << 32) + line
 
     def field(self, i: int) -> str:
         """Data field ``i`` (1-based: Nastran field ``i + 1`` of the first line), '' if absent."""
@@ -98,12 +99,46 @@ def _fields(line: str, where: str) -> tuple[str, list[str]]:
     return h8, [body[i:i + width].strip() for i in range(0, 64, width)]
 
 
-def bulk_cards(chunks, max_line: int = 200 * 8) -> list[BulkCard]:
-    """Join continuation lines into logical cards; ``chunks`` (file, first line, text)."""
-    cards: list[BulkCard] = []
-    for src, first, text in chunks:
-        last_file = None
-        for lineno, raw in enumerate(text.split("\n"), first):
+#: chunks of at least this many lines go through the vectorized path first
+FAST_MIN_LINES = 1000
+
+
+@dataclass
+class FastBlock:
+    """Single-line small-field cards of one kind, read as arrays (:mod:`.fastpath`): the chunk's
+    :class:`~.fastpath.Lines`, the block's line indices, line numbers and deck-order keys."""
+
+    name: str
+    file: str
+    lines: object
+    rows: np.ndarray
+    line_numbers: np.ndarray
+    seq: np.ndarray
+
+    def text(self, i: int) -> str:
+        """Row ``i`` of the block as text (for the card-by-card path)."""
+        return self.lines.text(int(self.rows[i]))
+
+
+def bulk_cards(chunks, max_line: int = 200 * 8, fast: bool = True):
+    """Logical cards (continuation lines joined) and :class:`FastBlock` s, in deck order per
+    chunk; ``chunks`` (file, first line, text)."""
+    from .fastpath import Lines, split_fast
+
+    cards: list = []
+    for n_chunk, (src, first, text) in enumerate(chunks):
+        base = n_chunk << 32
+        if fast and text.count("\n") + 1 >= FAST_MIN_LINES:
+            ln = Lines(text)
+            blocks, todo = split_fast(ln)
+            for name, rows in blocks.items():
+                cards.append(FastBlock(name, src, ln, rows, first + rows, base + first + rows))
+            items = ((int(i), ln.text(int(i))) for i in todo)
+        else:
+            items = enumerate(text.split("\n"))
+        last = None
+        for i, raw in items:
+            lineno = first + i
             line = raw.rstrip("\r\n").expandtabs(8)
             if "$" in line:
                 line = line[: line.index("$")]
@@ -113,10 +148,10 @@ def bulk_cards(chunks, max_line: int = 200 * 8) -> list[BulkCard]:
                 raise MeshError(f"{src}, line {lineno}: line too long")
             head, data = _fields(line, f"{src}, line {lineno}")
             if head.startswith("+") or head.startswith("*") or head == "":
-                if not cards or last_file != src:
+                if last is None:
                     raise MeshError(f"{src}, line {lineno}: continuation line without a card")
-                cards[-1].fields.extend(data)
+                last.fields.extend(data)
             else:
-                cards.append(BulkCard(head.upper().rstrip("*"), data, src, lineno))
-                last_file = src
+                last = BulkCard(head.upper().rstrip("*"), data, src, lineno, base + lineno)
+                cards.append(last)
     return cards

@@ -64,3 +64,41 @@ def test_app_offtrack_target_needs_offtrack_motion(tmp_path, capsys):
     assert "placement.open_loop_offtrack_nm: no flexible mode moves the head off track" in err
     assert len(err.strip().splitlines()) == 1
     assert not (tmp_path / "res" / "report.html").exists()
+
+
+def test_app_nastran_deck_design_keeps_the_decks_physics(tmp_path):
+    """geometry.file = a Femap-style Nastran deck with a tip mass on an RBE3 (issue 10): the
+    design's modes are the deck's (lumped mass, CP frame, the mass) - the same as
+    `flexgage modes FILE` - and the report lists the reader's notes."""
+    import shutil
+
+    from fem.file_model import model_from_file
+    from fem.modal_analysis import modal_analysis
+
+    src = Path(__file__).parents[1] / "meshes" / "decks" / "nastran"
+    shutil.copytree(src / "include", tmp_path / "include")
+    text = (src / "plate_femap.dat").read_text().replace("ENDDATA", (
+        "GRID         100       7     .06    .006      0.\nCONM2        900     100            5.-3\n"
+        "RBE3         901             100     123      1.     123      61      62\n"
+        "+             63      64      65\nENDDATA"))
+    (tmp_path / "plate.dat").write_text(text)
+    (tmp_path / "d.toml").write_text(f"""
+[geometry]
+kind = "file"
+file = "{(tmp_path / 'plate.dat').as_posix()}"
+units = "m"
+[modes]
+count = 3
+[placement]
+enabled = false
+[synthesis]
+enabled = false
+""")
+    res = run_design(load_design(tmp_path / "d.toml"), tmp_path / "res", quiet=True)
+    assert {r.name: r.status for r in res.records}["modes"] == "ran"
+    f = np.array(json.loads((tmp_path / "res" / "modes.json").read_text())["frequencies_hz"])
+    fm = model_from_file(tmp_path / "plate.dat")
+    np.testing.assert_allclose(f, modal_analysis(fm.model, n=3, check=False).frequencies_hz, rtol=1e-9)
+    html = (tmp_path / "res" / "report.html").read_text()
+    assert "Reader: mass matrix: lumped (Nastran&#x27;s default lumped mass" in html or \
+        "Reader: mass matrix: lumped (Nastran's default lumped mass" in html

@@ -152,3 +152,27 @@ def test_other_quadratic_shells_split_with_area_and_orientation(tmp_path, etype,
     assert np.all(n[:, 2] > 0)  # every facet keeps the parent's normal
     area = 0.5 * np.abs(n[:, 2]).sum() if kind == "tri3" else np.abs(np.cross(X[:, 2] - X[:, 0], X[:, 3] - X[:, 1])[:, 2]).sum() / 2
     assert area == pytest.approx(2.0)
+
+
+def test_vectorized_tables_read_what_the_line_by_line_path_reads(tmp_path, monkeypatch):
+    """*NODE and *ELEMENT blocks parsed as whole arrays (large decks) against line by line, and
+    blocks the fast path must hand back (a sign inside a number, digits apart, 2-D nodes)."""
+    import meshes.abaqus.cards as cards
+
+    slow_table = lambda card, width: None  # noqa: E731
+    for name in ("plate_s8r.inp", "beam_b31_b32.inp", "panel_tjoint_flipped.inp"):
+        fast = read(DECKS / name)
+        monkeypatch.setattr(cards, "numeric_table", slow_table)
+        slow = read(DECKS / name)
+        monkeypatch.undo()
+        np.testing.assert_array_equal(fast.nodes, slow.nodes)
+        for k in slow.cells:
+            np.testing.assert_array_equal(fast.cells[k], slow.cells[k])
+    base = "*NODE\n1, 0, 0, 0\n2, 1, 0, 0\n3, 1, 1\n4, 0, 1, 0\n*ELEMENT, TYPE=S4, ELSET=P\n"
+    for elem, match in (("1, 1, 2, 3, 4-1\n", r"d\.inp:7: \*ELEMENT: node id '4-1' is not an integer"),
+                        ("1, 1, 2, 3, 4 4\n", r"d\.inp:7: \*ELEMENT: node id '4 4' is not an integer")):
+        (tmp_path / "d.inp").write_text(base + elem)
+        with pytest.raises(MeshError, match=match):
+            read(tmp_path / "d.inp")
+    (tmp_path / "d.inp").write_text(base + "1, 1, 2, 3, +4\n")
+    assert read(tmp_path / "d.inp").cells["quad4"].tolist() == [[0, 1, 2, 3]]

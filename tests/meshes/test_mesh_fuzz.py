@@ -296,3 +296,20 @@ def test_mesh_comments_and_blank_space_change_nothing(seeds, tmp_path, name, com
         _same(ref, m)
 
     run()
+
+
+def test_mesh_corrupted_bdf_through_the_fast_path(seeds, tmp_path, monkeypatch):
+    """The same corruptions read by the vectorized GRID/CQUAD4/CTRIA3 path of large decks."""
+    import meshes.nastran.tokens as tokens
+
+    monkeypatch.setattr(tokens, "FAST_MIN_LINES", 0)
+
+    @settings(**SETTINGS)
+    @given(_mutated(["p.bdf"]))
+    def run(case):
+        name, kind, rnd = case
+        p = tmp_path / "fuzz_fast.bdf"
+        p.write_bytes(_mutate(seeds[name], kind, rnd))
+        _read_or_mesh_error(p)
+
+    run()

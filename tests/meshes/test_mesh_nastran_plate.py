@@ -165,3 +165,35 @@ def test_refusals_name_file_line_and_card(tmp_path, bulk, match):
 def test_control_and_property_refusals(tmp_path, edit, match):
     with pytest.raises(MeshError, match=match):
         read(_copy(tmp_path, edit))
+
+
+def test_fast_path_reads_exactly_what_the_card_path_reads(tmp_path, monkeypatch):
+    """The vectorized GRID/CQUAD4/CTRIA3 path (large decks) against the card-by-card path, on
+    the plate deck (small-field Femap lines, includes, CP frames) and on lines it must hand back
+    (a continuation, an integer coordinate, a bad number: the card path names the line)."""
+    import meshes.nastran.tokens as tokens
+
+    def both(path):
+        monkeypatch.setattr(tokens, "FAST_MIN_LINES", 10**9)
+        slow = read(path)
+        monkeypatch.setattr(tokens, "FAST_MIN_LINES", 0)
+        return slow, read(path)
+
+    slow, fast = both(DECKS / PLATE)
+    np.testing.assert_array_equal(slow.nodes, fast.nodes)
+    np.testing.assert_array_equal(slow.cells["quad4"], fast.cells["quad4"])
+    assert slow.info["notes"] == fast.info["notes"] and slow.regions.keys() == fast.regions.keys()
+    lines = (DECKS / "include" / "plate_elements.bdf").read_text().splitlines()
+    lines[5] = lines[5].ljust(56) + "        1.-4"  # ZOFFS: back to the card path
+    grids = (DECKS / "include" / "plate_parts" / "plate_grids.bdf").read_text().splitlines()
+    grids[3] = grids[3][:24] + "0       " + grids[3][32:]  # an integer coordinate (X1 = 0)
+    p = _copy(tmp_path)
+    (tmp_path / "include" / "plate_elements.bdf").write_text("\n".join(lines) + "\n")
+    (tmp_path / "include" / "plate_parts" / "plate_grids.bdf").write_text("\n".join(grids) + "\n")
+    slow, fast = both(p)
+    np.testing.assert_array_equal(slow.nodes, fast.nodes)
+    assert slow.deck.shell_sections[0].element_offset[3] == fast.deck.shell_sections[0].element_offset[3] == 1e-4
+    grids[3] = grids[3][:24] + "3.x     " + grids[3][32:]
+    (tmp_path / "include" / "plate_parts" / "plate_grids.bdf").write_text("\n".join(grids) + "\n")
+    with pytest.raises(MeshError, match=r"plate_grids\.bdf, line 4, GRID 3 X1: '3\.x' is not a number"):
+        read(p)
