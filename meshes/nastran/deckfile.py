@@ -76,7 +76,7 @@ class _Reader:
             raw = path.read_bytes()
         except OSError as e:
             raise MeshError(f"{where}: cannot read {path}: {e.strerror or e}") from None
-        text = raw.decode("latin-1")
+        text = raw.removeprefix(b"\xef\xbb\xbf").decode("latin-1")  # a UTF-8 BOM is no card
         if "\r" in text:
             text = text.replace("\r\n", "\n").replace("\r", "\n")
         src = str(path)
@@ -173,7 +173,7 @@ def read_deck_text(path: Path) -> DeckText:
         other parts than ``BEGIN BULK``, misplaced ``CEND``/``ENDDATA``.
     """
     try:
-        head = path.read_bytes().decode("latin-1")
+        head = path.read_bytes().removeprefix(b"\xef\xbb\xbf").decode("latin-1")
     except OSError as e:
         raise MeshError(f"{path}: cannot read: {e.strerror or e}") from None
     r = _Reader(path)
