@@ -113,6 +113,8 @@ def _summary(design, mesh_value) -> dict[str, Any]:
         "regions": [[r, v["cells"], v["area_mm2"], 1e6 * thick[r] if r in thick else None]
                     for r, v in s["regions"].items()],
         "node_sets": [[k, v] for k, v in s["node_sets"].items()],
+        # what the reader skipped or chose (decks): the same notes as `flexgage modes FILE`
+        "notes": list(s.get("info", {}).get("notes", [])),
     }
 
 
