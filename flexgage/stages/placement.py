@@ -242,6 +242,6 @@ def _section(value: PlacementValue) -> dict[str, Any]:
 
 STAGE = Stage(
     name="placement", needs=("mesh", "modes"), reads=READS, inputs=_inputs, compute=_compute,
-    save=lambda value, d: value.save(d), load=_load, code=("meshes", "fem", "placement"),
+    save=PlacementValue.save, load=_load, code=("meshes", "fem", "placement"),
     section=_section, enabled=_enabled, publish=_publish, module=__name__,
 )

@@ -362,6 +362,10 @@ def _load(d: Path) -> SynthesisValue:
     return SynthesisValue(arrays, json.loads((d / "synthesis.json").read_text()), d)
 
 
+def _publish(value: SynthesisValue, upstream: Mapping[str, Any], rf, options: Mapping[str, Any]) -> None:
+    value.write_results(rf)
+
+
 def _section(value: SynthesisValue) -> dict[str, Any]:
     """The controller section of the report."""
     f = value.figures
@@ -402,7 +406,7 @@ def _section(value: SynthesisValue) -> dict[str, Any]:
 
 STAGE = Stage(
     name="synthesis", needs=("modes",), uses=("placement",), reads=READS, inputs=_inputs,
-    compute=_compute, save=lambda value, d: value.save(d), load=_load,
+    compute=_compute, save=SynthesisValue.save, load=_load,
     code=("fem", "synthesis", "flexgage.figures"), section=_section, enabled=_enabled,
-    publish=lambda value, upstream, rf, options: value.write_results(rf), module=__name__,
+    publish=_publish, module=__name__,
 )

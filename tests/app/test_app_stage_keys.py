@@ -272,3 +272,11 @@ def test_app_nastran_include_is_part_of_the_mesh_key(tmp_path):
     assert sorted(Path(f).name for f in a["mesh"].inputs["sha256"]) == ["grids.bdf", "main.bdf"]
     (tmp_path / "sub" / "grids.bdf").write_text("GRID,1,,0.,0.,1.\n")
     assert _plan(tmp_path, raw)["mesh"].key != a["mesh"].key
+
+
+def test_app_stages_pickle():
+    """Stages (and so tasks) go to process pools and dask workers with plain pickle."""
+    import pickle
+
+    for name, stage in REGISTRY.items():
+        assert pickle.loads(pickle.dumps(stage)) == stage, name
