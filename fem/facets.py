@@ -41,14 +41,18 @@ def _tensor(eps: np.ndarray) -> np.ndarray:
     return S
 
 
-def merge_facets(top: np.ndarray, bottom: np.ndarray, geo: ShellGeometry):
-    """``(top, bottom, geo)`` with one row per element id (first-appearance order).
+def merge_facets(top: np.ndarray, bottom: np.ndarray, geo: ShellGeometry,
+                 kinds: np.ndarray | None = None):
+    """``(top, bottom, geo)`` with one row per element (first-appearance order).
 
-    ``top``/``bottom`` (m, E, 3) centroid strains of the facets, ``geo`` their geometry. Returns
-    them unchanged when every id is unique.
+    ``top``/``bottom`` (m, E, 3) centroid strains of the facets, ``geo`` their geometry,
+    ``kinds`` (E,) their cell kind (nodes per facet): the facets of a split element share its
+    id *and* kind, while a triangle and a quadrilateral may carry the same number (gmsh,
+    meshio number every kind from 1). Returns them unchanged when no (kind, id) repeats.
     """
     ids = np.asarray(geo.ids)
-    uniq, first, inv = np.unique(ids, return_index=True, return_inverse=True)
+    key = ids.astype(np.int64) * 16 + (0 if kinds is None else np.asarray(kinds, np.int64))
+    uniq, first, inv = np.unique(key, return_index=True, return_inverse=True)
     if len(uniq) == len(ids):
         return top, bottom, geo
     order = np.argsort(first)  # element order: first appearance
@@ -79,4 +83,4 @@ def merge_facets(top: np.ndarray, bottom: np.ndarray, geo: ShellGeometry):
     t = merge(np.asarray(top, float), 1.0)
     b = merge(np.asarray(bottom, float), flip)
     regions = np.asarray(geo.regions)[first[order]]
-    return t, b, ShellGeometry(cen, area, nrm, regions, uniq[order])
+    return t, b, ShellGeometry(cen, area, nrm, regions, ids[first[order]])

@@ -1,4 +1,4 @@
-"""Modal analysis of a :class:`Model` and its :class:`ModalData` (DESIGN.md "Modal data").
+"""Modal analysis of a :class:`Model` and its :class:`ModalData` (docs/architecture.md "Modal data").
 
 ``modal_analysis(model, n=..., f_max=...)`` assembles the model (:func:`fem.assemble`),
 solves the modes (:func:`fem.modal.solve_modes`), attaches modal damping, and
@@ -37,12 +37,14 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from .assembly import System, assemble, full_matrices
+from .conditioning import check_conditioning
 from .damping import modal_damping
 from .errors import FemError
 from .facets import merge_facets
 from .modal import ModalResult, solve_modes
 from .modal_data import ModalData
 from .model import Model
+from .resources import DEFAULT_MODES_ESTIMATE, modal_bytes, require_memory
 from .strain import shell_geometry, surface_strain
 
 __all__ = ["ModalAnalysis", "PointForce", "Pressure", "modal_analysis"]
@@ -200,7 +202,7 @@ class ModalAnalysis:
 
     # -- ModalData ----------------------------------------------------------------------------
     def to_modal_data(self, source: str | None = None, at: str = "centroid") -> ModalData:
-        """Flexible modes as :class:`ModalData` (DESIGN.md table; gains as in the module doc)."""
+        """Flexible modes as :class:`ModalData` (docs/architecture.md "Modal data"; gains as in the module doc)."""
         idx = self.flexible
         if idx.size == 0:
             raise FemError("to_modal_data: no flexible modes were computed (only rigid-body modes)")
@@ -208,10 +210,11 @@ class ModalAnalysis:
         U = self.system.expand(phi)  # (N, 6, m)
         top, bot = surface_strain(self.model, U, at=at)
         geo = shell_geometry(self.model)
-        if len(np.unique(geo.ids)) != len(geo.ids):  # facets of split elements: per element
+        kinds = self.model.mesh.shell_cells()[1]  # facets of a split element share id and kind
+        if len(np.unique(np.asarray(geo.ids, np.int64) * 16 + kinds)) != len(geo.ids):
             if at != "centroid":
                 raise FemError("to_modal_data: elements split into facets report centroid strains only")
-            top, bot, geo = merge_facets(top, bot, geo)
+            top, bot, geo = merge_facets(top, bot, geo, kinds)
         offtrack = None
         head = self._head()
         names: list[str] = []
@@ -302,6 +305,11 @@ def modal_analysis(model: Model, n: int | None = None, f_max: float | None = Non
     ModalAnalysis
     """
     t0 = time.perf_counter()
+    n_dof = 6 * model.mesh.n_nodes
+    require_memory(modal_bytes(n_dof, n or DEFAULT_MODES_ESTIMATE),
+                   f"the modal analysis of {model.mesh.n_nodes:,} nodes ({n_dof:,} DOFs)",
+                   "use a coarser mesh (larger element sizes)")
+    check_conditioning(model)  # a 1 nm hinge: refused with the reason, not minutes of solve
     system = assemble(model)
     t1 = time.perf_counter()
     solver_options.setdefault("dof_groups", _dof_nodes(system.T))

@@ -1,0 +1,412 @@
+"""The synthesis stage, wired to :mod:`synthesis`.
+
+Plant: :func:`synthesis.plant.hdd_plant` from the modal data, the chosen gage(s) of the
+placement stage (``synthesis.use_gages``), the VCM of Chen et al. (6.4) and optionally the
+microactuator (9.2); ZOH-discretized at ``synthesis.sample_rate_hz`` by
+:func:`synthesis.plant.discretize` (0: continuous-time design).
+
+Controllers: ``h2`` (:func:`synthesis.h2syn`), ``hinf`` (:func:`synthesis.hinfsyn`, γ
+iteration), ``lqg`` (:func:`synthesis.lqg.lqg` with the weights and noise intensities of the
+generalized plant: Q = C1ᵀC1, R = D12ᵀD12, N = C1ᵀD12, QN = B1B1ᵀ, RN = D21D21ᵀ,
+NN = B1D21ᵀ — the LQG reading of the same H2 problem, solved independently) and
+``periodic`` (:func:`synthesis.periodic.track_following.track_following_from_modal`).
+
+Inputs: the plant specification of the ``[synthesis]`` table (method, rates, noise and
+disturbance intensities, VCM weight and limit, microactuator) and, when gages are fed back,
+their sensitivity and noise from ``[placement]``; the gages themselves arrive with the
+placement stage's value.
+
+Analysis: PES σ and 3σ (:func:`synthesis.pes_sigma`), RMS control effort, loop margins
+(:func:`synthesis.loop_margins`), output sensitivity (:func:`synthesis.sensitivity`);
+frequency responses for the Bode, sensitivity and PES-spectrum figures.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import control as ct
+import numpy as np
+
+from synthesis import h2norm, h2syn, hinfsyn, loop_margins, output_rms, pes_sigma
+from synthesis.errors import SynthesisError
+from synthesis.export import mat_bytes, mat_variables
+from synthesis.h2 import closed_loop
+from synthesis.lqg import lqg
+from synthesis.periodic import PeriodicSS
+from synthesis.periodic.track_following import track_following_from_modal
+from synthesis.plant import VCM, Gage, Microactuator, discretize, hdd_plant
+
+from ..figures import freq_response
+from ..outputs import json_text
+from .base import DesignView, Stage
+
+__all__ = ["STAGE", "SynthesisValue", "synthesize"]
+
+#: Keys of ``[synthesis]`` that every method reads.
+_COMMON = ("method", "sample_rate_hz", "use_gages", "vcm", "microactuator", "vcm_disturbance",
+           "effort_weight", "max_control_v", "arm_length_m")
+#: ... and those of the LTI methods (lqg, h2, hinf) or of the periodic design.
+_LTI = ("pes_noise_nm", "windage")
+_PERIODIC = ("fast_rate_hz", "uncertain_modes", "freq_uncertainty", "max_iterations",
+             "monte_carlo_samples")
+
+READS = ("synthesis", "placement.k_sense", "placement.v")
+
+def _ss_arrays(prefix: str, sys) -> dict[str, np.ndarray]:
+    return {f"{prefix}_A": np.asarray(sys.A, float), f"{prefix}_B": np.asarray(sys.B, float),
+            f"{prefix}_C": np.asarray(sys.C, float), f"{prefix}_D": np.asarray(sys.D, float)}
+
+
+def _ss_from(z, prefix: str, dt: float):
+    return ct.ss(z[f"{prefix}_A"], z[f"{prefix}_B"], z[f"{prefix}_C"], z[f"{prefix}_D"], dt)
+
+
+@dataclass
+class SynthesisValue:
+    """Synthesis result: controller K (y -> u), the plant block G = P22 (u -> y) and the
+    closed loop CL (w -> z) as arrays, signal names, figures of merit."""
+
+    arrays: dict[str, np.ndarray]
+    info: dict
+    dir: Path | None = None
+
+    @property
+    def method(self) -> str:
+        return self.info["method"]
+
+    @property
+    def figures(self) -> dict:
+        return self.info["figures"]
+
+    def system(self, name: str):
+        return _ss_from(self.arrays, name, self.info["dt"])
+
+    def save(self, d: Path) -> None:
+        with open(d / "synthesis.npz", "wb") as f:
+            np.savez(f, **self.arrays)
+        (d / "synthesis.json").write_text(json_text(self.info))
+
+    def controller_json(self) -> dict:
+        if self.info.get("periodic"):
+            a = self.arrays
+            return {"method": self.method, "dt": self.info["dt"], "period": int(a["K_A"].shape[0]),
+                    "inputs": self.info["controller_inputs"],
+                    "outputs": self.info["controller_outputs"],
+                    "A": a["K_A"].tolist(), "B": a["K_B"].tolist(), "C": a["K_C"].tolist(),
+                    "D": a["K_D"].tolist(),
+                    "convention": "periodic: x[k+1] = A[k mod N] x[k] + B[k mod N] y[k], "
+                                  "u[k] = C[k mod N] x[k] + D[k mod N] y[k]",
+                    "figures": self.figures, "history": self.info.get("history", [])}
+        K = self.system("K")
+        return {
+            "method": self.method, "dt": self.info["dt"],
+            "inputs": self.info["controller_inputs"], "outputs": self.info["controller_outputs"],
+            "A": np.asarray(K.A).tolist(), "B": np.asarray(K.B).tolist(),
+            "C": np.asarray(K.C).tolist(), "D": np.asarray(K.D).tolist(),
+            "convention": "u = K y (positive feedback, python-control/MATLAB lft convention)",
+            "figures": self.figures, "plant": self.info["plant"],
+        }
+
+    def controller(self):
+        """The controller: a ``control.StateSpace`` (``u = K y``) or, for the periodic
+        design, a :class:`synthesis.periodic.PeriodicSS`."""
+        if self.info.get("periodic"):
+            a = self.arrays
+            return PeriodicSS(*(list(a[f"K_{k}"]) for k in "ABCD"), dt=self.info["dt"])
+        return self.system("K")
+
+    def write_results(self, rf) -> None:
+        """``controller.mat`` (:func:`synthesis.export.mat_variables` layout),
+        ``controller.json`` and ``synthesis.json``."""
+        rf.write_bytes("controller.mat", mat_bytes(mat_variables(
+            self.controller(), self.info["plant"]["units"],
+            inputs=self.info["controller_inputs"], outputs=self.info["controller_outputs"],
+            method=self.method)))
+        rf.write_json("controller.json", self.controller_json())
+        rf.write_json("synthesis.json", {"method": self.method, **self.figures,
+                                         "plant": self.info["plant"]})
+
+
+def _num(x) -> str:
+    """A margin for the report: 3 significant digits, '∞' for none or infinite."""
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "∞"
+    return f"{x:.3g}"
+
+
+def _vcm(spec: Mapping[str, Any]) -> VCM:
+    """The VCM of Chen et al. (6.4) with the design's limit, weight and disturbance."""
+    return VCM(u_max=spec["max_control_v"], weight=spec["effort_weight"],
+               disturbance=spec["vcm_disturbance"], arm_length=spec["arm_length_m"])
+
+
+def _plant(spec: dict, modal, gages):
+    rate = spec["sample_rate_hz"]
+    g_objs = [Gage(int(g["element"]), g["surface"], float(g["theta_deg"]),
+                   k_sense=spec["k_sense"], noise=spec["gage_noise"]) for g in gages]
+    vcm = _vcm(spec)
+    ma = Microactuator(model="chen") if spec["microactuator"] == "chen9.2" else None
+    pes_rate = rate if rate > 0 else 5e4
+    P, info = hdd_plant(modal, g_objs, vcm, ma, pes_noise=(spec["pes_noise_nm"] * 1e-9) ** 2 / pes_rate,
+                        windage=spec["windage"])
+    if rate > 0:
+        P, info = discretize(P, info, rate)
+    return P, info, g_objs
+
+
+def _lqg(P, info):
+    """LQG of the generalized plant (weights and noise from its C1, D12, B1, D21)."""
+    nw = P.ninputs - info.ncon
+    nz = P.noutputs - info.nmeas
+    A, B, C, D = (np.asarray(x, float) for x in (P.A, P.B, P.C, P.D))
+    B1, B2 = B[:, :nw], B[:, nw:]
+    C1, C2 = C[:nz], C[nz:]
+    D12, D21, D22 = D[:nz, nw:], D[nz:, :nw], D[nz:, nw:]
+    sysu = ct.ss(A, B2, C2, D22, P.dt, inputs=list(P.input_labels[nw:]),
+                 outputs=list(P.output_labels[nz:]))
+    # process noise B1 w, measurement noise D21 w (w white, unit intensity/variance):
+    # QN = I, RN = D21 D21', cross term E[w (D21 w)'] = D21'
+    cross = B1 @ D21.T  # correlation of process and measurement noise
+    K, _ = lqg(sysu, C1.T @ C1, D12.T @ D12, np.eye(nw), D21 @ D21.T, G=B1,
+               N=C1.T @ D12, NN=D21.T if np.any(cross) else None)
+    return K
+
+
+def _inputs(v: DesignView) -> dict[str, Any]:
+    method = v["synthesis.method"]
+    keys = _COMMON + (_PERIODIC if method == "periodic" else _LTI)
+    spec = {k: v[f"synthesis.{k}"] for k in keys}
+    if spec["use_gages"]:
+        spec["k_sense"] = v["placement.k_sense"]
+        if method != "periodic":
+            spec["gage_noise"] = v["placement.v"]
+    return spec
+
+
+def _enabled(v: DesignView) -> bool:
+    return bool(v["synthesis.enabled"])
+
+
+def synthesize(spec: Mapping[str, Any], modal, gages: list[Mapping[str, Any]], prog) -> "SynthesisValue":
+    """The synthesis computation of ``flexgage run`` and ``flexgage synth``.
+
+    Parameters
+    ----------
+    spec : mapping
+        The plant specification and method (the stage's inputs, see :func:`_inputs`).
+    modal : fem.ModalData
+    gages : list of mapping
+        ``element`` (id), ``surface`` and ``theta_deg`` of every gage fed back.
+    prog : flexgage.progress.Progress
+
+    Returns
+    -------
+    SynthesisValue
+    """
+    spec = dict(spec)
+    if spec["method"] == "periodic":
+        value = _compute_periodic(spec, modal, gages, prog)
+    else:
+        value = _compute_lti(spec, modal, gages, prog)
+    value.info["inputs"] = spec
+    return value
+
+
+def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> "SynthesisValue":
+    placement = upstream.get("placement")
+    gages = list(placement.chosen) if placement is not None and inputs["use_gages"] else []
+    return synthesize(inputs, upstream["modes"].modal, gages, prog)
+
+
+def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
+    method = spec["method"]
+    with prog.ticker("building the generalized plant"):
+        P, info, g_objs = _plant(spec, modal, gages)
+    nmeas, ncon = info.nmeas, info.ncon
+    with prog.ticker(f"{method} synthesis ({P.nstates} plant states)"):
+        if method == "h2":
+            K, CL, gamma, _ = h2syn(P, nmeas, ncon)
+        elif method == "hinf":
+            K, CL, gamma, _ = hinfsyn(P, nmeas, ncon)
+        else:
+            K = _lqg(P, info)
+            CL = closed_loop(P, K, nmeas, ncon)
+            gamma = h2norm(CL)
+    s1, s3 = pes_sigma(CL, "pes")
+    nw = P.ninputs - ncon
+    nz = P.noutputs - nmeas
+    G = P[list(range(nz, P.noutputs)), list(range(nw, P.ninputs))]  # P22: u -> y
+    Tw = CL  # w -> z
+    rms = output_rms(CL)
+    dt = float(P.dt or 0.0)
+    eig = np.linalg.eigvals(np.asarray(CL.A)) if CL.nstates else np.zeros(0)
+    stable = bool(np.all(np.abs(eig) < 1) if dt else np.all(eig.real < 0))
+    if not stable or not math.isfinite(s1):
+        rho = float(np.max(np.abs(eig))) if dt else float(np.max(eig.real))
+        raise SynthesisError(
+            f"synthesis.method = {method!r}: the controller does not stabilize the plant "
+            f"(closed-loop {'spectral radius' if dt else 'largest real part of the poles'} "
+            f"{rho:.6g}); try another method or sample rate")
+    figures: dict[str, Any] = {
+        "pes_sigma_nm": s1 * 1e9, "pes_3sigma_nm": s3 * 1e9, "gamma": float(gamma),
+        "controller_states": int(K.nstates), "plant_states": int(P.nstates),
+        "closed_loop_stable": stable,
+    }
+    if "zu_vcm" in rms:
+        figures["u_vcm_sigma_v"] = rms["zu_vcm"] / spec["effort_weight"]
+    with prog.ticker("loop margins"):
+        try:
+            margins = loop_margins(G, K)
+            figures["margins"] = [{k: getattr(m, k) for k in (
+                "loop", "gain_margin_db", "phase_margin_deg", "gain_crossover_hz",
+                "phase_crossover_hz", "disk_alpha", "disk_gain_margin_db", "disk_phase_margin_deg")}
+                for m in margins]
+        except SynthesisError as exc:  # margins the library cannot define: reported as such
+            figures["margins_error"] = str(exc).splitlines()[0]
+    if gages and method in ("h2", "hinf", "lqg"):
+        with prog.ticker("reference design without gage feedback"):
+            P0, info0, _ = _plant(spec, modal, [])
+            if method == "hinf":
+                _, CL0, _, _ = hinfsyn(P0, info0.nmeas, info0.ncon)
+            else:
+                _, CL0, _, _ = h2syn(P0, info0.nmeas, info0.ncon)
+            figures["pes_sigma_without_gages_nm"] = pes_sigma(CL0, "pes")[0] * 1e9
+    # frequency data for the figures (computed here so the figure stage needs no control)
+    f_max = 0.5 / dt if dt else 1e5
+    f_hz = np.logspace(1, np.log10(f_max * 0.999), 600)
+    w = 2 * np.pi * f_hz
+    Gf = freq_response(G.A, G.B, G.C, G.D, w, dt or None)  # (F, ny, nu)
+    Kf = freq_response(K.A, K.B, K.C, K.D, w, dt or None)  # (F, nu, ny)
+    ny = Gf.shape[1]
+    I = np.eye(ny)[None]
+    So = np.linalg.inv(I - Gf @ Kf)  # output sensitivity of u = K y
+    iy = info.outputs["measurement"].index("pes_meas") if "pes_meas" in info.outputs["measurement"] else 0
+    iu = 0  # u_vcm
+    S_pes = So[:, iy, iy]
+    L_in = -(Kf @ Gf)  # loop at the plant input (negative-feedback form)
+    Tf = freq_response(Tw.A, Tw.B, Tw.C, Tw.D, w, dt or None)
+    ipes = list(CL.output_labels).index("pes")
+    scale = 2 * dt if dt else 2.0  # one-sided PSD of unit-intensity / unit-variance inputs
+    psd = scale * np.sum(np.abs(Tf[:, ipes, :]) ** 2, axis=1)  # m^2/Hz
+    figures["max_sensitivity_db"] = float(20 * np.log10(np.max(np.abs(S_pes))))
+    figures["pes_sigma_psd_nm"] = float(np.sqrt(np.trapezoid(psd, f_hz)) * 1e9)
+    arrays = {**_ss_arrays("K", K), **_ss_arrays("G", G), **_ss_arrays("CL", CL),
+              "f_hz": f_hz, "G_pes": Gf[:, iy, iu], "K_pes": Kf[:, iu, iy],
+              "L_in": L_in[:, iu, iu], "S_pes": S_pes, "T_pes": 1.0 - S_pes, "pes_psd": psd}
+    plant_info = {
+        "inputs": list(P.input_labels), "outputs": list(P.output_labels),
+        "measurements": list(info.outputs["measurement"]), "controls": list(info.inputs["control"]),
+        "gages": [g.label for g in g_objs], "n_modes": int(modal.n_modes),
+        "gage_noise": spec.get("gage_noise"), "vcm_disturbance": spec["vcm_disturbance"],
+        "units": dict(info.units),
+    }
+    info_out = {"method": method, "dt": dt, "figures": figures, "plant": plant_info,
+                "controller_inputs": list(K.input_labels), "controller_outputs": list(K.output_labels)}
+    return SynthesisValue(arrays, json.loads(json_text(info_out)))
+
+
+def _compute_periodic(sy: dict, modal, gages, prog) -> "SynthesisValue":
+    """Conway & Horowitz multi-rate guaranteed-cost design of the suspension
+    (:func:`synthesis.periodic.track_following.track_following_from_modal`)."""
+    N = int(round(sy["fast_rate_hz"] / sy["sample_rate_hz"]))
+    gage = (int(gages[0]["element"]), gages[0]["surface"], float(gages[0]["theta_deg"])) \
+        if gages else None
+    with prog.ticker(f"periodic guaranteed-cost synthesis (N = {N}, up to "
+                     f"{sy['max_iterations']} iterations)"):
+        d = track_following_from_modal(modal, gage, rate_hz=sy["fast_rate_hz"], pes_divisor=N,
+               n_modes=sy["uncertain_modes"], freq_uncertainty=sy["freq_uncertainty"],
+               microactuator=sy["microactuator"] != "none", max_iter=sy["max_iterations"],
+               n_samples=sy["monte_carlo_samples"],
+               vcm=_vcm(sy))
+    K = d.K
+    arrays = {"K_A": np.stack(K.A), "K_B": np.stack(K.B), "K_C": np.stack(K.C),
+              "K_D": np.stack(K.D)}
+    pes = next((k for k in d.guaranteed if k.startswith("pes")), None)
+    unit = d.units.get(pes, "nm") if pes else "nm"
+    to_nm = {"nm": 1.0, "m": 1e9}.get(unit, 1.0)
+    figures = {
+        "pes_sigma_nm": d.nominal[pes] * to_nm if pes else None,
+        "pes_3sigma_nm": 3 * d.nominal[pes] * to_nm if pes else None,
+        "pes_guaranteed_nm": d.guaranteed[pes] * to_nm if pes else None,
+        "pes_worst_case_nm": d.worst_case[pes] * to_nm if pes else None,
+        "gamma": float(d.guaranteed[pes]) if pes else None,
+        "controller_states": int(K.nstates), "period": int(K.N),
+        "closed_loop_stable": bool(d.all_stable),
+        "guaranteed": d.guaranteed, "nominal": d.nominal, "worst_case": d.worst_case,
+        "units": d.units, "uncertain_modes": d.uncertain_modes,
+        "monte_carlo_samples": sy["monte_carlo_samples"],
+    }
+    info_out = {"method": "periodic", "dt": float(K.dt) if K.dt is not True else 1.0 / sy["fast_rate_hz"],
+                "periodic": True, "figures": figures,
+                # wall-clock times are dropped: the results must be identical across reruns
+                "history": [{k: v for k, v in h.items() if k != "time_s"} for h in d.history],
+                "plant": {"inputs": [], "outputs": [], "measurements": list(d.measurement_names),
+                          "controls": list(d.control_names),
+                          "gages": [f"gage_{g[0]}_{g[1]}_{g[2]:g}" for g in [gage] if g],
+                          "n_modes": int(modal.n_modes),
+                          "vcm_disturbance": sy["vcm_disturbance"], "units": d.units},
+                "controller_inputs": list(d.measurement_names),
+                "controller_outputs": list(d.control_names)}
+    return SynthesisValue(arrays, json.loads(json_text(info_out)))
+
+
+def _load(d: Path) -> SynthesisValue:
+    with np.load(d / "synthesis.npz", allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    return SynthesisValue(arrays, json.loads((d / "synthesis.json").read_text()), d)
+
+
+def _publish(value: SynthesisValue, upstream: Mapping[str, Any], rf, options: Mapping[str, Any]) -> None:
+    value.write_results(rf)
+
+
+def _section(value: SynthesisValue) -> dict[str, Any]:
+    """The controller section of the report."""
+    f = value.figures
+    d: dict[str, Any] = {"method": value.method, "dt": value.info["dt"],
+                         "periodic": bool(value.info.get("periodic")),
+                         "spec": value.info["inputs"], "plant": value.info["plant"]}
+    if d["periodic"]:
+        d.update(period=f["period"], uncertain_modes=f["uncertain_modes"],
+                 monte_carlo_samples=f["monte_carlo_samples"],
+                 outputs=[[k, f["units"].get(k, ""), f["guaranteed"][k], f["nominal"].get(k),
+                           f["worst_case"].get(k)] for k in f["guaranteed"]],
+                 rows=[["controller states", f["controller_states"]], ["period N", f["period"]],
+                       ["every sampled plant stable", f["closed_loop_stable"]]])
+        return {"controller": d}
+    rows = [
+        ["PES σ (nm)", f["pes_sigma_nm"]],
+        ["PES 3σ (nm)", f["pes_3sigma_nm"]],
+        ["PES σ from the integrated spectrum (nm)", f.get("pes_sigma_psd_nm")],
+        ["VCM control effort σ (V)", f.get("u_vcm_sigma_v")],
+        ["γ (closed-loop norm of the method)", f["gamma"]],
+        ["controller states", f["controller_states"]],
+        ["plant states", f["plant_states"]],
+        ["closed loop stable", f["closed_loop_stable"]],
+        ["max |S| (dB)", f.get("max_sensitivity_db")],
+    ]
+    for m in f.get("margins", []):
+        rows.append([f"loop {m['loop']}: gain / phase margin",
+                     f"{_num(m['gain_margin_db'])} dB / {_num(m['phase_margin_deg'])}°"])
+        rows.append([f"loop {m['loop']}: disk margin",
+                     f"{_num(m['disk_gain_margin_db'])} dB / {_num(m['disk_phase_margin_deg'])}°"])
+        rows.append([f"loop {m['loop']}: gain crossover (Hz)", m["gain_crossover_hz"]])
+    if f.get("pes_sigma_without_gages_nm") is not None:
+        rows.append(["PES σ with the same method but no gage feedback (nm)",
+                     f["pes_sigma_without_gages_nm"]])
+    d["rows"] = rows
+    return {"controller": d}
+
+
+STAGE = Stage(
+    name="synthesis", needs=("modes",), uses=("placement",), reads=READS, inputs=_inputs,
+    compute=_compute, save=SynthesisValue.save, load=_load,
+    code=("fem", "synthesis", "flexgage.figures"), section=_section, enabled=_enabled,
+    publish=_publish, module=__name__,
+)
