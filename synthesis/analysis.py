@@ -26,7 +26,6 @@ from dataclasses import dataclass, field
 
 import control as ct
 import numpy as np
-import scipy.linalg as sla
 
 from ._lti import balance_states, is_stable, ssdata, timebase
 from .errors import SynthesisError

@@ -126,7 +126,6 @@ def augw(G, W1=None, W2=None, W3=None) -> ct.StateSpace:
     # e = w - y, y = Cy x + Dy u
     sig = {"e": (-Cy, np.eye(p), -Dy), "u": (np.zeros((m, n)), np.zeros((m, p)), np.eye(m)),
            "y": (Cy, np.zeros((p, p)), Dy)}
-    blocks_A = [Ain]
     rows_B = [np.hstack([Bw, Bu])]
     zC, zD, names = [], [], []
     off = n

@@ -12,12 +12,28 @@ redistributable here): each reproduces a structure on which a γ iteration is kn
   (most of COMPleib).
 
 Every generator takes a seed and returns ``(P, nmeas, ncon)``.
+:func:`global_seed` runs python-control's ``rss``/``drss`` (which draw from NumPy's global
+generator) reproducibly without leaking the state to other tests.
 """
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
+
 import control as ct
 import numpy as np
+
+
+@contextlib.contextmanager
+def global_seed(seed: int) -> Iterator[None]:
+    """Seed NumPy's global generator inside the block and restore its state afterwards."""
+    state = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        yield
+    finally:
+        np.random.set_state(state)
 
 
 def _stable(rng, n, shift=0.3):

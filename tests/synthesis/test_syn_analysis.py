@@ -9,6 +9,8 @@ import pytest
 from synthesis import classical_margins, disk_margin, h2norm, hinfnorm, loop_margins, pes_sigma, simulate, step_metrics
 from synthesis.analysis import perturb_modes, sensitivity
 
+from hinf_problems import global_seed
+
 
 def test_modal_norm_closed_forms():
     w, z = 2.0, 0.1
@@ -21,9 +23,12 @@ def test_modal_norm_closed_forms():
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_hinfnorm_vs_python_control(seed):
-    S = ct.rss(8, 2, 3, strictly_proper=False)
+    # ct.rss/drss draw from NumPy's global generator: seed it here, or the systems depend on
+    # which tests ran before (the test was order-dependent with an unused seed)
+    with global_seed(1400 + seed):
+        S = ct.rss(8, 2, 3, strictly_proper=False)
+        Sd = ct.drss(7, 2, 2)
     assert hinfnorm(S)[0] == pytest.approx(ct.norm(S, "inf"), rel=1e-6)
-    Sd = ct.drss(7, 2, 2)
     Sd.dt = 1e-3
     assert hinfnorm(Sd)[0] == pytest.approx(ct.norm(Sd, "inf"), rel=1e-6)
     assert h2norm(Sd) == pytest.approx(ct.norm(Sd, 2), rel=1e-8)

@@ -62,12 +62,12 @@ def _sweep(sys_) -> float:
 
 
 def test_hinfnorm_1000_random_systems_never_below_a_dense_sweep():
-    np.random.seed(20260)
     worst_below, worst_above = 0.0, 0.0
     systems = []
-    for _ in range(1000):
-        n, p, m = np.random.randint(1, 13), np.random.randint(1, 4), np.random.randint(1, 4)
-        systems.append(ct.rss(n, p, m))
+    with hp.global_seed(20260):
+        for _ in range(1000):
+            n, p, m = np.random.randint(1, 13), np.random.randint(1, 4), np.random.randint(1, 4)
+            systems.append(ct.rss(n, p, m))
     for G in systems:
         g, w = hinfnorm(G)
         A, B, C, D = (np.asarray(M, float) for M in (G.A, G.B, G.C, G.D))
