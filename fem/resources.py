@@ -50,7 +50,7 @@ class ResourceLimitError(FemError):
     """A computation refused because its estimated memory exceeds the limit."""
 
 
-def parse_bytes(text: str | int | float) -> int:
+def parse_bytes(text: str | float) -> int:
     """``"500M"``, ``"2G"``, ``"1.5e9"`` or a number -> bytes (K, M, G, T binary).
 
     >>> parse_bytes("2G"), parse_bytes("1536"), parse_bytes(1e6)

@@ -109,7 +109,7 @@ def cache_root(results: str | os.PathLike, override: str | os.PathLike | None = 
     return Path(chosen).expanduser().absolute()
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def code_fingerprint(*packages: str) -> str:
     """SHA-256 over the source files (``*.py`` and package data) of ``packages``.
 

@@ -79,13 +79,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     import contextlib
     import os
 
-    from fem.resources import MEMORY_ENV, format_bytes, max_memory
     from .limits import Terminated, TimeLimitExceeded, guarded
 
     memory = contextlib.nullcontext()
-    saved_env = os.environ.get(MEMORY_ENV)
+    env_name = "FLEXGAGE_MAX_MEMORY"  # fem.resources.MEMORY_ENV (imported only when needed)
+    saved_env = os.environ.get(env_name)
     if args.max_memory is not None:
-        os.environ[MEMORY_ENV] = str(args.max_memory)  # also for worker processes
+        from fem.resources import max_memory
+
+        os.environ[env_name] = str(args.max_memory)  # also for worker processes
         memory = max_memory(args.max_memory)
     try:
         with guarded(args.timeout), memory:
@@ -108,7 +110,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except MemoryError:
         if args.debug:
             raise
-        from fem.resources import memory_limit
+        from fem.resources import format_bytes, memory_limit
 
         limit, source = memory_limit()
         print(f"flexgage: error: out of memory (the limit is {format_bytes(limit)}, {source}); "
@@ -124,6 +126,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         if args.max_memory is not None:  # main() may run again in this process (tests)
             if saved_env is None:
-                os.environ.pop(MEMORY_ENV, None)
+                os.environ.pop(env_name, None)
             else:
-                os.environ[MEMORY_ENV] = saved_env
+                os.environ[env_name] = saved_env

@@ -35,7 +35,7 @@ import shutil
 import signal
 from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
 
@@ -44,8 +44,16 @@ from meshes.files import named_oserror as _named
 from .cache import CACHE_DIR, _tmp_name, leftover_is_dead
 from .errors import DesignError
 
-__all__ = ["CACHE_DIR", "MANIFEST", "ResultsFolder", "check_output_dir", "read_manifest",
-           "figure", "png_bytes", "json_text"]
+__all__ = [
+    "CACHE_DIR",
+    "MANIFEST",
+    "ResultsFolder",
+    "check_output_dir",
+    "figure",
+    "json_text",
+    "png_bytes",
+    "read_manifest",
+]
 
 #: Name of the manifest that marks a folder as flexgage results.
 MANIFEST = "manifest.json"
@@ -314,7 +322,7 @@ class ResultsFolder:
         self._committed = False
 
     # -- context manager ---------------------------------------------------------------
-    def __enter__(self) -> "ResultsFolder":
+    def __enter__(self) -> Self:
         try:
             self.tmp.parent.mkdir(parents=True, exist_ok=True)
             self.tmp.mkdir()

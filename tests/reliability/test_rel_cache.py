@@ -112,7 +112,7 @@ def test_rel_temp_names_are_unique_and_dead_ones_pruned(tmp_path):
     host_pid = f"-{os.getpid()}-"
     assert len(set(seen)) == 2 and all(".tmp-" in s and host_pid in s for s in seen)
     # leftovers: a dead local writer (old and new naming), a live one, a foreign host's
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], check=False,
                           capture_output=True, text=True).stdout.strip()
     from flexgage.cache import _HOST
 

@@ -8,7 +8,6 @@ from __future__ import annotations
 import errno
 import os
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,7 +26,7 @@ def small_disk(tmp_path):
     if os.geteuid() != 0:
         pytest.skip("disk-full cases need root to mount a small tmpfs (mount -t tmpfs)")
     r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(mnt)],
-                       capture_output=True, text=True)
+                       capture_output=True, text=True, check=False)
     if r.returncode != 0:
         pytest.skip(f"cannot mount a tmpfs here: {r.stderr.strip() or r.returncode}")
     try:
@@ -55,11 +54,10 @@ def test_rel_disk_full_results_and_atomic_writer(small_disk):
         rf.write_text("report.html", "<p>ok</p>")
         rf.commit()
     before = sorted(p.name for p in out.iterdir())
-    with pytest.raises(OSError) as e:
-        with ResultsFolder(out) as rf:
-            rf.write_text("report.html", "<p>new</p>")
-            rf.write_bytes("figures/big.png", bytes(800_000))
-            rf.commit()
+    with pytest.raises(OSError) as e, ResultsFolder(out) as rf:
+        rf.write_text("report.html", "<p>new</p>")
+        rf.write_bytes("figures/big.png", bytes(800_000))
+        rf.commit()
     assert e.value.errno == errno.ENOSPC and str(out / "figures/big.png") in str(e.value)
     assert sorted(p.name for p in out.iterdir()) == before
     assert (out / "report.html").read_text() == "<p>ok</p>"

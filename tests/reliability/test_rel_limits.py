@@ -56,7 +56,7 @@ def test_rel_ulimit_caps_the_default_limit(tmp_path):
     def cap():
         resource.setrlimit(resource.RLIMIT_AS, (1536 << 20, 1536 << 20))
 
-    r = subprocess.run([sys.executable, "-m", "flexgage", "place", str(modal), "--config",
+    r = subprocess.run(check=False, args=[sys.executable, "-m", "flexgage", "place", str(modal), "--config",
                         str(cfg), "--out", str(tmp_path / "o")], capture_output=True, text=True,
                        env={**env(), "OPENBLAS_NUM_THREADS": "1"}, preexec_fn=cap, timeout=120)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
@@ -96,7 +96,7 @@ def warm(tmp_path_factory):
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-@pytest.mark.parametrize("at", range(0, 6))
+@pytest.mark.parametrize("at", range(6))
 def test_rel_signal_at_every_step_of_run(warm, tmp_path, monkeypatch, sig, at):
     """The signal arrives at the ``at``-th progress event (stage starts, cache hits, the
     report pictures, writing the results): the exit status is 128 + signal, and the results

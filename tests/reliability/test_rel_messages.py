@@ -90,12 +90,12 @@ def test_rel_permission_errors_name_the_path(tmp_path):
     (tmp_path / "d.toml").write_text("[geometry]\nkind = \"file\"\nfile = \"secret.inp\"\n"
                                      "[placement]\nenabled = false\n[synthesis]\nenabled = false\n")
     pre = _unprivileged()
-    r = subprocess.run([*pre, sys.executable, "-m", "flexgage", "modes", str(deck)],
+    r = subprocess.run(check=False, args=[*pre, sys.executable, "-m", "flexgage", "modes", str(deck)],
                        capture_output=True, text=True, env=env(), timeout=300)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert str(deck) in r.stderr.strip().splitlines()[-1], r.stderr
     deck.chmod(0o644)
-    r = subprocess.run([*pre, sys.executable, "-m", "flexgage", "run", str(tmp_path / "d.toml"),
+    r = subprocess.run(check=False, args=[*pre, sys.executable, "-m", "flexgage", "run", str(tmp_path / "d.toml"),
                         "--stage", "mesh", "--out", str(locked / "res")],
                        capture_output=True, text=True, env=env(), timeout=300)
     assert r.returncode == 2 and "Permission denied" in r.stderr and str(locked) in r.stderr, r.stderr

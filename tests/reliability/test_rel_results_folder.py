@@ -17,7 +17,13 @@ from pathlib import Path
 import pytest
 
 from flexgage.errors import DesignError
-from flexgage.outputs import JOURNAL, MANIFEST, ResultsFolder, check_output_dir, read_manifest
+from flexgage.outputs import (
+    JOURNAL,
+    MANIFEST,
+    ResultsFolder,
+    check_output_dir,
+    read_manifest,
+)
 
 
 def _write(out: Path, files: dict[str, str], **kw) -> Path:
@@ -138,7 +144,7 @@ def test_rel_dead_temporary_folders_are_removed(tmp_path):
     """``.R.tmp-PID`` of a run killed by SIGKILL/SIGTERM (older and current naming) go."""
     from flexgage.cache import _HOST
 
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], check=False,
                           capture_output=True, text=True).stdout.strip()
     out = tmp_path / "R"
     _write(out, RUN1)
