@@ -25,10 +25,13 @@ import os
 import re
 from collections.abc import Iterator
 
+import numpy as np
+
 from .errors import FemError
 
 __all__ = ["DEFAULT_FRACTION", "MEMORY_ENV", "ResourceLimitError", "format_bytes",
-           "max_memory", "memory_limit", "modal_bytes", "parse_bytes", "require_memory"]
+           "lmi_bytes", "max_memory", "memory_limit", "modal_bytes", "parse_bytes",
+           "require_memory", "require_lmi_memory"]
 
 #: Environment variable with the memory limit in bytes (``--max-memory`` sets it).
 MEMORY_ENV = "FLEXGAGE_MAX_MEMORY"
@@ -130,6 +133,28 @@ def modal_bytes(n_dof: int, n_modes: int) -> float:
     """Estimated peak memory of a modal analysis, bytes: :data:`BYTES_PER_DOF` per DOF plus
     the mode shapes (reduced and expanded to 6 DOFs per node, a few copies)."""
     return float(n_dof) * (BYTES_PER_DOF + 4 * 8 * max(n_modes, 1))
+
+
+def lmi_bytes(dims: list[int]) -> float:
+    """Estimated peak memory of an interior-point solve of LMIs of sizes ``dims``, bytes.
+
+    Each m x m PSD cone enters the KKT system of Clarabel as a dense block of its
+    vectorized dimension d = m (m + 1) / 2 (d^2 doubles); three times that covers the
+    factorization and the scaling matrices.
+    """
+    d = np.asarray(dims, dtype=float)
+    return float(3.0 * 8.0 * np.sum((d * (d + 1) / 2) ** 2))
+
+
+def require_lmi_memory(prob, what: str) -> None:
+    """:func:`require_memory` for a cvxpy problem's PSD constraints (before ``solve``)."""
+    import cvxpy as cp
+
+    dims = [c.args[0].shape[0] for c in prob.constraints if isinstance(c, cp.constraints.PSD)]
+    if dims:
+        require_memory(lmi_bytes(dims),
+                       f"{what}: {len(dims)} LMI(s) of sizes up to {max(dims)} x {max(dims)}",
+                       "fewer modes (synth --modes) or a smaller period")
 
 
 def require_memory(nbytes: float, what: str, hint: str = "") -> None:

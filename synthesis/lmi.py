@@ -75,6 +75,9 @@ def _setup(P, nmeas, ncon):
 def _solve(cp, prob, what):
     import warnings
 
+    from fem.resources import require_lmi_memory
+
+    require_lmi_memory(prob, what)  # refuse with the estimate rather than a MemoryError
     try:
         with warnings.catch_warnings():
             warnings.filterwarnings("ignore", message="Solution may be inaccurate")

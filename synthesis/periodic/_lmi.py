@@ -64,6 +64,9 @@ def solve(prob: cp.Problem, what: str, verbose: bool = False) -> float:
     """Solve with Clarabel; raise SynthesisError unless optimal. Returns wall time, s."""
     import cvxpy as cp
 
+    from fem.resources import require_lmi_memory
+
+    require_lmi_memory(prob, what)  # refuse with the estimate rather than a MemoryError
     t0 = time.perf_counter()
     try:
         with warnings.catch_warnings():

@@ -159,3 +159,19 @@ def test_rel_one_nanometre_hinge_refused_with_the_reason(tmp_path, capsys):
                    "region 'hinge' (thickness 1e-09 m", "times softer than region",
                    "beyond what a double-precision eigen solver resolves")
     assert not (tmp_path / "res" / "manifest.json").exists()
+
+
+def test_rel_lmi_size_refused_before_the_solve():
+    """Dense LMIs: the interior-point KKT blocks grow with the fourth power of the LMI size;
+    the solve is refused with the sizes and the estimate (here under a tiny limit)."""
+    import control as ct
+
+    from fem.resources import ResourceLimitError, lmi_bytes, max_memory
+    from synthesis import hinfsyn
+
+    P = ct.ss([[0.0, 1.0], [0.0, 0.0]], [[0, 0, 0], [1, 0, 1]], [[1, 0], [0, 0], [1, 0]],
+              [[0, 0, 0], [0, 0, 1], [0, 1, 0]])
+    assert lmi_bytes([200]) > 8 * 2**30 > lmi_bytes([60]) * 50  # m = 200 -> ~9.7 GB
+    with max_memory(1000), pytest.raises(ResourceLimitError, match=r"LMI\(s\) of sizes up to"):
+        hinfsyn(P, 1, 1, method="lmi")
+    assert hinfsyn(P, 1, 1, method="lmi")[2] > 0  # the default limit lets it run
