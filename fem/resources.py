@@ -29,9 +29,19 @@ import numpy as np
 
 from .errors import FemError
 
-__all__ = ["DEFAULT_FRACTION", "MEMORY_ENV", "ResourceLimitError", "format_bytes",
-           "lmi_bytes", "max_memory", "memory_limit", "modal_bytes", "parse_bytes",
-           "require_memory", "require_lmi_memory"]
+__all__ = [
+    "DEFAULT_FRACTION",
+    "MEMORY_ENV",
+    "ResourceLimitError",
+    "format_bytes",
+    "lmi_bytes",
+    "max_memory",
+    "memory_limit",
+    "modal_bytes",
+    "parse_bytes",
+    "require_lmi_memory",
+    "require_memory",
+]
 
 #: Environment variable with the memory limit in bytes (``--max-memory`` sets it).
 MEMORY_ENV = "FLEXGAGE_MAX_MEMORY"
