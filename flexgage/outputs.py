@@ -45,6 +45,8 @@ from .cache import CACHE_DIR, _tmp_name, leftover_is_dead
 from .errors import DesignError
 
 __all__ = [
+    "WRITTEN_BY",
+    "check_output_file",
     "CACHE_DIR",
     "MANIFEST",
     "ResultsFolder",
@@ -188,7 +190,7 @@ def resolve_out(out: str | os.PathLike) -> Path:
     return p.resolve() if p.is_symlink() else p
 
 
-def check_output_dir(out: str | os.PathLike, force: bool = False) -> Path:
+def check_output_dir(out: str | os.PathLike, force: bool = False, option: str = "--force") -> Path:
     """Refuse a results folder that flexgage may not write; returns the resolved folder.
 
     Raises
@@ -210,7 +212,7 @@ def check_output_dir(out: str | os.PathLike, force: bool = False) -> Path:
             raise DesignError(
                 f"output folder {p} is not empty and is not a flexgage results folder (no "
                 f"flexgage {MANIFEST}; it holds {foreign[0]!r}); choose another --out, or "
-                f"--force to add the results to it (none of its files is deleted or overwritten)"
+                f"{option} to add the results to it (none of its files is deleted or overwritten)"
             )
         return p
     if not force:
@@ -218,8 +220,58 @@ def check_output_dir(out: str | os.PathLike, force: bool = False) -> Path:
             f = p / rel
             if f.is_file() and _sha256(f) not in hashes:
                 raise DesignError(
-                    f"{f} was changed after flexgage wrote it; move it away, or --force to "
+                    f"{f} was changed after flexgage wrote it; move it away, or {option} to "
                     f"replace it")
+    return p
+
+
+#: Value of the ``"written_by"`` key that marks a single JSON output (``flexgage modes
+#: --json``, the sidecar of ``--modal``) as flexgage's own, so that a rerun may replace it.
+WRITTEN_BY = "flexgage"
+
+
+def written_by_flexgage(path: Path) -> bool:
+    """Whether ``path`` is a file flexgage wrote: a JSON object with ``"written_by":
+    "flexgage"``, or a ``.npz`` whose JSON sidecar is one."""
+    path = Path(path)
+    probe = path.with_suffix(".json") if path.suffix == ".npz" else path
+    try:
+        with open(probe, "rb") as f:
+            head = f.read(1 << 20)
+        obj = json.loads(head.decode("utf-8-sig"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return False
+    return isinstance(obj, dict) and obj.get("written_by") == WRITTEN_BY
+
+
+def check_output_file(path: str | os.PathLike, overwrite: bool, option: str,
+                      inputs: Iterable[str | os.PathLike] = ()) -> Path:
+    """Refuse to replace a file flexgage did not write (``--json``, ``--modal``).
+
+    Parameters
+    ----------
+    path : path-like
+        The output file (a symbolic link is followed).
+    overwrite : bool
+        ``--overwrite``: replace it anyway (an input of the command never).
+    option : str
+        The option naming the file, for the message (``"--json"``).
+    inputs : iterable of path-like
+        Input files of the command.
+
+    Raises
+    ------
+    DesignError
+        One line naming the option, the file and the way out.
+    """
+    p = resolve_out(path)
+    if p.is_dir():
+        raise DesignError(f"{option} {p}: is a folder; give a file name")
+    if p in {Path(q).expanduser().absolute().resolve() for q in inputs}:
+        raise DesignError(f"{option} {p}: is an input of this command; choose another file")
+    if p.exists() and not overwrite and not written_by_flexgage(p):
+        raise DesignError(f"{option} {p}: exists and was not written by flexgage; choose "
+                          f"another file, or --overwrite to replace it")
     return p
 
 
@@ -285,6 +337,8 @@ class ResultsFolder:
     inputs : iterable of path-like
         Input files of the run (design, mesh); a result that would replace or delete one
         is refused.
+    option : str
+        The command-line option that sets ``force``, named in the refusals.
 
     >>> import tempfile
     >>> root = Path(tempfile.mkdtemp())
@@ -310,8 +364,9 @@ class ResultsFolder:
     """
 
     def __init__(self, out: str | os.PathLike, force: bool = False,
-                 inputs: Iterable[str | os.PathLike] = ()) -> None:
-        self.out = check_output_dir(out, force)
+                 inputs: Iterable[str | os.PathLike] = (), option: str = "--force") -> None:
+        self.option = option
+        self.out = check_output_dir(out, force, option)
         self.force = force
         self.inputs = {Path(p).expanduser().absolute().resolve() for p in inputs}
         remove_leftovers(self.out)
@@ -428,7 +483,7 @@ class ResultsFolder:
         with _locked(self.out):
             old = read_manifest(self.out)
             if old is None:
-                check_output_dir(self.out, self.force)  # the one-line refusal, if due
+                check_output_dir(self.out, self.force, self.option)  # the refusal, if due
                 old = {}
             for rel in sorted(new) + [MANIFEST]:
                 target = self.out / rel
@@ -442,7 +497,7 @@ class ResultsFolder:
                 if not self.force and _sha256(target) not in old[rel]:
                     raise DesignError(
                         f"{target} was changed after flexgage wrote it; move it away, or "
-                        f"--force to replace it")
+                        f"{self.option} to replace it")
             if (self.out / MANIFEST).exists() and not old and read_manifest(self.out) is None:
                 raise DesignError(
                     f"{self.out / MANIFEST} exists and was not written by flexgage; move it "

@@ -48,6 +48,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--zeta", type=float, default=0.0, help="constant modal damping ratio for --modal")
     parser.add_argument("--json", default=None, help="write frequencies and run data to this JSON file")
     parser.add_argument("--modal", default=None, help="write ModalData (.npz + .json sidecar)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace --json/--modal files that flexgage did not write")
     parser.add_argument("--no-sturm", action="store_true", help="skip the Sturm-sequence check")
     parser.add_argument("--out", default=None, help="results folder (design mode only)")
     parser.add_argument("--force", action="store_true", help="ignore the stage cache (design mode only)")
@@ -73,6 +75,17 @@ def solve_deck(args: argparse.Namespace) -> int:
     from flexgage.errors import DesignError
 
     path = Path(args.input)
+    modal_out = json_out = None
+    if args.modal or args.json:  # refused before any work, not after the solve
+        from flexgage.outputs import check_output_file
+
+        inputs = [path]
+        if args.modal:
+            npz = Path(args.modal) if Path(args.modal).suffix == ".npz" else Path(args.modal).with_suffix(".npz")
+            modal_out = check_output_file(npz, args.overwrite, "--modal", inputs)
+            check_output_file(npz.with_suffix(".json"), args.overwrite, "--modal", inputs)
+        if args.json:
+            json_out = check_output_file(args.json, args.overwrite, "--json", inputs)
     t0 = time.perf_counter()
     model, n_deck, band, notes = model_from_file(path, args.units, thickness=args.thickness,
                                                  material=args.material, clamp=args.clamp, mass=args.mass)
@@ -105,11 +118,13 @@ def solve_deck(args: argparse.Namespace) -> int:
         except FemError:
             raise
         data.meta["units_input"] = args.units
-        save_modal(data, args.modal)
+        data.meta["written_by"] = "flexgage"  # flexgage.outputs.WRITTEN_BY: reruns may replace it
+        save_modal(data, modal_out)
         timings["modal_data"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
     if args.json:
         out = {
+            "written_by": "flexgage",  # flexgage.outputs.WRITTEN_BY
             "deck": str(path),
             "deck_sha256": file_sha256(path),
             "units": args.units,
@@ -128,7 +143,7 @@ def solve_deck(args: argparse.Namespace) -> int:
             "sturm_check": ma.modes.sturm.as_dict() if ma.modes.sturm else None,
             "timings_s": {k: round(v, 6) for k, v in timings.items()},
         }
-        atomic_write_text(Path(args.json), json.dumps(out, indent=2, sort_keys=True) + "\n")
+        atomic_write_text(json_out, json.dumps(out, indent=2, sort_keys=True) + "\n")
     sys.stdout.flush()
     return 0
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import logging
 import time
+from pathlib import Path
 
 NAME = "place"
 HELP = "strain-gage placement maps from modal data (Oldham LQG, approximation, gramian, Gawronski)"
@@ -22,7 +23,11 @@ log = logging.getLogger("flexgage.place")
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("modal", metavar="MODAL.npz", help="modal data file (fem.save_modal format)")
     parser.add_argument("--config", metavar="placement.toml", default=None, help="placement parameters (default: Oldham Table 1)")
-    parser.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    parser.add_argument("--out", metavar="DIR", required=True,
+                        help="output folder: new, empty or flexgage's (see --overwrite)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="also write into a folder flexgage did not create, or replace "
+                             "edited results (files flexgage did not write are never touched)")
     parser.add_argument("--full-csv", action="store_true",
                         help="also write every candidate as text (placement_full.csv; the full table is always in placement.parquet)")
 
@@ -33,24 +38,24 @@ def run(args: argparse.Namespace) -> int:
     from placement.report import write_all
     from placement.run import run_placement
 
+    from flexgage.outputs import ResultsFolder, check_output_dir
+    from flexgage.progress import Progress
+
+    inputs = [args.modal, Path(args.modal).with_suffix(".json")] + ([args.config] if args.config else [])
+    check_output_dir(args.out, args.overwrite, "--overwrite")  # refused before any work
     cfg = load_config(args.config)
     data = load_modal(args.modal)
     t0 = time.perf_counter()
-    last = [0.0]
-
-    def progress(done: int, total: int) -> None:
-        now = time.perf_counter()
-        if now - last[0] > 2.0 or done == total:
-            last[0] = now
-            log.debug("placement: %d/%d candidate elements", done, total)
-
-    res = run_placement(data, cfg, progress)
-    files = write_all(res, data, args.out, full_csv=args.full_csv)
+    prog = Progress("placement", quiet=bool(getattr(args, "quiet", False)))
+    res = run_placement(data, cfg, lambda done, total: prog.update(done, total, "elements"))
+    with ResultsFolder(args.out, force=args.overwrite, inputs=inputs, option="--overwrite") as rf:
+        written = write_all(res, data, rf.tmp, full_csv=args.full_csv)
+        out = rf.commit()
     b = res.summary["best"][0]
     log.info(
         "placement: %d candidates in %.1f s; best %s = %.4g at element %d (%s, %s surface, theta = %g deg)",
         res.candidates.size, time.perf_counter() - t0, res.rank_by, b[res.rank_by], b["element"], b["region"], b["surface"], b["theta_deg"],
     )
-    for f in files:
-        log.debug("wrote %s", f)
+    for f in written:
+        log.debug("wrote %s", out / f.relative_to(rf.tmp))
     return 0
