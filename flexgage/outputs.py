@@ -45,12 +45,12 @@ from .cache import CACHE_DIR, _tmp_name, leftover_is_dead
 from .errors import DesignError
 
 __all__ = [
-    "WRITTEN_BY",
-    "check_output_file",
     "CACHE_DIR",
     "MANIFEST",
+    "WRITTEN_BY",
     "ResultsFolder",
     "check_output_dir",
+    "check_output_file",
     "figure",
     "json_text",
     "png_bytes",

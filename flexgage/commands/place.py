@@ -34,12 +34,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from fem.modal_data import load_modal
+    from flexgage.outputs import ResultsFolder, check_output_dir
+    from flexgage.progress import Progress
     from placement.config import load_config
     from placement.report import write_all
     from placement.run import run_placement
-
-    from flexgage.outputs import ResultsFolder, check_output_dir
-    from flexgage.progress import Progress
 
     inputs = [args.modal, Path(args.modal).with_suffix(".json")] + ([args.config] if args.config else [])
     check_output_dir(args.out, args.overwrite, "--overwrite")  # refused before any work

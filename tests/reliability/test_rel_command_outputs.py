@@ -57,7 +57,7 @@ def test_rel_place_signal_leaves_nothing(tmp_path, modal, monkeypatch, capsys, w
         monkeypatch.setattr(progress.Progress, "update",
                             lambda self, *a, **k: os.kill(os.getpid(), sig))
     else:
-        import placement.report as report
+        from placement import report
 
         real = report.write_json
 
