@@ -3,13 +3,15 @@ cache (hit/miss/--force), and atomicity under errors and Ctrl-C."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
 import pytest
 
-from flexgage import stages
+import meshes
 from flexgage.cli import main
+from flexgage.stages import REGISTRY
 from flexgage.design import load_design
 from flexgage.pipeline import run_design
 
@@ -36,11 +38,11 @@ def test_app_full_run_outputs(first):
     assert set(manifest["files"]) == names - {"manifest.json"}
     st = {r.name: r.status for r in res.records}
     assert st["mesh"] == "ran" and st["report"] == "ran"
-    modes = res.record("modes")
-    if modes.status == "ran":
-        assert {"modes.json", "modal.npz", "modal.json", "modes.vtu"} <= names
-        f = json.loads((out / "modes.json").read_text())["frequencies_hz"]
-        assert len(f) == 4 and all(a < b for a, b in zip(f, f[1:])) and f[0] > 100
+    assert st == {"mesh": "ran", "modes": "ran", "placement": "ran", "synthesis": "ran",
+                  "report": "ran"}
+    assert {"modes.json", "modal.npz", "modal.json", "modes.vtu"} <= names
+    f = json.loads((out / "modes.json").read_text())["frequencies_hz"]
+    assert len(f) == 4 and all(a < b for a, b in zip(f, f[1:])) and f[0] > 100
     # the resolved inputs reproduce the design
     again = load_design(out / "design.toml")
     assert again.data == load_design(d / "small.toml").data
@@ -64,15 +66,13 @@ def test_app_change_redoes_only_downstream(first, tmp_path):
     (d / "dpi.toml").write_text(text)
     res = run_design(load_design(d / "dpi.toml"), d / "res", quiet=True)
     st = {r.name: r.status for r in res.records}
-    assert st["mesh"] == "cached" and st["report"] == "ran"
-    if st["modes"] in ("ran", "cached"):
-        assert st["modes"] == "cached"
+    assert st == {"mesh": "cached", "modes": "cached", "placement": "cached",
+                  "synthesis": "cached", "report": "ran"}
     text = SMALL.replace("count = 4", "count = 3")
     (d / "three.toml").write_text(text)
     res = run_design(load_design(d / "three.toml"), d / "res", quiet=True)
     st = {r.name: r.status for r in res.records}
-    assert st["mesh"] == "cached"
-    assert st["modes"] in ("ran", "unavailable")
+    assert st["mesh"] == "cached" and st["modes"] == "ran"
 
 
 class Boom(Exception):
@@ -87,7 +87,7 @@ def test_app_interrupt_leaves_previous_results(first, monkeypatch, exc):
     def explode(*a, **k):
         raise exc()
 
-    monkeypatch.setattr(stages, "_write_vtu", explode)
+    monkeypatch.setattr(meshes, "write_vtu", explode)
     with pytest.raises(exc):
         run_design(load_design(d / "small.toml"), d / "res", quiet=True)
     assert _files(d / "res") == before
@@ -100,7 +100,7 @@ def test_app_fresh_failure_writes_nothing(tmp_path, monkeypatch, capsys):
     def explode(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(stages, "compute_figures", explode)
+    monkeypatch.setitem(REGISTRY, "report", dataclasses.replace(REGISTRY["report"], compute=explode))
     code = main(["run", str(tmp_path / "small.toml"), "--out", str(tmp_path / "res")])
     assert code == 130 and "interrupted" in capsys.readouterr().err
     assert not (tmp_path / "res").exists() or _files(tmp_path / "res") == {}
@@ -147,3 +147,20 @@ def test_app_real_ctrl_c(tmp_path):
     assert err.strip().splitlines()[-1] == "flexgage: interrupted" and "Traceback" not in err
     assert not out.exists() or _files(out) == {}
     assert [q.name for q in tmp_path.iterdir() if q.name.startswith(".res")] == []
+
+
+def test_app_place_command_is_the_placement_stage(small_run, tmp_path):
+    """``flexgage place`` on the run's modal data with the run's (resolved) placement
+    parameters writes the run's placement table, summary and figures byte for byte."""
+    d, res = small_run
+    out = d / "res"
+    p = json.loads((out / "placement.json").read_text())["parameters"]
+    # the run scaled w to the open-loop off-track target; give place that w
+    (tmp_path / "p.toml").write_text(f"w = {p['w']!r}\ntheta_step_deg = 10.0\nvtu = false\n")
+    assert main(["-q", "place", str(out / "modal.npz"), "--config", str(tmp_path / "p.toml"),
+                 "--out", str(tmp_path / "P")]) == 0
+    for name in ("placement.csv", "placement.json"):
+        assert (tmp_path / "P" / name).read_bytes() == (out / name).read_bytes(), name
+    for name in ("placement_map", "placement_theta", "sensor_requirement"):
+        assert (tmp_path / "P" / f"{name}.png").read_bytes() == \
+            (out / "figures" / f"{name}.png").read_bytes(), name
