@@ -9,7 +9,7 @@ An entry is a folder ``<root>/<stage>-<key[:20]>/`` holding the stage's files an
      "files": {"modal.npz": {"sha256": "...", "size": 123}, ...}, "written_by": {...}}
 
 The key of a stage is the SHA-256 of what its computation reads (design tables, upstream
-keys, input-file bytes, library source, :func:`code_fingerprint`); the cache never
+keys, input-file bytes, library source, :func:`flexgage.stages.base.source_fingerprint`); the cache never
 computes keys, it only stores and verifies.
 
 Guarantees
@@ -49,9 +49,7 @@ True
 from __future__ import annotations
 
 import errno
-import functools
 import hashlib
-import importlib.util
 import json
 import logging
 import os
@@ -66,7 +64,7 @@ from typing import Any, TypeVar
 
 from meshes.files import named_oserror as _named
 
-__all__ = ["CACHE_DIR", "CACHE_ENV", "Cache", "EntryInfo", "cache_root", "code_fingerprint"]
+__all__ = ["CACHE_DIR", "CACHE_ENV", "Cache", "EntryInfo", "cache_root"]
 
 log = logging.getLogger("flexgage.cache")
 
@@ -107,28 +105,6 @@ def cache_root(results: str | os.PathLike, override: str | os.PathLike | None = 
     if chosen is None:
         return Path(results).expanduser().absolute() / CACHE_DIR
     return Path(chosen).expanduser().absolute()
-
-
-@functools.cache
-def code_fingerprint(*packages: str) -> str:
-    """SHA-256 over the source files (``*.py`` and package data) of ``packages``.
-
-    >>> len(code_fingerprint("fem")) == 64
-    True
-    """
-    h = hashlib.sha256()
-    for name in packages:
-        spec = importlib.util.find_spec(name)
-        if spec is None or not spec.submodule_search_locations:
-            h.update(f"{name}:missing".encode())
-            continue
-        for root in spec.submodule_search_locations:
-            for p in sorted(Path(root).rglob("*")):
-                if not p.is_file() or "__pycache__" in p.parts or p.suffix == ".pyc":
-                    continue
-                h.update(p.relative_to(root).as_posix().encode() + b"\0")
-                h.update(hashlib.sha256(p.read_bytes()).digest())
-    return h.hexdigest()
 
 
 def _sha256(path: Path) -> str:

@@ -1,14 +1,14 @@
-"""The report's figures, drawn from arrays (matplotlib Agg; see :mod:`flexgage.outputs`).
+"""The report's figures, drawn from arrays (matplotlib Agg; see :mod:`flexgage.serialize`).
 
 Every function returns a matplotlib ``Figure`` with labelled axes (units), titles and
-colour bars, ready for :func:`flexgage.outputs.png_bytes`.
+colour bars, ready for :func:`flexgage.serialize.png_bytes`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .outputs import figure
+from .serialize import figure
 
 __all__ = [
     "mode_shape_figure",

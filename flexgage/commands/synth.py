@@ -98,7 +98,8 @@ def run(args: argparse.Namespace) -> int:
 
     from fem import load_modal
     from flexgage.errors import DesignError
-    from flexgage.outputs import ResultsFolder, png_bytes
+    from flexgage.outputs import ResultsFolder
+    from flexgage.serialize import png_bytes
     from flexgage.progress import Progress
     from flexgage.stages.base import DesignView
     from flexgage.figures import synthesis_figures

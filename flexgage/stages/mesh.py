@@ -35,7 +35,7 @@ from meshes.suspension import make_parameters
 from ..design import Design
 from ..errors import DesignError
 from ..meshstore import load_mesh, mesh_summary, save_mesh
-from ..outputs import json_text
+from ..serialize import json_text
 from .base import DesignView, Stage
 
 __all__ = ["STAGE", "MeshValue", "input_files", "shell_region_names"]

@@ -26,7 +26,7 @@ from fem.file_model import model_from_mesh
 from fem.modal_analysis import modal_analysis
 
 from ..errors import DesignError
-from ..outputs import json_text
+from ..serialize import json_text
 from .base import DesignView, Stage
 from .mesh import MeshValue
 

@@ -36,7 +36,7 @@ from placement.run import _plant, run_placement
 
 from ..schema import SET_BY_THE_RUN
 from ..errors import DesignError
-from ..outputs import json_text
+from ..serialize import json_text
 from .base import DesignView, Stage
 
 __all__ = ["STAGE", "PlacementValue", "config_mapping"]

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from .. import figures as F
-from ..outputs import json_text, png_bytes
+from ..serialize import json_text, png_bytes
 from . import placement as placement_stage
 from .base import DesignView, Stage
 
@@ -102,7 +102,7 @@ def _publish(value: FiguresValue, upstream: Mapping[str, Any], rf, options: Mapp
 STAGE = Stage(
     name="report", needs=("mesh",), uses=("modes", "placement", "synthesis"), reads=READS,
     inputs=_inputs, compute=_compute, save=_save, load=_load,
-    code=("flexgage.figures", "flexgage.outputs", "flexgage.stages.placement",
+    code=("flexgage.figures", "flexgage.serialize", "flexgage.stages.placement",
           "flexgage.stages.synthesis"),
     publish=_publish, module=__name__,
 )

@@ -43,7 +43,7 @@ from synthesis.periodic.track_following import track_following_from_modal
 from synthesis.plant import VCM, Gage, Microactuator, discretize, hdd_plant
 
 from ..figures import freq_response
-from ..outputs import json_text
+from ..serialize import json_text
 from .base import DesignView, Stage
 
 __all__ = ["STAGE", "SynthesisValue", "synthesize"]

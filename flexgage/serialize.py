@@ -1,0 +1,86 @@
+"""Byte-stable serialization of results: deterministic JSON and reproducible PNG figures.
+
+Figures are rendered with the Agg canvas (no pyplot state) and saved as PNG without
+metadata, with a fixed SVG hash salt, so that a rerun of the same input produces
+byte-identical files (the results folder, :mod:`flexgage.outputs`, relies on it: an
+unchanged rerun rewrites nothing the user could tell apart).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["RC", "figure", "json_text", "png_bytes"]
+
+#: rcParams that make matplotlib output reproducible and the figures uniform.
+RC = {
+    "svg.hashsalt": "flexgage",
+    "svg.fonttype": "path",
+    "font.size": 9,
+    "axes.titlesize": 10,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "figure.dpi": 100,
+}
+
+
+def json_text(obj: Any) -> str:
+    """Deterministic, human-readable JSON (sorted keys, numpy values converted).
+
+    >>> json_text({"b": np.float64(1.5), "a": np.arange(2)})
+    '{\\n  "a": [\\n    0,\\n    1\\n  ],\\n  "b": 1.5\\n}\\n'
+    """
+    return json.dumps(_finite(obj), indent=2, sort_keys=True, default=_json_default,
+                      allow_nan=False) + "\n"
+
+
+def _finite(obj: Any) -> Any:
+    """NaN/inf -> None (JSON has no such numbers), recursively.
+
+    >>> _finite({"a": [1.0, float("nan")], "b": np.array([np.inf])})
+    {'a': [1.0, None], 'b': [None]}
+    """
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _finite(obj.tolist())
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if np.isfinite(obj) else None
+    return obj
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"not JSON serializable: {type(obj).__name__}")
+
+
+def figure(width: float = 6.4, height: float = 4.0):
+    """A new matplotlib Figure on an Agg canvas (no pyplot, no global state)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def png_bytes(fig, dpi: int = 100) -> bytes:
+    """Render ``fig`` to PNG bytes deterministically (no Software/date metadata)."""
+    import matplotlib
+
+    buf = io.BytesIO()
+    with matplotlib.rc_context(RC):
+        fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
+    return buf.getvalue()
