@@ -1,27 +1,27 @@
 """Abaqus/CalculiX input decks (``.inp``): reader and writer for shell models.
 
-Supported cards (everything else is an error naming ``file:line`` and the card, because a
-skipped card could change the physics):
+Every card is applied, skipped because it cannot change the modes of the ``*FREQUENCY``
+step (loads, other steps, amplitudes, surfaces, output requests: listed in one note), or
+refused with ``file:line`` and the card (docs/meshes.md has the full table):
 
 ========================  ==============================================================
 ``*HEADING``              title (ignored)
 ``*NODE [, NSET=]``       ``id, x, y[, z]``
-``*ELEMENT, TYPE= [, ELSET=]``  S3, S3R -> tri3; S4, S4R -> quad4; B31 -> line2
+``*ELEMENT, TYPE= [, ELSET=]``  S3, S3R, STRI3, US3 -> tri3; S4, S4R, S4R5 -> quad4; B31, B31H
+                          -> line2; S8, S8R, S8R5, S9R5, S6, STRI65 split into facets; B32 ->
+                          two B31; MASS, SPRING1, SPRING2 (``mesh.deck``)
 ``*NSET / *ELSET``        ids or set names (nested), ``GENERATE`` (first, last, step)
 ``*MATERIAL, NAME=``      with ``*ELASTIC`` (isotropic ``E, nu``) and ``*DENSITY``
 ``*SHELL SECTION``        ``ELSET=, MATERIAL= [, OFFSET=]``; data line: thickness
+``*BEAM SECTION``         RECT, CIRC, PIPE, BOX, I, L with n1; ``*BEAM GENERAL SECTION``
 ``*BOUNDARY``             ``node|set, first[, last[, value]]`` or ``ENCASTRE``/``PINNED``
-``*ELEMENT, TYPE=MASS|SPRING1|SPRING2``  discrete elements (``mesh.deck``, not cells)
-``*MASS, ELSET=``         mass of the set's MASS elements
-``*SPRING, ELSET=``       linear: DOF line (``d`` or ``d1, d2``, 1..3), stiffness line
+``*TRANSFORM``            node output frames (R, C)
+``*MASS, *SPRING``        properties of the discrete elements
 ``*RIGID BODY``           ``NSET=, REF NODE= [, ROT NODE=]``
-``*EQUATION``             terms ``node, dof, coefficient`` (``fem.deck`` maps the rigid-link
-                          form that :func:`write_abaqus` writes; others are refused there)
-``*NORMAL``               ``element, node, nx, ny, nz`` within 2 deg of the element normal
-                          (the knot tilts of :func:`write_abaqus`); ignored with a note
-``*STEP`` ... ``*END STEP``  with one ``*FREQUENCY`` (``n[, f_min[, f_max]]``, Hz)
-``*NODE FILE``, ``*EL FILE``, ``*NODE PRINT``, ``*EL PRINT``, ``*OUTPUT``,
-``*NODE OUTPUT``, ``*ELEMENT OUTPUT``  output requests: accepted, ignored
+``*EQUATION``             terms ``node, dof, coefficient`` (the rigid-link form of
+                          :func:`write_abaqus`)
+``*NORMAL``               within 2 deg of the element normal (knot tilts), ignored with a note
+``*STEP`` ... ``*END STEP``  one ``*FREQUENCY`` (``n[, f_min[, f_max]]``, Hz); other steps skipped
 ``*INCLUDE, INPUT=``      another file, relative to the including one
 ========================  ==============================================================
 

@@ -3,6 +3,7 @@
 
 import json
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -215,3 +216,40 @@ def test_modes_command_errors_are_one_line(tmp_path, capsys):
     nofreq = write_abaqus(plate_model(2, 2), tmp_path / "nf.inp", n_modes=None)
     assert main(["modes", str(nofreq)]) == 2
     assert "no mode request (*FREQUENCY, EIGRL)" in capsys.readouterr().err
+
+
+def test_modes_command_on_a_nastran_deck_and_a_mesh(tmp_path, capsys):
+    """`flexgage modes FILE`: a Nastran deck (its notes printed, lumped mass) and a VTU mesh with
+    --thickness/--material/--clamp give the same plate frequencies as the library."""
+    import shutil
+
+    from fem.file_model import model_from_file
+    from meshes import read, write_vtu
+
+    src = Path(__file__).parents[1] / "meshes" / "decks" / "nastran"
+    shutil.copytree(src / "include", tmp_path / "include")
+    shutil.copy(src / "plate_femap.dat", tmp_path / "plate.dat")
+    out = tmp_path / "p.json"
+    assert main(["modes", str(tmp_path / "plate.dat"), "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "note: mass matrix: lumped (Nastran's default lumped mass (no PARAM,COUPMASS))" in text
+    assert "E I G E N V A L U E   O U T P U T" in text
+    res = json.loads(out.read_text())
+    assert res["mass"] == "lumped" and res["n_modes"] == 6
+    f_lumped = np.array(res["frequencies_hz"])
+    assert main(["-q", "modes", str(tmp_path / "plate.dat"), "--mass", "consistent", "--json", str(out)]) == 0
+    f_cons = np.array(json.loads(out.read_text())["frequencies_hz"])
+    assert 0.97 < f_lumped[0] / f_cons[0] < 1.0  # lumped: slightly lower on this mesh
+    # the same plate as a mesh with the section on the command line (clamped node set)
+    mesh = read(tmp_path / "plate.dat")
+    clamp = mesh.node_sets["SPC_1_123456"]
+    mesh.node_sets = {"ROOT": clamp}
+    write_vtu(mesh, tmp_path / "plate.vtu")
+    assert main(["-q", "modes", str(tmp_path / "plate.vtu"), "--n", "6", "--thickness", "5e-4",
+                 "--material", "193e9,0.29,8000", "--clamp", "ROOT", "--json", str(out)]) == 0
+    f_mesh = np.array(json.loads(out.read_text())["frequencies_hz"])
+    np.testing.assert_allclose(f_mesh, f_cons, rtol=1e-9)
+    fm = model_from_file(tmp_path / "plate.vtu", thickness=5e-4, material="stainless", clamp=["ROOT"])
+    assert fm.model.shell_sections and fm.n_modes is None
+    assert main(["modes", str(tmp_path / "plate.vtu"), "--n", "3"]) == 2
+    assert "a mesh without sections: give the thickness and the material" in capsys.readouterr().err
