@@ -360,6 +360,7 @@ def _compute_periodic(design, modes, gages, prog) -> "SynthesisValue":
                n_modes=sy["uncertain_modes"], freq_uncertainty=sy["freq_uncertainty"],
                microactuator=sy["microactuator"] != "none", max_iter=sy["max_iterations"],
                n_samples=sy["monte_carlo_samples"],
+               continuation=_lib("synthesis.periodic.track_following", "CONTINUATION"),
                vcm=VCM(u_max=sy["max_control_v"], weight=sy["effort_weight"],
                        disturbance=sy["vcm_disturbance"]))
     K = d.K

@@ -24,6 +24,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=None,
                         help="results folder (default: ./example-NAME)")
     parser.add_argument("--list", action="store_true", help="list the available examples")
+    parser.add_argument("--quick", action="store_true",
+                        help="examples with a long full run (conway) re-certify their stored "
+                             "result instead")
     parser.add_argument("--all", action="store_true",
                         help="run every example into OUT/NAME/ and write OUT/summary.json")
 
@@ -71,14 +74,15 @@ def run(args: argparse.Namespace) -> int:
         out = args.out if args.out is not None else Path("examples")
         summary = {}
         for n in names:
-            res = examples.run_example(n, Path(out) / n)
+            res = examples.run_example(n, Path(out) / n, quick=args.quick)
             errs = [v["rel_error"] for v in res["values"]
                     if v.get("rel_error") is not None and v.get("kind", "seed") == "seed"]
             flat = [e for x in errs for e in (x if isinstance(x, list) else [x])]
             counts = res.get("counts") or examples.count(res["values"])
             summary[n] = {"title": res.get("title", n), "seed": res.get("seed", n.split("_")[0]),
                           "values": len(res["values"]), "counts": counts,
-                          "max_rel_error": max(flat) if flat else None}
+                          "max_rel_error": max(flat) if flat else None,
+                          "quick": res.get("quick")}
             print(f"{n:24s} {len(res['values']):3d} values  {_counts_text(counts)}")
         per_seed = _per_seed(summary)
         print("per seed (values the seed prints; analogues and non-seed values apart):")
@@ -98,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
         raise DesignError(f"example: unknown example {args.name!r}; "
                           f"available: {', '.join(names)}")
     out = args.out if args.out is not None else Path(f"example-{args.name}")
-    res = examples.run_example(args.name, out)
+    res = examples.run_example(args.name, out, quick=args.quick)
     print(res.get("title", args.name))
     for v in res["values"]:
         rel = v.get("rel_error")

@@ -5,6 +5,7 @@ Every module in this package defines::
     NAME: str                           # the example's command-line name (= module name)
     TITLE: str                          # one line for ``flexgage example --list``
     SEED: str                           # key of :data:`SEEDS` (default: the name's prefix)
+    QUICK: dict                         # optional: run() keywords for ``--quick``
     def run(out_dir: pathlib.Path) -> dict
 
 ``run`` computes the example, writes ``results.json`` into ``out_dir`` (via
@@ -136,10 +137,21 @@ def write_results(out_dir: Path, name: str, title: str, values: list[dict],
     return res
 
 
-def run_example(name: str, out_dir: Path) -> dict:
+def run_example(name: str, out_dir: Path, quick: bool = False) -> dict:
     """Run example ``name`` writing into ``out_dir`` (``results.json`` and, unless the example
-    wrote its own, a plain ``report.html`` of its values); returns its results dictionary."""
-    res = load_example(name).run(Path(out_dir))
+    wrote its own, a plain ``report.html`` of its values); returns its results dictionary.
+
+    ``quick``: run with the module's ``QUICK`` keyword arguments, if it defines them (an
+    example whose full run takes long — Conway's design, tens of minutes — re-certifies its
+    stored result instead); the results then carry ``"quick": {...}``."""
+    mod = load_example(name)
+    kw = dict(getattr(mod, "QUICK", {})) if quick else {}
+    res = mod.run(Path(out_dir), **kw)
+    if kw:
+        res["quick"] = kw
+        write_results(Path(out_dir), res["name"], res["title"], res["values"],
+                      {k: v for k, v in res.items()
+                       if k not in ("name", "title", "seed", "values", "counts")})
     if not (Path(out_dir) / "report.html").exists():
         write_report(Path(out_dir), res)
     return res

@@ -9,6 +9,10 @@ def _g(x, d: int = 3) -> str:
     return "" if x is None else f"{x:.{d}g}"
 
 
+def _gage(b: dict) -> str:
+    return f"{b['element']} {b['surface']} {b['theta_deg']:g}°"
+
+
 def _fig(res: dict, key: str, caption: str) -> dict:
     return {"file": res["figures"][key], "caption": caption}
 
@@ -27,16 +31,16 @@ def sections(res: dict) -> list[dict]:
     regimes = {
         "header": ["", *[t for t, _ in tags]],
         "rows": [
-            ["modes / candidate elements", *[f"{s['n_modes']} / {s['n_candidate_elements']}" for _, s in tags]],
+            ["modes / candidate elements",
+             *[f"{s['n_modes']} / {s['n_candidate_elements']}" for _, s in tags]],
             ["w", *[_g(s["config"]["w"]) for _, s in tags]],
             ["validity (28) at the exact optimum", *[_g(s["validity_28"]) for _, s in tags]],
             ["mode-spacing form (125)", *[_g(s["validity_125"]) for _, s in tags]],
             ["J(best) / J_open", *[_g(s["J_best_over_open"], 4) for _, s in tags]],
             ["exact optimum (element, surface, θ)",
-             *[f"{s['best']['element']} {s['best']['surface']} {s['best']['theta_deg']:g}°" for _, s in tags]],
+             *[_gage(s["best"]) for _, s in tags]],
             ["approximate optimum",
-             *[f"{s['approx_best']['element']} {s['approx_best']['surface']} {s['approx_best']['theta_deg']:g}°"
-               for _, s in tags]],
+             *[_gage(s["approx_best"]) for _, s in tags]],
             ["top-20 elements shared by the two maps", *[str(s["top20_overlap"]) for _, s in tags]],
         ],
     }
@@ -65,7 +69,8 @@ def sections(res: dict) -> list[dict]:
                        ("exact and approximate optimization agree (element 1346, 11° / 10°)",
                         "exact and approximate maps pick the same element"),
                        ("the hardest mode is mode 5, a torsion mode", "hardest mode to detect: type"),
-                       ("56 nε per nm of off-track", "strain per nm off-track of the hardest mode (nanostrain/nm)"),
+                       ("56 nε per nm of off-track",
+                        "strain per nm off-track of the hardest mode (nanostrain/nm)"),
                        ("semiconductor (SCS, poly-Si, α-Si:H) or piezoelectric films suffice; "
                         "metal gages (Constantan) do not", "materials that meet the requirement")):
         cells = []

@@ -175,7 +175,8 @@ def study(susp: Suspension, reg: Regime) -> dict[str, Any]:
     row = cands.rows(mod, best["surface"], slice(e0, e0 + 1))[0, t0]
     J, M = riccati_reference(plant, row)
     # Table 2 in the paper's normalization nu_i = q_i omega_i^2 / g_i (eq. 3)
-    scale = (plant.omega**2 / np.abs(plant.vcm_gain)) if plant.vcm_gain is not None else np.ones(plant.n_modes)
+    scale = (plant.omega**2 / np.abs(plant.vcm_gain) if plant.vcm_gain is not None
+             else np.ones(plant.n_modes))
     m_ex = np.diag(M)[0::2] * scale**2
     m_ap = oldham_mdiag(plant, row) * scale**2
     Md = M[0::2, 0::2] * np.outer(scale, scale)

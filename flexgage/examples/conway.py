@@ -32,6 +32,8 @@ UNCERTAINTY_SCALE = 1.0
 CONTINUATION = (0.5, 0.6, 0.75, 0.975, 1.0)
 #: 3–4 cycles per continuation step.
 MAX_ITER = 4
+#: ``flexgage example conway --quick``: re-certify the stored controller.
+QUICK = {"stored": True}
 #: The controller of the last full run (written by :func:`store_controller`).
 STORED = Path(__file__).resolve().parent.parent / "data" / "conway_controller.json"
 
@@ -68,7 +70,8 @@ def store_controller(res: dict, path: Path = STORED) -> Path:
     """Write the controller and provenance of a full run's results (``results.json``
     dictionary) to ``path``, for :func:`run` with ``stored=True`` and the tests."""
     keep = {k: res[k] for k in ("controller", "guaranteed", "continuation", "uncertainty_scale",
-                                "table1_used", "design_time_s")}
+                                "table1_used", "design_time_s", "continuation_fractions",
+                                "max_iter")}
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(keep, indent=1) + "\n")
     return path
@@ -166,6 +169,7 @@ def run(out_dir: Path, uncertainty_scale: float = UNCERTAINTY_SCALE, fractions=C
                         "max_spectral_radius": float(np.max(mc["spectral_radius"])),
                         "worst_delta": {k: mc["worst_delta"][i].tolist() for i, k in enumerate(KEYS)}},
         "design_time_s": t_design, "analysis_time_s": t_an,
+        "continuation_fractions": list(fractions), "max_iter": max_iter,
         "uncertainty_scale": uncertainty_scale,
         "assumptions": {**ASSUMPTIONS, "continuation": (
             "the printed ranges are reached by a continuation in the range (fractions "

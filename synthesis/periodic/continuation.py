@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -94,15 +94,26 @@ def per_block_scaling(res: GCResult, blocks: Sequence[int]) -> np.ndarray:
     return np.where(n > 0, out / np.maximum(n, 1), 1.0)
 
 
+def _identity(K):
+    return K
+
+
 def gcsyn_continuation(Pu: UncertainPeriodicSS, cont: Continuation | Sequence[float] | None = None,
                        L=None, R=None, K0=None, rtol: float = 1e-3, eps: float = 1e-8,
-                       tau_grid=None, balance: bool = True,
-                       initial_analysis: bool = True) -> GCResult:
+                       tau_grid=None, balance: bool = True, initial_analysis: bool = True,
+                       plant_at: Callable | None = None) -> GCResult:
     """Steps 1–6 along a continuation in the uncertainty range (module docstring).
 
     ``tau_grid`` and ``initial_analysis`` apply to the first step (as in :func:`gcsyn_full`);
     later steps start from the Theorem 5 analysis of the previous controller, else from the
     previous scalings (line search over 1, 0.1, 10 times them).
+
+    ``plant_at(s) -> (P_s, to_common, from_common)`` builds the problem at fraction s when
+    the uncertain plant is not linear in the range (a plant whose LFT is rebuilt from its
+    parameters at every range, e.g. :func:`~.track_following.track_following_plant`);
+    ``to_common``/``from_common`` map a controller of P_s to and from coordinates shared by
+    all steps (identity when the plants share their signals).  Default:
+    ``Pu.scaled_uncertainty(s)``.
 
     Returns
     -------
@@ -126,10 +137,14 @@ def gcsyn_continuation(Pu: UncertainPeriodicSS, cont: Continuation | Sequence[fl
     splits = [0] * len(targets)
     steps: list[dict] = []
     best: GCResult | None = None
+    K_common = None
     last = 0.0
     while todo:
         s, j = todo.pop(0)
-        Ps = Pu.scaled_uncertainty(s)
+        if plant_at is None:
+            Ps, to_c, from_c = Pu.scaled_uncertainty(s), _identity, _identity
+        else:
+            Ps, to_c, from_c = plant_at(s)
         t0 = time.perf_counter()
         kw = dict(L=L, R=R, rtol=rtol, eps=eps, balance=balance, max_iter=cont.iterations(j))
         try:
@@ -137,7 +152,8 @@ def gcsyn_continuation(Pu: UncertainPeriodicSS, cont: Continuation | Sequence[fl
                 res = gcsyn_full(Ps, K0=K0, tau_grid=tau_grid, initial_scaling=cont.initial_scaling,
                                  initial_analysis=initial_analysis, **kw)
             else:
-                res = gcsyn_full(Ps, K0=best.K, initial_scaling=per_block_scaling(best, Pu.blocks),
+                res = gcsyn_full(Ps, K0=from_c(K_common),
+                                 initial_scaling=per_block_scaling(best, Pu.blocks),
                                  tau_grid=(1.0, 0.1, 10.0), **kw)
         except SynthesisError as exc:
             steps.append({"fraction": s, "certified": False, "error": str(exc),
@@ -163,6 +179,7 @@ def gcsyn_continuation(Pu: UncertainPeriodicSS, cont: Continuation | Sequence[fl
         log.info("continuation: fraction %.4g certified, guaranteed %s (%.1f s)", s,
                  np.array2string(np.asarray(res.cost), precision=4), steps[-1]["time_s"])
         best, last = res, s
+        K_common = to_c(res.K)
     best.continuation = steps
     best.fraction = last
     # the closed loop and the certificate refer to the range reached

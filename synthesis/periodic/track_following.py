@@ -37,7 +37,8 @@ from .montecarlo import monte_carlo
 from .system import PeriodicSS, apply_output_sampling, sampling_operator
 from .uncertain import UncertainPeriodicSS
 
-__all__ = ["TrackFollowingDesign", "track_following_plant", "track_following_from_modal"]
+__all__ = ["TrackFollowingDesign", "track_following_plant", "track_following_from_modal",
+           "CONTINUATION"]
 
 
 @dataclass
@@ -304,10 +305,22 @@ def track_following_plant(modal, gage=None, *, rate_hz: float = 50e3, pes_diviso
     return Pu, book
 
 
+#: The range continuation of the design run's periodic method (fractions of the frequency
+#: uncertainty; each step warm-started from the last, see :mod:`.continuation`).
+CONTINUATION = (0.5, 1.0)
+
 #: Initial scalings F = τ·I tried in order (first feasible wins). On the suspension plants
 #: of this project the H2 controller is never robust under time-varying δ (step 2 is
 #: infeasible) and τ = 10 is the value that is feasible in the conditioned coordinates.
 TAU_GRID = (10.0, 1.0, 100.0, 0.1, 1000.0)
+
+
+def _rescale(K: PeriodicSS, meas: np.ndarray, ctrl: np.ndarray) -> PeriodicSS:
+    """K with its measurements multiplied by ``meas`` and its controls by ``ctrl`` on the way
+    in and out: the conditioned plant's controller in physical signals (and back with the
+    reciprocals)."""
+    S, Su = np.diag(np.asarray(meas, float)), np.diag(np.asarray(ctrl, float))
+    return PeriodicSS(K.A, [b @ S for b in K.B], [Su @ c for c in K.C], [Su @ d @ S for d in K.D], K.dt)
 
 
 def track_following_from_modal(modal, gage=None, *, rate_hz: float = 50e3, pes_divisor: int = 2,
@@ -352,14 +365,30 @@ def track_following_from_modal(modal, gage=None, *, rate_hz: float = 50e3, pes_d
         Invalid input, or no robustly stabilizing controller for the uncertainty given.
     """
     t0 = time.perf_counter()
-    Pu, book = track_following_plant(modal, gage, rate_hz=rate_hz, pes_divisor=pes_divisor, modes=modes,
-                                     n_modes=n_modes, freq_uncertainty=freq_uncertainty,
+
+    def build(fraction: float = 1.0):
+        eps = np.asarray(freq_uncertainty, dtype=float) * fraction
+        return track_following_plant(modal, gage, rate_hz=rate_hz, pes_divisor=pes_divisor,
+                                     modes=modes, n_modes=n_modes, freq_uncertainty=eps,
                                      microactuator=microactuator, **plant_kw)
+
+    def plant_at(fraction: float):
+        # the LFT interpolates the ±ε models, so every range is rebuilt (scaling the ±ε LFT
+        # would keep its centre, shifted by the curvature at ε); controllers move between
+        # the differently conditioned plants in physical signals
+        P, b = build(fraction)
+        S, Su = b["meas_scale"], b["ctrl_scale"]
+        return P, lambda K: _rescale(K, S, Su), lambda K: _rescale(K, 1.0 / S, 1.0 / Su)
+
+    Pu, book = build()
     try:
         if continuation is not None:
             c = continuation if isinstance(continuation, Continuation) else Continuation(
                 fractions=tuple(continuation), max_iter=max_iter)
-            res = gcsyn_continuation(Pu, c, tau_grid=tau_grid, initial_analysis=initial_analysis)
+            res = gcsyn_continuation(Pu, c, tau_grid=tau_grid, initial_analysis=initial_analysis,
+                                     plant_at=plant_at)
+            if res.fraction != 1.0:
+                Pu, book = build(res.fraction)
         else:
             res = gcsyn_full(Pu, max_iter=max_iter, tau_grid=tau_grid,
                              initial_analysis=initial_analysis)
@@ -377,10 +406,7 @@ def track_following_from_modal(modal, gage=None, *, rate_hz: float = 50e3, pes_d
             f"frequency uncertainty. Lower freq_uncertainty, add a gage that sees these modes, or "
             f"choose other modes.") from None
     mc = monte_carlo(res.CL, n_samples, seed=seed) if Pu.nd else monte_carlo(res.CL, deltas=np.zeros((1, 0)))
-    Ks = res.K
-    S = np.diag(book["meas_scale"])
-    Su = np.diag(book["ctrl_scale"])
-    K = PeriodicSS(Ks.A, [b @ S for b in Ks.B], [Su @ c for c in Ks.C], [Su @ d @ S for d in Ks.D], Ks.dt)
+    K = _rescale(res.K, book["meas_scale"], book["ctrl_scale"])
     names = book["z_names"]
     as_d = lambda v: {n: float(x) for n, x in zip(names, v)}  # noqa: E731
     return TrackFollowingDesign(

@@ -98,6 +98,36 @@ def test_track_following_from_modal_small():
     assert d.uncertain_modes[0]["f_hz"] == pytest.approx(4000) and d.plant.blocks == [2]
 
 
+def test_track_following_continuation_rebuilds_the_plant_per_range():
+    """With a continuation every range is rebuilt from the modal data (not the ±ε LFT scaled)
+    and the controller moves between the differently conditioned plants in physical signals:
+    the result certifies the last range, its guaranteed cost bounds the Monte Carlo."""
+    from synthesis.periodic import Continuation, gc_analysis
+    from synthesis.periodic.track_following import track_following_from_modal, track_following_plant
+    from synthesis.plant import VCM, Microactuator
+    kw = dict(n_modes=1, vcm=VCM(resonance_wn2=None),
+              microactuator=Microactuator(model="second_order", gain=1e-8, freq_hz=6000, zeta=0.1))
+    d = track_following_from_modal(small_modal(), gage=(2, "top", 30.0), max_iter=1, n_samples=200,
+                                   freq_uncertainty=0.06,
+                                   continuation=Continuation(fractions=(0.5, 1.0), max_iter=1), **kw)
+    assert d.certified_fraction == 1.0 and [s["fraction"] for s in d.continuation] == [0.5, 1.0]
+    assert all(s["certified"] for s in d.continuation)
+    assert d.uncertain_modes[0]["rel_uncertainty"] == pytest.approx(0.06)
+    for k in d.guaranteed:
+        assert d.guaranteed[k] >= d.worst_case[k] * (1 - 1e-6) >= d.nominal[k] * (1 - 1e-6)
+    # an independent Theorem 5 analysis certifies the last step's bound
+    an = gc_analysis(d.result.CL)
+    assert an["total"] <= d.result.total * (1 + 1e-3)
+    # the returned controller, in physical signals, gives the same loop on the physical plant
+    mc = monte_carlo(close_uncertain_loop(d.physical_plant, d.K), deltas=np.zeros((1, 1)))
+    assert np.allclose(mc["nominal"], [d.nominal[k] for k in d.guaranteed], rtol=1e-6)
+    assert d.to_dict()["continuation"][-1]["fraction"] == 1.0
+    # the half range is a rebuilt plant: its LFT centre differs from the scaled ±6 % one
+    P3, _ = track_following_plant(small_modal(), (2, "top", 30.0), freq_uncertainty=0.03, **kw)
+    P6, _ = track_following_plant(small_modal(), (2, "top", 30.0), freq_uncertainty=0.06, **kw)
+    assert not np.allclose(P3.sample(None).A[0], P6.scaled_uncertainty(0.5).sample(None).A[0])
+
+
 def test_track_following_errors():
     from synthesis.periodic.track_following import track_following_plant
     with pytest.raises(SynthesisError, match="freq_uncertainty"):
@@ -114,20 +144,25 @@ def test_conway_example_registered():
 
 
 @pytest.mark.slow
-def test_conway_guaranteed_cost_design_one_cycle():
-    """One 3–4 cycle of the paper's design at 50 % of the ranges (the first step of the
-    example's continuation): guaranteed ≥ sampled worst ≥ nominal per output, PES of a few
-    nm, every sampled loop stable."""
-    import copy
+def test_conway_stored_controller_certified_at_the_printed_ranges(tmp_path):
+    """The controller of the example's full run (continuation to 100 % of Table 1's ranges,
+    flexgage/data/conway_controller.json) re-certified independently: a Theorem 5 analysis
+    (one LMI, no change of variables) and 400 Monte Carlo samples at the printed ranges are
+    within 1 % (PES) and 3 % (control RMS) of Tables 2 and 3."""
+    from flexgage.examples import conway
 
-    from synthesis.periodic import gcsyn_full
-    table = copy.deepcopy(TABLE1)
-    table["m"] = [(a * 0.5, b * 0.5) for a, b in table["m"]]
-    Pu = conway_plant(table)
-    res = gcsyn_full(Pu, L=L_WEIGHT, max_iter=1)
-    mc = monte_carlo(res.CL, 100, seed=0)
-    assert mc["all_stable"]
-    sel = [0, 2, 3]                                  # PES, u_v, u_m (L)
-    assert np.all(res.cost >= mc["worst"][sel] * (1 - 1e-6))
-    assert np.all(mc["worst"] >= mc["nominal"] - 1e-12)
-    assert 3.0 < res.cost[0] < 7.0                   # Table 2: 5.05 nm
+    res = conway.run(tmp_path, stored=True)
+    cert = res["certified_by_analysis"]
+    assert "error" not in cert, cert
+    assert cert["pes_nm"] == pytest.approx(5.048, rel=0.01)
+    assert cert["uv_V"] == pytest.approx(3.2536, rel=0.03)
+    assert cert["um_V"] == pytest.approx(1.8923, rel=0.03)
+    g = res["guaranteed"]
+    assert cert["total"] <= np.sqrt(g["pes_nm"] ** 2 + g["uv_V"] ** 2 + g["um_V"] ** 2) * (1 + 1e-3)
+    assert res["monte_carlo"]["all_stable"]
+    by = {v["key"]: v for v in res["values"]}
+    for name in ("guaranteed", "nominal", "worst case"):
+        for k in ("pes_nm", "uv_V", "um_V"):
+            assert by[f"{name} {k}"]["status"] == "reproduced", (name, k, by[f"{name} {k}"])
+    assert res["uncertainty_scale"] == 1.0 and res["continuation"][-1]["fraction"] == 1.0
+    assert all(g[k] >= res["worst_case"][k] >= res["nominal"][k] for k in ("pes_nm", "uv_V", "um_V"))

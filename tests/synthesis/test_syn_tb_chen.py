@@ -92,7 +92,8 @@ def test_table_72_cnf_printed_fits_do_not_reproduce():
 
 
 def test_dual_stage_tables_91_92():
-    """Tables 9.1a/9.2a at SL = 1 and 10 µm (dt = 2 µs: at 4 µs the MSC settling moves by 7 %): with the micro path on the VCM's error r − ŷ_v
+    """Tables 9.1a/9.2a at SL = 1 and 10 µm (dt = 2 µs: at 4 µs the MSC settling moves by
+    7 %): with the micro path on the VCM's error r − ŷ_v
     (the reconstruction of the lost Fig. 9.4) the dual-stage times are within 4 % and the
     improvements within 2.5 percentage points of the printed ones; the other reading (micro
     loop on the head error r − y) gives about half the improvement at SL = 1 µm."""
