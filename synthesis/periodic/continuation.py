@@ -11,7 +11,9 @@ each warm-started from the previous one: the previous controller is the initial 
 K0 (step 1, and the coordinates of :func:`~.gcsyn.balance_plant`) and its Theorem 5 analysis
 at the new range gives the initial scalings (step 2); where that analysis is infeasible the
 scalings are initialized per uncertainty, F = diag(τ_i I_m(i)) with τ_i the previous step's
-scalings (:func:`~.gcsyn.gcsyn_full` ``initial_scaling``).  A step that fails is split (its
+scalings (:func:`~.gcsyn.gcsyn_full` ``initial_scaling``).  If the warm-started step fails,
+the step is solved once more from a cold start (the H2 controller of that range), so a
+continuation never does worse at a range than the plain alternation there.  A step that fails is split (its
 range halved towards the last certified one) up to ``max_splits`` times.  The guaranteed cost
 of every step is recorded; the last step's certificate is the result's.
 
@@ -152,9 +154,15 @@ def gcsyn_continuation(Pu: UncertainPeriodicSS, cont: Continuation | Sequence[fl
                 res = gcsyn_full(Ps, K0=K0, tau_grid=tau_grid, initial_scaling=cont.initial_scaling,
                                  initial_analysis=initial_analysis, **kw)
             else:
-                res = gcsyn_full(Ps, K0=from_c(K_common),
-                                 initial_scaling=per_block_scaling(best, Pu.blocks),
-                                 tau_grid=(1.0, 0.1, 10.0), **kw)
+                try:
+                    res = gcsyn_full(Ps, K0=from_c(K_common),
+                                     initial_scaling=per_block_scaling(best, Pu.blocks),
+                                     tau_grid=(1.0, 0.1, 10.0), **kw)
+                except SynthesisError as exc:  # the warm start can fail where a cold one does not
+                    log.info("continuation: warm start at %.4g failed (%s); cold start", s, exc)
+                    res = gcsyn_full(Ps, K0=K0, tau_grid=tau_grid, initial_scaling=cont.initial_scaling,
+                                     initial_analysis=initial_analysis, **kw)
+                    res.history.insert(0, {"step": 0, "iteration": 0, "cold_start": True})
         except SynthesisError as exc:
             steps.append({"fraction": s, "certified": False, "error": str(exc),
                           "time_s": time.perf_counter() - t0})
@@ -173,6 +181,8 @@ def gcsyn_continuation(Pu: UncertainPeriodicSS, cont: Continuation | Sequence[fl
             break
         initial = next((("analysis" if h["step"] == 2 else "line search")
                         for h in res.history if h["step"] in (2, 3)), "")
+        if res.history and res.history[0].get("cold_start"):
+            initial = "cold start (" + initial + ")"
         steps.append({"fraction": s, "certified": True, "rms": [float(v) for v in res.cost],
                       "total": float(res.total), "time_s": time.perf_counter() - t0,
                       "initial": initial, "history": res.history})

@@ -571,27 +571,24 @@ def gcsyn_full(Pu: UncertainPeriodicSS, L=None, R=None, K0=None, max_iter=10, rt
                 F = {"AB": an["F_AB"], "CD": an["F_CD"]}
             except SynthesisError as exc:
                 log.info("step 2 infeasible with the initial controller (%s); line search on F = tau*I", exc)
-        if F is None:
-            best = None
-            # balanced coordinates make tau ~ 1 natural; stop at the first feasible value
+        def line_search():
+            """First feasible step 3 over F = τ·diag(τ_i) (balanced coordinates: τ ~ 1)."""
             base = _block_scaling(initial_scaling, Pu.blocks)
             for tau in (tau_grid if tau_grid is not None else (1.0, 0.1, 10.0, 0.01, 100.0, 1e-3, 1e3)):
-                if best is not None:
-                    break
                 Ft = {"AB": [tau * base] * Pu.N, "CD": [tau * base] * Pu.N}
                 try:
                     s = gc_synthesis_step(Pu, Lw, Rw, F_fixed=Ft, eps=eps)
                 except SynthesisError as exc:
                     log.info("initial scaling tau = %g: %s", tau, exc)
                     continue
-                if best is None or s["total"] < best[1]["total"]:
-                    best = (Ft, s)
-            if best is None:
-                raise SynthesisError("periodic_gcsyn: no robustly stabilizing controller found for any "
-                                     "initial scaling F = tau*I (uncertainty too large?)")
-            F, first_s3 = best
-            first_s3["tau"] = float(F["AB"][0][0, 0])
-            first_s3["initial_scaling"] = np.diag(F["AB"][0]).tolist()
+                s["tau"] = float(tau)
+                s["initial_scaling"] = np.diag(Ft["AB"][0]).tolist()
+                return Ft, s
+            raise SynthesisError("periodic_gcsyn: no robustly stabilizing controller found for any "
+                                 "initial scaling F = tau*I (uncertainty too large?)")
+
+        if F is None:
+            F, first_s3 = line_search()
         sol = None
         prev = np.inf
         for it in range(1, max_iter + 1):
@@ -600,8 +597,20 @@ def gcsyn_full(Pu: UncertainPeriodicSS, L=None, R=None, K0=None, max_iter=10, rt
                 _rec(history, 3, it, s3, {"initial_scaling_tau": s3["tau"],
                                           "initial_scaling": s3["initial_scaling"]})
             else:
-                s3 = gc_synthesis_step(Pu, Lw, Rw, F_fixed=F, eps=eps)
-                _rec(history, 3, it, s3)
+                try:
+                    s3 = gc_synthesis_step(Pu, Lw, Rw, F_fixed=F, eps=eps)
+                except SynthesisError as exc:
+                    if sol is not None:  # numerical failure later on: keep the last cycle
+                        log.info("step 3 failed (%s); keeping the previous cycle", exc)
+                        break
+                    # the analysis' scalings were feasible for K0 but not for step 3 (a
+                    # numerical failure near the boundary): initialize by the line search
+                    log.info("step 3 with the step-2 scalings failed (%s); line search", exc)
+                    F, s3 = line_search()
+                    _rec(history, 3, it, s3, {"initial_scaling_tau": s3["tau"],
+                                              "initial_scaling": s3["initial_scaling"]})
+                else:
+                    _rec(history, 3, it, s3)
             try:
                 s4 = gc_synthesis_step(Pu, Lw, Rw, fixed=_fixed_from(Pu, s3), eps=eps)
             except SynthesisError as exc:  # numerical failure of step 4: keep step 3
