@@ -100,5 +100,6 @@ enabled = false
     fm = model_from_file(tmp_path / "plate.dat")
     np.testing.assert_allclose(f, modal_analysis(fm.model, n=3, check=False).frequencies_hz, rtol=1e-9)
     html = (tmp_path / "res" / "report.html").read_text()
-    assert "Reader: mass matrix: lumped (Nastran&#x27;s default lumped mass" in html or \
-        "Reader: mass matrix: lumped (Nastran's default lumped mass" in html
+    import html as html_lib
+
+    assert "Reader: mass matrix: lumped (Nastran's default lumped mass" in html_lib.unescape(html)
