@@ -39,7 +39,7 @@ from synthesis.export import mat_bytes, mat_variables
 from synthesis.h2 import closed_loop
 from synthesis.lqg import lqg
 from synthesis.periodic import PeriodicSS
-from synthesis.periodic.track_following import track_following_from_modal
+from synthesis.periodic.track_following import CONTINUATION, track_following_from_modal
 from synthesis.plant import VCM, Gage, Microactuator, discretize, hdd_plant
 
 from ..figures import freq_response
@@ -322,7 +322,7 @@ def _compute_periodic(sy: dict, modal, gages, prog) -> "SynthesisValue":
         d = track_following_from_modal(modal, gage, rate_hz=sy["fast_rate_hz"], pes_divisor=N,
                n_modes=sy["uncertain_modes"], freq_uncertainty=sy["freq_uncertainty"],
                microactuator=sy["microactuator"] != "none", max_iter=sy["max_iterations"],
-               n_samples=sy["monte_carlo_samples"],
+               n_samples=sy["monte_carlo_samples"], continuation=CONTINUATION,
                vcm=_vcm(sy))
     K = d.K
     arrays = {"K_A": np.stack(K.A), "K_B": np.stack(K.B), "K_C": np.stack(K.C),
