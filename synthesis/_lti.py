@@ -215,8 +215,10 @@ def balance_states(A, B, C):
     M[n + nc :, :n] = np.abs(B).T
     M[:n, n : n + nc] = np.abs(C).T
     _, (scale, _) = sla.matrix_balance(M, permute=False, separate=True)
-    t = scale[:n] / np.sqrt(np.prod(scale[:n]) ** (1.0 / n)) if n else scale[:n]
-    t = 2.0 ** np.round(np.log2(t))  # powers of two: exact scaling
+    # normalized by (the square root of) the geometric mean, in logs: a product of a hundred
+    # scale factors overflows (the lifted multi-rate loops have that many states)
+    lg = np.log2(scale[:n])
+    t = 2.0 ** np.round(lg - 0.5 * np.mean(lg))  # powers of two: exact scaling
     return A * (1.0 / t)[:, None] * t[None, :], B / t[:, None], C * t[None, :], t
 
 

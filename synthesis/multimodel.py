@@ -1,0 +1,479 @@
+"""One controller for a list of plants: multi-model H2 design with H∞ bounds by convex
+optimization in the frequency domain.
+
+The problem (a drive maker's: the nine cases of a benchmark, a suspension's modes at ± resonance
+shifts, or measured frequency responses of several drives)::
+
+    minimize_K   max_i  J_i(K),     J_i = Σ_k  v_ik^H M_ik v_ik / |P_ik|²
+    subject to   |S_i(ω_k)| ≤ s_max,  |S_i(ω_k) − 1/2| ≤ 1/α_min,  |T_i(ω_k)| ≤ t_max,
+                 closed loop i stable,                            for every plant i, k
+
+for a SISO measurement (the PES) and ``p`` actuators, plant ``i`` given by its frequency
+response ``G_i(ω_k)`` (1 × p) on a grid. ``J_i`` is an H2 cost: with ``M_ik = φ_ik e_1 e_1^T``
+it is ``Σ_k φ_ik |S_i(ω_k)|²``, the variance of the PES for an output disturbance of spectrum
+``φ`` (quadrature weights included); a general Hermitian PSD ``M_ik`` ((1+p) × (1+p)) covers
+intersample outputs, RRO through ``T`` and actuator efforts.
+
+Method (Karimi & Kammer, "A data-driven approach to robust control of multivariable systems
+by convex optimization", Automatica 85, 2017, Sec. 3-4, for the SISO-output case):
+
+1. **Factorization.** ``K = X Y^{-1}`` with ``Y`` (1 × 1) and ``X`` (p × 1) stable, proper and
+   *linear* in the parameters ``θ = (c_y, d_x, C_x)`` on a fixed basis
+   ``φ(z) = (zI − A_b)^{-1} b``::
+
+       Y = 1 + c_y φ(z),      X = d_x + C_x φ(z)                                  (1)
+
+   The basis comes from the initial controller ``K0 = [A_k, B_k, C_k, D_k]`` by a right coprime
+   factorization: ``F`` stabilizing ``A_k + B_k F`` (a discrete LQR with a tiny state weight,
+   which moves only the unit-circle and unstable poles), ``A_b = A_k + B_k F``, ``b = B_k``,
+   ``θ_0 = (F, D_k, C_k + D_k F)``. Conversely (1) gives the controller in state space::
+
+       K = [A_b − b c_y | b ; C_x − d_x c_y | d_x]                                (2)
+
+   of the order of ``A_b``: the controller's poles (zeros of ``Y``) are free, not fixed.
+2. **Sensitivity.** ``S = Y / P`` and ``T = G X / P`` with ``P = Y + G X``, all linear in θ
+   except the division.
+3. **Convex inner approximation** around the current ``P_c``: from ``|P − P_c|² ≥ 0`` and
+   Cauchy-Schwarz::
+
+       |P|² ≥ q := 2 Re(P_c^* P) − |P_c|²,     |P| ≥ ℓ := Re(P_c^* P) / |P_c|    (3)
+
+   both linear in θ and tight at ``θ_c``. Hence ``|Y| ≤ s_max ℓ`` implies ``|S| ≤ s_max``,
+   ``|Y − P/2| ≤ ℓ/α`` implies ``|S − 1/2| ≤ 1/α`` (disk margin ≥ α, skew 0), and
+   ``γ_ik ≥ ‖R_ik v_ik‖² / q_ik`` (a rotated second-order cone, ``M = R^H R``) bounds each
+   term of ``J_i``. Each step is a second-order cone program (cvxpy, Clarabel); its
+   optimum is feasible for the original problem and ``θ_c`` is feasible for it with the
+   same cost, so the worst-case cost never increases (a local optimum is reached).
+4. **Stability.** ``Re(P_c^* P) > 0`` on the whole unit circle means that ``P`` and ``P_c``
+   have the same winding number; with ``P = (M_G Y + N_G X) / M_G`` for a coprime
+   factorization ``G = N_G M_G^{-1}`` and ``Y, X`` stable, the closed-loop characteristic
+   function ``M_G Y + N_G X`` then has no unstable zero if it had none at ``θ_c``
+   (Karimi & Kammer, Theorem 1): a stabilizing ``K0`` stays stabilizing for every plant.
+   The condition is imposed on the grid (``ℓ ≥ 0``); where plants are state-space models
+   every iterate is also checked by its closed-loop eigenvalues, and a step that fails the
+   check is halved (the inner problem is convex, so every point between ``θ_c`` and the new
+   optimum is feasible with a cost no larger than at ``θ_c``).
+
+Integral action (``Y(1) = 0``, a linear equality) is kept when ``K0`` has it. The grid is the
+user's; between grid points the bounds hold only approximately — :func:`check_multimodel`
+recomputes every plant's closed-loop norms from state space, independently of the grid.
+
+Units: any consistent units (the problem is scaled internally: θ by the constraint columns,
+the cost by its initial value).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple, Sequence
+
+import control as ct
+import numpy as np
+
+from .errors import SynthesisError
+from .threads import small_dense_kernel
+
+__all__ = ["multimodel_syn", "MultiModelResult", "check_multimodel", "PlantCheck", "frequency_response"]
+
+
+class MultiModelResult(NamedTuple):
+    """Result of :func:`multimodel_syn`.
+
+    K : control.StateSpace
+        The controller at the plants' sample time (input the PES, outputs the ``p`` controls),
+        ``u = K e`` with ``e = r − y`` (negative feedback).
+    cost : numpy.ndarray
+        ``J_i`` per plant on the grid (the H2 cost, in the units of ``M``).
+    cost_initial : numpy.ndarray
+        ``J_i`` of the initial controller.
+    history : list of float
+        Worst-case cost after each iteration.
+    info : dict
+        ``iterations``, ``halvings``, ``converged``, ``solver`` and the grid peaks
+        ``s_peak``, ``disk_alpha`` per plant.
+    """
+
+    K: ct.StateSpace
+    cost: np.ndarray
+    cost_initial: np.ndarray
+    history: list
+    info: dict
+
+
+@small_dense_kernel(lambda G, *a, **k: G.nstates)
+def frequency_response(G: ct.StateSpace, omega: np.ndarray) -> np.ndarray:
+    """``G(e^{jωT})`` (discrete) or ``G(jω)`` of a state-space system on ``omega`` (rad/s).
+
+    Returns an array of shape ``(len(omega), noutputs, ninputs)``. Modal form when the
+    eigenvectors are well conditioned, batched LU solves otherwise.
+    """
+    A, B, C, D = (np.atleast_2d(np.asarray(M, float)) for M in (G.A, G.B, G.C, G.D))
+    dt = G.dt if G.dt not in (None, 0, True) else (1.0 if G.dt is True else 0.0)
+    s = np.exp(1j * omega * dt) if dt else 1j * np.asarray(omega)
+    n = A.shape[0] if G.nstates else 0
+    if n == 0:
+        return np.broadcast_to(D.astype(complex), (s.size,) + D.shape).copy()
+    lam, V = np.linalg.eig(A)
+    if np.linalg.cond(V) < 1e8:
+        CV, VB = C @ V, np.linalg.solve(V, B)
+        out = np.empty((s.size,) + D.shape, complex)
+        for k0 in range(0, s.size, 256):  # batched products, bounded memory
+            sk = s[k0:k0 + 256]
+            out[k0:k0 + sk.size] = (CV[None] / (sk[:, None, None] - lam[None, None, :])) @ VB + D[None]
+        return out
+    # defective or ill-conditioned eigenvectors (double integrators, lifted loops): complex
+    # Schur form once, then one triangular solve from the side with fewer channels
+    import scipy.linalg as sla
+
+    Tm, Z = sla.schur(A.astype(complex), output="complex")
+    CZ, ZB = C @ Z, np.conj(Z.T) @ B
+    out = np.empty((s.size,) + D.shape, complex)
+    left = C.shape[0] <= B.shape[1]
+    for k, sk in enumerate(s):
+        M = sk * np.eye(n) - Tm
+        if left:   # (C Z)(sI − T)^{-1} via (sI − T)^T W = (C Z)^T
+            W = sla.solve_triangular(M, CZ.T, trans="T", check_finite=False)
+            out[k] = W.T @ ZB + D
+        else:
+            out[k] = CZ @ sla.solve_triangular(M, ZB, check_finite=False) + D
+    return out
+
+
+def _coprime_basis(K0: ct.StateSpace):
+    """(A_b, b, θ_0 = (c_y, d_x, C_x)) of the right coprime factorization (1) of ``K0``."""
+    from .riccati import solve_dare
+
+    Ak, Bk, Ck, Dk = (np.atleast_2d(np.asarray(M, float)) for M in (K0.A, K0.B, K0.C, K0.D))
+    n = Ak.shape[0]
+    if K0.ninputs != 1:
+        raise SynthesisError("multimodel_syn: the controller must have one input (the PES)")
+    if n == 0:
+        return Ak, Bk, np.zeros(0), Dk[:, 0], np.zeros((K0.noutputs, 0))
+    rho = max(abs(np.linalg.eigvals(Ak)))
+    if rho < 1.0 - 1e-6:
+        F = np.zeros((1, n))
+    else:  # LQR with a tiny state weight: mirrors/moves only the unstable and unit-circle poles
+        scale = max(np.linalg.norm(Bk), 1e-300) ** 2
+        X = solve_dare(Ak, Bk, 1e-6 * scale * np.eye(n) / n, np.eye(1))
+        F = -np.linalg.solve(np.eye(1) + Bk.T @ X @ Bk, Bk.T @ X @ Ak)
+    Ab = Ak + Bk @ F
+    if max(abs(np.linalg.eigvals(Ab))) >= 1.0:
+        raise SynthesisError("multimodel_syn: could not stabilize the initial controller's basis")
+    return Ab, Bk, F[0], Dk[:, 0], Ck + Dk @ F
+
+
+def _augment(Ab, b, cy, Cx, poles):
+    """Append basis states with the given poles (2 × 2 real blocks for complex pairs)."""
+    blocks, bs = [], []
+    for z in poles:
+        z = complex(z)
+        if abs(z) >= 1.0:
+            raise SynthesisError(f"multimodel_syn: extra pole {z} is not inside the unit circle")
+        if abs(z.imag) > 1e-12:
+            blocks.append(np.array([[z.real, abs(z.imag)], [-abs(z.imag), z.real]]))
+            bs.append(np.array([[0.0], [1.0]]))
+        else:
+            blocks.append(np.array([[z.real]]))
+            bs.append(np.array([[1.0]]))
+    if not blocks:
+        return Ab, b, cy, Cx
+    import scipy.linalg as sla
+
+    Ab2 = sla.block_diag(Ab, *blocks)
+    b2 = np.vstack([b] + bs)
+    k = Ab2.shape[0] - Ab.shape[0]
+    return Ab2, b2, np.concatenate([cy, np.zeros(k)]), np.hstack([Cx, np.zeros((Cx.shape[0], k))])
+
+
+def _controller(Ab, b, cy, dx, Cx, dt, names) -> ct.StateSpace:
+    """Equation (2)."""
+    A = Ab - b @ cy[None, :]
+    C = Cx - dx[:, None] @ cy[None, :]
+    return ct.ss(A, b, C, dx[:, None], dt, inputs=["pes"], outputs=names)
+
+
+def _unpack(theta, n, p):
+    cy = theta[:n]
+    dx = theta[n:n + p]
+    Cx = theta[n + p:].reshape(p, n)
+    return cy, dx, Cx
+
+
+def _closed_loop_stable(G: ct.StateSpace, K: ct.StateSpace) -> bool:
+    L = ct.series(K, G)  # e -> u -> y
+    CL = ct.feedback(L, 1)
+    A = np.asarray(CL.A)
+    return A.size == 0 or max(abs(np.linalg.eigvals(A))) < 1.0
+
+
+def _small(*args, **kw) -> int:
+    return 0  # stacks of small dense products: one BLAS thread (synthesis.threads)
+
+
+@small_dense_kernel(_small)
+def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost: Sequence, *,
+                   s_max: float | None = None, disk_alpha: float | None = None,
+                   t_max: float | None = None, integral: bool | None = None,
+                   extra_poles: Sequence[complex] = (), max_iter: int = 30, rtol: float = 1e-3, solver: str = "CLARABEL",
+                   verbose: bool = False) -> MultiModelResult:
+    """One discrete controller for a list of plants (see the module docstring for the method).
+
+    Parameters
+    ----------
+    plants : sequence of control.StateSpace or array
+        Plant ``i``: a discrete state-space model at ``K0.dt`` (``p`` inputs, 1 output, the
+        measured PES sign convention ``e = r − y``), or its frequency response on ``omega``
+        as an array ``(len(omega), p)`` (or ``(len(omega), 1, p)``). State-space plants are
+        also checked for closed-loop stability at every iterate.
+    K0 : control.StateSpace
+        Initial controller stabilizing every plant (1 input, ``p`` outputs, ``dt = T``); its
+        order is the order of the result.
+    omega : array (n_w,)
+        Frequency grid, rad/s, in ``(0, π/T]`` (must resolve the resonances of the plants and
+        the peaks of the disturbance spectra).
+    cost : sequence
+        Per plant the weights of ``J_i``: an array ``(n_w,)`` of ``φ_ik ≥ 0`` (``J_i =
+        Σ_k φ_ik |S_i|²``) or ``(n_w, 1+p, 1+p)`` Hermitian PSD matrices ``M_ik`` acting on
+        ``v = [Y, X_1..X_p]`` (``J_i = Σ_k v^H M v / |P|²``).
+    s_max : float, optional
+        Bound on ``|S_i|`` (absolute, e.g. ``10**(8/20)`` for 8 dB).
+    disk_alpha : float, optional
+        Lower bound on the symmetric disk margin ``α = 1 / max |S − 1/2|``.
+    t_max : float, optional
+        Bound on ``|T_i|``.
+    integral : bool, optional
+        Keep ``Y(1) = 0`` (integral action); default: when ``K0`` has a pole at ``z = 1``.
+    extra_poles : sequence of complex
+        Further basis poles (``|z| < 1``; one of each conjugate pair): the result's order is
+        ``K0``'s plus their number (with conjugates). They raise the order, not fix poles —
+        the controller's poles are the zeros of ``Y`` — and start with zero weight.
+    max_iter, rtol : int, float
+        Iteration limit; stop when the worst-case cost decreases by less than ``rtol``
+        (relative) in one iteration.
+    solver : str
+        cvxpy conic solver.
+
+    Returns
+    -------
+    MultiModelResult
+        ``(K, cost, cost_initial, history, info)``.
+    """
+    import cvxpy as cp
+
+    omega = np.asarray(omega, float)
+    dt = float(K0.dt)
+    p = K0.noutputs
+    if np.any(omega <= 0) or np.any(omega > math.pi / dt * (1 + 1e-12)):
+        raise SynthesisError("multimodel_syn: the grid must lie in (0, π/T]")
+    Gs, ss_plants = [], []
+    for i, G in enumerate(plants):
+        if isinstance(G, ct.StateSpace):
+            if G.noutputs != 1 or G.ninputs != p:
+                raise SynthesisError(f"multimodel_syn: plant {i} must have {p} inputs and 1 output")
+            if abs(float(G.dt) - dt) > 1e-12 * dt:
+                raise SynthesisError(f"multimodel_syn: plant {i} has dt = {G.dt}, the controller {dt}")
+            Gs.append(frequency_response(G, omega)[:, 0, :])
+            ss_plants.append(G)
+        else:
+            Gf = np.asarray(G, complex).reshape(omega.size, p)
+            Gs.append(Gf)
+            ss_plants.append(None)
+    nP, nw = len(Gs), omega.size
+    Ab, b, cy0, dx0, Cx0 = _coprime_basis(K0)
+    Ab, b, cy0, Cx0 = _augment(Ab, b, cy0, Cx0, extra_poles)
+    n = Ab.shape[0]
+    theta0 = np.concatenate([cy0, dx0, Cx0.ravel()])
+    nth = theta0.size
+    z = np.exp(1j * omega * dt)
+    phi = (np.linalg.solve(z[:, None, None] * np.eye(n)[None] - Ab[None], np.broadcast_to(b, (nw, n, 1)))[:, :, 0]
+           if n else np.zeros((nw, 0), complex))
+    # v = [Y, X] = v0 + E θ  per frequency: E (nw, 1+p, nθ)
+    E = np.zeros((nw, 1 + p, nth), complex)
+    E[:, 0, :n] = phi
+    for j in range(p):
+        E[:, 1 + j, n + j] = 1.0
+        E[:, 1 + j, n + p + j * n:n + p + (j + 1) * n] = phi
+    v0 = np.zeros((nw, 1 + p), complex)
+    v0[:, 0] = 1.0
+    # P = [1, G] v, per plant: (nw, nθ) and (nw,)
+    Prow = [np.einsum("kj,kjt->kt", np.hstack([np.ones((nw, 1)), Gi]), E) for Gi in Gs]
+    P0 = [np.hstack([np.ones((nw, 1)), Gi]) @ np.array([1.0] + [0.0] * p) for Gi in Gs]  # = 1
+    Rs = []
+    for i, Ci in enumerate(cost):
+        Ci = np.asarray(Ci)
+        if Ci.ndim == 1:
+            R = np.zeros((nw, 1, 1 + p), complex)
+            R[:, 0, 0] = np.sqrt(np.maximum(Ci, 0.0))
+        else:
+            w_, V_ = np.linalg.eigh(Ci)
+            R = np.sqrt(np.maximum(w_, 0.0))[:, :, None] * np.conj(np.swapaxes(V_, 1, 2))
+        Rs.append(R)
+    if len(Rs) != nP:
+        raise SynthesisError("multimodel_syn: one cost entry per plant")
+    if integral is None:
+        integral = bool(n) and bool(np.any(np.abs(np.linalg.eigvals(np.asarray(K0.A, float)) - 1.0) < 1e-9))
+    y1 = (np.linalg.solve(np.eye(n) - Ab, b)[:, 0] if n else np.zeros(0)) if integral else None
+
+    def evaluate(theta):
+        v = v0 + E @ theta
+        P = [P0[i] + Prow[i] @ theta for i in range(nP)]
+        J = np.array([float(np.sum(np.linalg.norm(Rs[i] @ v[:, :, None], axis=(1, 2)) ** 2 / np.abs(P[i]) ** 2))
+                      for i in range(nP)])
+        return v, P, J
+
+    def stable(theta) -> bool:
+        K = _controller(Ab, b, *_unpack(theta, n, p), dt, list(K0.output_labels))
+        return all(G is None or _closed_loop_stable(G, K) for G in ss_plants)
+
+    if not stable(theta0):
+        raise SynthesisError("multimodel_syn: the initial controller does not stabilize every plant")
+    theta = theta0.copy()
+    v, P, J = evaluate(theta)
+    if any(np.min(np.abs(Pi)) == 0 for Pi in P):
+        raise SynthesisError("multimodel_syn: 1 + G K0 vanishes on the grid")
+    J0 = J.copy()
+    Jscale = max(float(J.max()), 1e-300)
+    # column scaling of θ for the solver
+    colnorm = np.sqrt(sum(np.sum(np.abs(Pr) ** 2, axis=0) for Pr in Prow) / (nP * nw))
+    colnorm = np.where(colnorm > 0, colnorm, 1.0)
+    history, halvings, converged = [float(J.max())], 0, False
+    it = 0
+    EY_r, EY_i = np.real(E[:, 0, :]), np.imag(E[:, 0, :])
+    REs = [np.einsum("krj,kjt->krt", Rs[i], E) / math.sqrt(Jscale) for i in range(nP)]   # (nw, r, nθ)
+    Rv0s = [np.einsum("krj,kj->kr", Rs[i], v0) / math.sqrt(Jscale) for i in range(nP)]
+    targets = {"s": s_max, "d": None if disk_alpha is None else 1.0 / disk_alpha, "t": t_max}
+
+    def peaks(v, P):
+        S = [v[:, 0] / Pi for Pi in P]
+        return {"s": max(np.max(np.abs(Si)) for Si in S), "d": max(np.max(np.abs(Si - 0.5)) for Si in S),
+                "t": max(np.max(np.abs(1.0 - Si)) for Si in S)}
+
+    def solve_step(bounds):
+        d = cp.Variable(nth)
+        th = theta + cp.multiply(1.0 / colnorm, d)
+        t = cp.Variable()
+        cons = []
+        if integral:
+            cons.append(1.0 + y1 @ th[:n] == 0)
+        Yr = 1.0 + EY_r @ th
+        Yi = EY_i @ th
+        for i in range(nP):
+            # every frequency's cones divided by |P_c| (|P_c|² for the cost): all of order one
+            Pc = P[i]
+            absPc = np.abs(Pc)
+            w1 = 1.0 / absPc
+            Pr = cp.multiply(w1, np.real(P0[i]) + np.real(Prow[i]) @ th)
+            Pim = cp.multiply(w1, np.imag(P0[i]) + np.imag(Prow[i]) @ th)
+            Yrn, Yin = cp.multiply(w1, Yr), cp.multiply(w1, Yi)
+            ell = cp.multiply(np.real(Pc) * w1, Pr) + cp.multiply(np.imag(Pc) * w1, Pim)  # Re(Pc^* P)/|Pc|²
+            cons.append(ell >= 1e-6)
+            if bounds["s"] is not None:
+                cons.append(cp.SOC(bounds["s"] * ell, cp.vstack([Yrn, Yin]), axis=0))
+            if bounds["d"] is not None:
+                cons.append(cp.SOC(bounds["d"] * ell, cp.vstack([Yrn - 0.5 * Pr, Yin - 0.5 * Pim]), axis=0))
+            if bounds["t"] is not None:
+                cons.append(cp.SOC(bounds["t"] * ell, cp.vstack([Pr - Yrn, Pim - Yin]), axis=0))
+            # cost: γ_k ≥ ‖R v‖² / q,  q = 2 Re(Pc^* P) − |Pc|²  (rotated cone, cost scaled)
+            q = 2.0 * ell - 1.0
+            RE, Rv0 = REs[i], Rv0s[i]
+            g = cp.Variable(nw)
+            rows = []
+            for jr in range(RE.shape[1]):
+                rows.append(cp.multiply(2.0 * w1, np.real(Rv0[:, jr]) + np.real(RE[:, jr, :]) @ th))
+                rows.append(cp.multiply(2.0 * w1, np.imag(Rv0[:, jr]) + np.imag(RE[:, jr, :]) @ th))
+            cons.append(cp.SOC(g + q, cp.vstack(rows + [g - q]), axis=0))
+            cons.append(cp.sum(g) <= t)
+        prob = cp.Problem(cp.Minimize(t), cons)
+        try:
+            prob.solve(solver=solver, verbose=verbose)
+        except cp.error.SolverError as exc:
+            status[0] = f"solver error ({exc})"
+            return None
+        status[0] = prob.status
+        if prob.status not in ("optimal", "optimal_inaccurate") or d.value is None:
+            return None
+        return d.value / colnorm
+
+    status = [""]
+    for it in range(1, max_iter + 1):
+        # bounds the current point violates are tightened step by step (a phase 1 that keeps
+        # every step feasible): 5 % below the current peak, or at the current peak
+        pk = peaks(v, P)
+        step = None
+        for shrink in (0.95, 1.0 + 1e-6):
+            bounds = {k: (None if targets[k] is None else max(targets[k], shrink * pk[k])) for k in targets}
+            step = solve_step(bounds)
+            if step is not None or all(targets[k] is None or pk[k] <= targets[k] for k in targets):
+                break
+        if step is None:
+            raise SynthesisError(f"multimodel_syn: the cone program failed at iteration {it}: {status[0]}"
+                                 f" (worst-case cost so far {history[-1]:.6g}, initial {history[0]:.6g})")
+        new = None
+        for _ in range(12):
+            cand = theta + step
+            _, Pn, Jn = evaluate(cand)
+            ok = all(np.all(np.real(np.conj(P[i]) * Pn[i]) > 0) for i in range(nP))
+            pn = peaks(v0 + E @ cand, Pn)
+            feasible = all(targets[k] is None or pn[k] <= max(targets[k], pk[k]) * (1 + 1e-6) for k in targets)
+            if ok and feasible and Jn.max() <= J.max() * (1 + 1e-9) and stable(cand):
+                new = cand
+                break
+            step = 0.5 * step
+            halvings += 1
+        if new is None:
+            break
+        improvement = (J.max() - Jn.max()) / J.max()
+        theta = new
+        v, P, J = evaluate(theta)
+        history.append(float(J.max()))
+        pk_new = peaks(v, P)
+        bounds_met = all(targets[k] is None or pk_new[k] <= targets[k] * (1 + 1e-6) for k in targets)
+        if improvement < rtol and bounds_met:
+            converged = True
+            break
+    cy, dx, Cx = _unpack(theta, n, p)
+    K = _controller(Ab, b, cy, dx, Cx, dt, list(K0.output_labels))
+    S = [v[:, 0] / Pi for Pi in P]
+    info = dict(iterations=it, halvings=halvings, converged=converged, solver=solver,
+                integral=integral,
+                s_peak=np.array([np.max(np.abs(Si)) for Si in S]),
+                disk_alpha=np.array([1.0 / np.max(np.abs(Si - 0.5)) for Si in S]))
+    return MultiModelResult(K, J, J0, history, info)
+
+
+class PlantCheck(NamedTuple):
+    """Closed-loop figures of one plant, computed from state space (independent of a grid).
+
+    stable : bool
+    spectral_radius : float
+    s_peak : float
+        ``‖S‖∞`` (absolute).
+    disk_alpha : float
+        ``1 / ‖S − 1/2‖∞``.
+    """
+
+    stable: bool
+    spectral_radius: float
+    s_peak: float
+    disk_alpha: float
+
+
+@small_dense_kernel(_small)
+def check_multimodel(plants: Sequence[ct.StateSpace], K: ct.StateSpace) -> list[PlantCheck]:
+    """Every plant's closed loop with ``K`` from its state space: stability, ``‖S‖∞`` and the
+    disk margin by :func:`synthesis.hinfnorm` (Hamiltonian/symplectic-pencil method, no grid)."""
+    from .lti_norms import hinfnorm
+
+    out = []
+    for G in plants:
+        L = ct.series(K, G)
+        S = ct.feedback(ct.ss([], [], [], [[1.0]], L.dt), L)
+        A = np.asarray(S.A)
+        rho = float(max(abs(np.linalg.eigvals(A)))) if A.size else 0.0
+        if rho >= 1.0:
+            out.append(PlantCheck(False, rho, math.inf, 0.0))
+            continue
+        s_peak = hinfnorm(S)[0]
+        Sh = ct.ss(S.A, S.B, S.C, np.asarray(S.D) - 0.5, S.dt)
+        out.append(PlantCheck(True, rho, float(s_peak), float(1.0 / hinfnorm(Sh)[0])))
+    return out
