@@ -141,6 +141,8 @@ def frequency_response(G: ct.StateSpace, omega: np.ndarray) -> np.ndarray:
 
 def _coprime_basis(K0: ct.StateSpace):
     """(A_b, b, θ_0 = (c_y, d_x, C_x)) of the right coprime factorization (1) of ``K0``."""
+    import scipy.linalg as sla
+
     from .riccati import solve_dare
 
     Ak, Bk, Ck, Dk = (np.atleast_2d(np.asarray(M, float)) for M in (K0.A, K0.B, K0.C, K0.D))
@@ -149,13 +151,27 @@ def _coprime_basis(K0: ct.StateSpace):
         raise SynthesisError("multimodel_syn: the controller must have one input (the PES)")
     if n == 0:
         return Ak, Bk, np.zeros(0), Dk[:, 0], np.zeros((K0.noutputs, 0))
-    rho = max(abs(np.linalg.eigvals(Ak)))
-    if rho < 1.0 - 1e-6:
-        F = np.zeros((1, n))
-    else:  # LQR with a tiny state weight: mirrors/moves only the unstable and unit-circle poles
+    F = np.zeros((1, n))
+    # real poles on or outside the unit circle (integrators): rank-one shifts to z = 0.95,
+    # leaving the other poles where they are (w the left eigenvector: w^T (A + b F) =
+    # (λ − δ) w^T, and w^T v_j = 0 for the other right eigenvectors)
+    for _ in range(n):
+        lam, W = sla.eig(Ak + Bk @ F, left=True, right=False)
+        bad = [i for i in range(n) if abs(lam[i]) >= 1.0 - 1e-6 and abs(lam[i].imag) < 1e-9]
+        if not bad:
+            break
+        i = bad[0]
+        w = np.real(W[:, i])
+        wb = float(w @ Bk[:, 0])
+        if abs(wb) < 1e-12 * np.linalg.norm(w) * np.linalg.norm(Bk):
+            raise SynthesisError("multimodel_syn: the initial controller has an uncontrollable unit-circle pole")
+        F = F - (float(lam[i].real) - 0.95) * w[None, :] / wb
+    if max(abs(np.linalg.eigvals(Ak + Bk @ F))) >= 1.0 - 1e-6:
+        # complex unit-circle or unstable pairs: LQR with a small state weight
         scale = max(np.linalg.norm(Bk), 1e-300) ** 2
-        X = solve_dare(Ak, Bk, 1e-6 * scale * np.eye(n) / n, np.eye(1))
-        F = -np.linalg.solve(np.eye(1) + Bk.T @ X @ Bk, Bk.T @ X @ Ak)
+        A1 = Ak + Bk @ F
+        X = solve_dare(A1, Bk, 1e-3 * scale * np.eye(n) / n, np.eye(1))
+        F = F - np.linalg.solve(np.eye(1) + Bk.T @ X @ Bk, Bk.T @ X @ A1)
     Ab = Ak + Bk @ F
     if max(abs(np.linalg.eigvals(Ab))) >= 1.0:
         raise SynthesisError("multimodel_syn: could not stabilize the initial controller's basis")
@@ -333,9 +349,21 @@ def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost:
         raise SynthesisError("multimodel_syn: 1 + G K0 vanishes on the grid")
     J0 = J.copy()
     Jscale = max(float(J.max()), 1e-300)
-    # column scaling of θ for the solver
-    colnorm = np.sqrt(sum(np.sum(np.abs(Pr) ** 2, axis=0) for Pr in Prow) / (nP * nw))
-    colnorm = np.where(colnorm > 0, colnorm, 1.0)
+
+    def directions(P):
+        """Orthonormalized parameter directions ``θ = θ_c + T δ``: the SVD of the map θ → (P, Y)
+        on the grid (each frequency divided by |P_c|); directions that move neither by more
+        than 1e-9 of the largest are dropped (near-uncontrollable basis states of a
+        realization; they leave the Newton systems of the cone solver singular)."""
+        rows = []
+        for Pr, Pi in zip(Prow, P):
+            w1 = 1.0 / np.abs(Pi)[:, None]
+            rows += [Pr * w1, E[:, 0, :] * w1]
+        Z = np.vstack(rows)
+        _, sv, Vt = np.linalg.svd(np.vstack([Z.real, Z.imag]), full_matrices=False)
+        keep = sv > 1e-9 * sv[0]
+        return Vt[keep].T / sv[keep][None, :] * math.sqrt(Z.shape[0])
+
     history, halvings, converged = [float(J.max())], 0, False
     it = 0
     EY_r, EY_i = np.real(E[:, 0, :]), np.imag(E[:, 0, :])
@@ -349,12 +377,14 @@ def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost:
                 "t": max(np.max(np.abs(1.0 - Si)) for Si in S)}
 
     def solve_step(bounds):
-        d = cp.Variable(nth)
-        th = theta + cp.multiply(1.0 / colnorm, d)
+        Tdir = directions(P)
+        d = cp.Variable(Tdir.shape[1])
+        th = theta + Tdir @ d
         t = cp.Variable()
         cons = []
         if integral:
-            cons.append(1.0 + y1 @ th[:n] == 0)
+            ny1 = float(np.linalg.norm(y1 @ Tdir[:n]))  # row scaled: basis poles near z = 1 make y1 large
+            cons.append((1.0 + y1 @ th[:n]) / ny1 == 0)
         Yr = 1.0 + EY_r @ th
         Yi = EY_i @ th
         for i in range(nP):
@@ -384,6 +414,11 @@ def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost:
             cons.append(cp.SOC(g + q, cp.vstack(rows + [g - q]), axis=0))
             cons.append(cp.sum(g) <= t)
         prob = cp.Problem(cp.Minimize(t), cons)
+        if verbose:
+            data_, _, _ = prob.get_problem_data(solver)
+            A_, b_ = data_["A"], data_["b"]
+            print(f"multimodel_syn: |A| max {abs(A_).max():.3g} min {abs(A_.data[A_.data != 0]).min():.3g}, "
+                  f"|b| max {abs(b_).max():.3g}")
         try:
             prob.solve(solver=solver, verbose=verbose)
         except cp.error.SolverError as exc:
@@ -392,7 +427,7 @@ def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost:
         status[0] = prob.status
         if prob.status not in ("optimal", "optimal_inaccurate") or d.value is None:
             return None
-        return d.value / colnorm
+        return Tdir @ d.value
 
     status = [""]
     for it in range(1, max_iter + 1):
