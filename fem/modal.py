@@ -39,6 +39,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .errors import FemError
+from .lanczos import block_lanczos
 
 __all__ = ["ModalResult", "SturmCheck", "solve_modes", "sturm_count", "check_sturm"]
 
@@ -46,6 +47,9 @@ __all__ = ["ModalResult", "SturmCheck", "solve_modes", "sturm_count", "check_stu
 DENSE_BELOW = 600
 #: Sturm counts of models with at most this many DOFs use a dense L D L^T.
 DENSE_STURM_BELOW = 400
+#: Block size of the shift-invert Lanczos (:mod:`fem.lanczos`): 4 right-hand sides per solve
+#: was the fastest on folded 58k-DOF shells (92 solves for 21 modes).
+LANCZOS_BLOCK = 4
 
 
 @dataclass
@@ -428,6 +432,28 @@ def solve_modes(
         non-square/non-symmetric/non-finite matrices, an indefinite stiffness, or a failed
         Sturm check.
     """
+    from threadpoolctl import threadpool_limits
+
+    # one BLAS thread: the dense work here (block orthogonalization, small eigenproblems)
+    # is skinny, and OpenBLAS's threaded path busy-waits -- on a shared 2-core machine it
+    # doubled the CPU time of the eigen phase
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _solve_modes(K, M, n, f_max, sigma, dense_below, check, rigid_tol, tol, max_band_modes, dof_groups)
+
+
+def _solve_modes(
+    K,
+    M,
+    n: int | None = None,
+    f_max: float | None = None,
+    sigma: float | None = None,
+    dense_below: int = DENSE_BELOW,
+    check: bool = True,
+    rigid_tol: float = 1e-12,
+    tol: float = 0.0,
+    max_band_modes: int = 2000,
+    dof_groups: np.ndarray | None = None,
+) -> ModalResult:
     t0 = time.perf_counter()
     K = _as_csc(K, "K")
     M = _as_csc(M, "M")
@@ -484,16 +510,28 @@ def solve_modes(
     gap_tol = 1e-6
     Mr = M.tocsr()  # row-major products are the faster M x inside ARPACK
 
+    factor_cache: dict[str, _Factor] = {}
+
     def lanczos(k: int, ncv: int | None):
         nonlocal order
         t = time.perf_counter()
         if order is None:
             order = _supervariable_order(K + M, dof_groups)
-        fac = _Factor((K - sigma * M).tocsc(), order)
+        if "op" not in factor_cache:  # one factorization of K - sigma M per call of solve_modes
+            factor_cache["op"] = _Factor((K - sigma * M).tocsc(), order)
+        fac = factor_cache["op"]
         timings["factor"] = timings.get("factor", 0.0) + time.perf_counter() - t
+        t = time.perf_counter()
+        if ncv is None:
+            # block shift-invert Lanczos (fem.lanczos): block solves; ARPACK below if it stalls
+            blk = block_lanczos(fac.solve, Mr, k, sigma, block=LANCZOS_BLOCK, tol=max(tol, 1e-12))
+            timings["eigen"] = timings.get("eigen", 0.0) + time.perf_counter() - t
+            timings["solves"] = timings.get("solves", 0) + blk.n_solves
+            if blk.converged:
+                return blk.vectors
+            t = time.perf_counter()
         op = spla.LinearOperator((ndof, ndof), matvec=fac.solve, dtype=float)
         v0 = np.random.default_rng(0).standard_normal(ndof)
-        t = time.perf_counter()
         try:
             mu, V = spla.eigsh(K, k=k, M=Mr, sigma=sigma, which="LM", mode="normal",
                                OPinv=op, v0=v0, tol=tol, ncv=ncv)
