@@ -12,6 +12,7 @@ arithmetic (itself checked against scipy at a moderate ratio).
 
 import dataclasses
 from importlib.resources import files
+from pathlib import Path
 
 import mpmath as mp
 import numpy as np
@@ -20,47 +21,68 @@ import pytest
 from placement.candidates import candidate_set
 from placement.errors import PlacementError
 from placement.lqg import J_RESOLUTION, Eigenbasis, lqg_cost, riccati_reference, snr
-from placement.model import plant_from_modal
+from placement.model import ModalPlant
 
 _OFFTRACK = np.array([4.589e-21, -6.993e-20, 1.993e-19, -3.660e-20, 1.785e-19, -2.456e-19, -4.687e-20, -3.540e-20])  # m
 _VCM_GAIN = np.array([-1.746e-15, 2.649e-14, -7.662e-14, 1.228e-14, -7.677e-14, 1.083e-13, 4.275e-14, 2.306e-14])
 
 
-@pytest.fixture(scope="module")
-def plate():
+_DATA = Path(__file__).parent / "data" / "fv16_plate_rows.npz"
+
+
+def _fe_rows():
+    """Gage rows (100 elements x 12 angles x 8 modes, top surface, K_sense = 60) and the
+    frequencies of the FV16 plate from the FE (how ``_DATA`` was made)."""
     import fem.deck
     import meshes
     from fem.modal_analysis import modal_analysis
 
     mesh = meshes.read(str(files("meshes") / "data" / "cantilever_plate.inp"))
     model, _ = fem.deck.model_from_deck(mesh)
-    hp = np.array([10.0, 5.0, 0.0])  # as tests/app/test_app_geometry.py
-    model.head_point = hp
-    model.head_node = int(np.argmin(np.linalg.norm(mesh.nodes - hp, axis=1)))
+    model.head_point = np.array([10.0, 5.0, 0.0])  # as tests/app/test_app_geometry.py
+    model.head_node = int(np.argmin(np.linalg.norm(mesh.nodes - model.head_point, axis=1)))
     model.pivot = np.array([-10.0, 5.0, 0.0])
     md = modal_analysis(model, n=8, damping=0.02).to_modal_data()
-    # The plate's bending modes do not move the head laterally: off-track and VCM gains are
-    # zero in exact arithmetic, and what the FE returns is round-off that changes with the
-    # LAPACK build -- and with it which candidate has which cost.  Fixed values of that
-    # size (one machine's round-off), with every mode's sign fixed by its largest top-surface
-    # strain, make the test the same everywhere.
-    flat_top = md.strain_top.reshape(md.n_modes, -1)
+    flat_top = md.strain_top.reshape(md.n_modes, -1)  # mode signs: largest top strain > 0
     sign = np.sign(flat_top[np.arange(md.n_modes), np.argmax(np.abs(flat_top), axis=1)])
     md = dataclasses.replace(md, strain_top=md.strain_top * sign[:, None, None],
-                             strain_bottom=md.strain_bottom * sign[:, None, None],
-                             offtrack=_OFFTRACK, vcm_gain=_VCM_GAIN)
-    n = md.n_modes
-    # w such that the open-loop off-track sigma is 5 nm (flexgage.stage_placement._w_for_target)
-    j1 = Eigenbasis.of(plant_from_modal(md, w=1e-7, v=1e-15, b=np.ones(n))).J0
-    w5 = 1e-7 * (5e-9) ** 2 / j1
+                             strain_bottom=md.strain_bottom * sign[:, None, None])
     cands = candidate_set(md, None, ("top",), np.arange(0.0, 180.0, 15.0), 60.0)
-    rows = cands.rows(md, "top", slice(0, cands.shape[1]))  # (100, 12, 8)
-    return md, w5, rows
+    return md.omega, cands.rows(md, "top", slice(0, cands.shape[1]))
+
+
+@pytest.fixture(scope="module")
+def plate():
+    """(omega, w5, rows): frozen FE data of the plate, and w for a 5 nm open-loop sigma.
+
+    Frozen because at these signal-to-noise ratios J is ``J_open`` minus an estimate
+    variance that agrees with it to 11-21 digits, so J changes by ``delta J_open / J`` for a
+    relative change ``delta`` of the data: the FE's own round-off (~1e-12 in the shapes,
+    different for every LAPACK build and eigensolver) moves costs near ``J_RESOLUTION
+    J_open`` across it.  The plate's off-track and VCM gains are round-off too (zero in
+    exact arithmetic: it bends in z, off-track is y): fixed values of that size.
+    ``test_place_plate_frozen_data_is_the_fe`` checks the frozen rows against the FE.
+    """
+    d = np.load(_DATA)
+    omega, rows = d["omega"], d["rows"]
+    j1 = Eigenbasis.of(_plant_w(omega, 1e-7)).J0
+    return omega, 1e-7 * (5e-9) ** 2 / j1, rows
+
+
+def _plant_w(omega, w):
+    return ModalPlant(omega, 0.02, _OFFTRACK, _VCM_GAIN[:, None], w=w, v=1e-15, vcm_gain=_VCM_GAIN)
 
 
 def _plant(plate, factor):
-    md, w5, _ = plate
-    return plant_from_modal(md, w=w5 * factor, v=1e-15, b=np.ones(md.n_modes))
+    omega, w5, _ = plate
+    return _plant_w(omega, w5 * factor)
+
+
+def test_place_plate_frozen_data_is_the_fe():
+    omega, rows = _fe_rows()
+    d = np.load(_DATA)
+    np.testing.assert_allclose(omega, d["omega"], rtol=1e-9)
+    np.testing.assert_allclose(rows, d["rows"], rtol=1e-6, atol=1e-9 * np.abs(rows).max())
 
 
 def _mp_cost(plant, row, dps=80, max_iter=400):
@@ -140,10 +162,11 @@ def test_place_plate_high_snr_matches_scipy(plate):
 
 @pytest.mark.slow
 def test_place_plate_very_high_snr_matches_mp(plate):
-    # ratio ~5e14: scipy's reference degrades to ~1e-3 on the smallest costs (both compute
+    # ratio ~6e14: scipy's reference degrades to ~1e-3 on the smallest costs (both compute
     # J as J_open minus the estimate variance); the 80-digit reference decides.  Tolerances:
-    # 1e-8 on ordinary costs (as elsewhere), 1e-3 at J/J_open ~ 1e-11 (round-off ~10 eps J_open / J).
-    p = _plant(plate, 1e-14)
+    # 1e-8 on ordinary costs (as elsewhere), ~2e-3 at the smallest J/J_open ~ 5e-12
+    # (round-off ~10 eps J_open / J).
+    p = _plant(plate, 3e-15)
     rows = plate[2]
     eb = Eigenbasis.of(p)
     res = lqg_cost(eb, rows, continuation=True)
