@@ -56,7 +56,7 @@ class _Reader:
             raw = path.read_bytes()
         except OSError as e:
             raise MeshError(f"{where}: cannot read {path}: {e.strerror or e}") from None
-        text = "\n".join(raw.decode("latin-1").splitlines())
+        text = "\n".join(raw.removeprefix(b"\xef\xbb\xbf").decode("latin-1").splitlines())  # BOM
         src = str(path)
         self.out.files.append(src)
         pos, line = 0, 1
@@ -151,7 +151,7 @@ def read_deck_text(path: Path) -> DeckText:
         other parts than ``BEGIN BULK``, misplaced ``CEND``/``ENDDATA``.
     """
     try:
-        head = path.read_bytes().decode("latin-1")
+        head = path.read_bytes().removeprefix(b"\xef\xbb\xbf").decode("latin-1")
     except OSError as e:
         raise MeshError(f"{path}: cannot read: {e.strerror or e}") from None
     r = _Reader(path)
