@@ -1,9 +1,14 @@
 """The ``flexgage`` command line: discovers sub-commands in :mod:`flexgage.commands`.
 
-Project errors (:data:`flexgage.errors.USER_ERRORS`), invalid options, ``--timeout`` and a
+Project errors (:func:`flexgage.errors.user_errors`), invalid options, ``--timeout`` and a
 refused memory estimate (``--max-memory``) end with one line on stderr and exit status 2;
 Ctrl-C with status 130, SIGTERM with 143 (after the atomic writers cleaned up, see
-:mod:`flexgage.limits`); ``--debug`` shows the traceback instead.
+:mod:`flexgage.limits`); ``--debug`` shows the traceback instead. ``-q``, ``-v``, ``--debug``,
+``--timeout`` and ``--max-memory`` may stand before or after the sub-command.
+
+Start-up is cheap (``flexgage --version`` and ``--help`` import no library): the command
+modules import only the standard library at the top, and only the chosen command's
+arguments are built.
 """
 
 from __future__ import annotations
@@ -14,9 +19,11 @@ import logging
 import pkgutil
 import sys
 from collections.abc import Sequence
+from types import ModuleType
 
 from . import __version__, commands
-from .errors import USER_ERRORS
+
+__all__ = ["main", "build_parser"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -26,51 +33,63 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def _limits(parser: argparse.ArgumentParser, default) -> None:
-    """``--timeout`` and ``--max-memory``, accepted before and after the sub-command."""
+def _command_modules() -> dict[str, ModuleType]:
+    mods = {}
+    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        if not info.name.startswith("_"):
+            mod = importlib.import_module(f"{commands.__name__}.{info.name}")
+            mods[mod.NAME] = mod
+    return mods
+
+
+def _global_options(parser: argparse.ArgumentParser, suppress: bool) -> None:
+    """``--debug``, ``-q``, ``-v``, ``--timeout``, ``--max-memory``; after the sub-command
+    their defaults are suppressed so that they do not reset what was given before it."""
     from .argtypes import memory, seconds
 
-    parser.add_argument("--timeout", type=seconds, default=default, metavar="SECONDS",
+    flag = argparse.SUPPRESS if suppress else False
+    value = argparse.SUPPRESS if suppress else None
+    parser.add_argument("--debug", action="store_true", default=flag,
+                        help="show tracebacks on errors")
+    verbosity = parser.add_mutually_exclusive_group()
+    verbosity.add_argument("-q", "--quiet", action="store_true", default=flag,
+                           help="only errors")
+    verbosity.add_argument("-v", "--verbose", action="store_true", default=flag,
+                           help="more logging")
+    parser.add_argument("--timeout", type=seconds, default=value, metavar="SECONDS",
                         help="stop with an error after this wall time (nothing partial is left)")
-    parser.add_argument("--max-memory", type=memory, default=default, metavar="SIZE",
+    parser.add_argument("--max-memory", type=memory, default=value, metavar="SIZE",
                         dest="max_memory",
                         help="refuse computations estimated above SIZE (e.g. 8G; default "
                              "half of the machine's memory, or $FLEXGAGE_MAX_MEMORY)")
 
 
-def _command_modules() -> list:
-    mods = []
-    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
-        if info.name.startswith("_"):
-            continue
-        mods.append(importlib.import_module(f"{commands.__name__}.{info.name}"))
-    return mods
-
-
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
+    """The parser; of the sub-commands only the one named in ``argv`` gets its arguments."""
     parser = _Parser(
         prog="flexgage",
         description="Thin flexure FE model -> modes -> strain-gage placement -> controller.",
     )
     parser.add_argument("--version", action="version", version=f"flexgage {__version__}")
-    parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
-    verbosity = parser.add_mutually_exclusive_group()
-    verbosity.add_argument("-q", "--quiet", action="store_true", help="only errors")
-    verbosity.add_argument("-v", "--verbose", action="store_true", help="more logging")
-    _limits(parser, None)
-    after = _Parser(add_help=False)
-    _limits(after, argparse.SUPPRESS)
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for mod in _command_modules():
-        p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP, parents=[after])
-        mod.add_arguments(p)
-        p.set_defaults(_run=mod.run)
+    _global_options(parser, suppress=False)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    mods = _command_modules()
+    chosen = next((a for a in argv if a in mods), None)
+    for name, mod in mods.items():
+        p = sub.add_parser(name, help=mod.HELP, description=mod.HELP)
+        if name == chosen:
+            _global_options(p, suppress=True)
+            mod.add_arguments(p)
+            p.set_defaults(_run=mod.run)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
+    if args.quiet and args.verbose:
+        parser.error("-q/--quiet and -v/--verbose exclude each other")
     level = logging.ERROR if args.quiet else logging.DEBUG if args.verbose else logging.INFO
     logging.basicConfig(level=level, format="%(message)s", stream=sys.stderr)
     if not getattr(args, "_run", None):
@@ -80,6 +99,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     import os
 
     from fem.resources import MEMORY_ENV, format_bytes, max_memory
+
     from .limits import Terminated, TimeLimitExceeded, guarded
 
     memory = contextlib.nullcontext()
@@ -115,8 +135,10 @@ def main(argv: Sequence[str] | None = None) -> int:
               "nothing was written; use a smaller model or a larger --max-memory",
               file=sys.stderr)
         return 2
-    except USER_ERRORS as exc:
-        if args.debug:
+    except Exception as exc:
+        from .errors import user_errors
+
+        if args.debug or not isinstance(exc, user_errors()):
             raise
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"flexgage: error: {msg}", file=sys.stderr)
