@@ -26,7 +26,6 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-import scipy.linalg as sla
 
 __all__ = ["BlockLanczosResult", "block_lanczos"]
 

@@ -39,6 +39,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .errors import FemError
+from .factor import Backend, Factor, factor_inertia, factor_pd, resolve_backend, supervariable_order
 from .lanczos import block_lanczos
 
 __all__ = ["ModalResult", "SturmCheck", "solve_modes", "sturm_count", "check_sturm"]
@@ -50,6 +51,7 @@ DENSE_STURM_BELOW = 400
 #: Block size of the shift-invert Lanczos (:mod:`fem.lanczos`): 4 right-hand sides per solve
 #: was the fastest on folded 58k-DOF shells (92 solves for 21 modes).
 LANCZOS_BLOCK = 4
+SUPERLU = Backend("superlu", "superlu")
 
 
 @dataclass
@@ -65,7 +67,9 @@ class SturmCheck:
     found : int
         Number of computed eigenvalues below ``s``.
     method : str
-        ``"superlu"`` (sparse symmetric-mode LU, no pivoting) or ``"dense-ldl"``.
+        The count's factorization (:mod:`fem.factor`): ``"superlu"`` (symmetric-mode LU, no
+        pivoting), ``"cholmod"`` (simplicial ``L D L^T``, no pivoting), ``"pardiso"``
+        (supernodal Bunch-Kaufman ``L D L^T``) or ``"dense-ldl"``.
     """
 
     point: float
@@ -111,6 +115,10 @@ class ModalResult:
         max_i ||K phi_i - lambda_i M phi_i|| / (||K phi_i|| + |lambda_i| ||M phi_i||).
     timings : dict
         Wall-clock seconds per phase (``factor``, ``eigen``, ``sturm``, ``total``).
+    backend : str
+        Sparse factorizations used (:mod:`fem.factor`: ``"superlu"``, ``"cholmod"``,
+        ``"cholmod+pardiso"``, ... - shift-invert, then count; ``"dense"`` for the dense
+        solver).
     """
 
     eigenvalues: np.ndarray
@@ -122,6 +130,7 @@ class ModalResult:
     residual: float
     rigid_threshold: float
     timings: dict = field(default_factory=dict)
+    backend: str = "superlu"
 
     @property
     def omega(self) -> np.ndarray:
@@ -170,111 +179,52 @@ def _lambda_scale(K: sp.csc_matrix, M: sp.csc_matrix) -> float:
 
 
 # ----------------------------------------------------------------------------------------
-# sparse factorization with a fill-reducing ordering of the node (supervariable) graph
-# ----------------------------------------------------------------------------------------
-def _supervariable_order(A: sp.csc_matrix, groups: np.ndarray | None = None) -> np.ndarray:
-    """Fill-reducing symmetric ordering of ``A``.
-
-    DOFs are merged into supervariables - ``groups`` (e.g. the node of every DOF) when
-    given, else DOFs with identical sparsity pattern - and SuperLU's minimum-degree ordering
-    of ``A + A^T`` is computed on the much smaller quotient graph and expanded (DOFs of one
-    group stay together), which orders faster and gives less fill than the same ordering
-    applied DOF by DOF.
-    """
-    n = A.shape[0]
-    P = A.copy()
-    P.data = np.ones_like(P.data)
-    P = (P + P.T + sp.identity(n, format="csc")).tocsc()
-    P.data[:] = 1.0
-    if groups is None:
-        rng = np.random.default_rng(12345)
-        h = P.T @ rng.random((n, 2))  # pattern hash of every column
-        key = np.round(h * 1e6).astype(np.int64)
-        nnz = np.diff(P.indptr)
-        _, groups = np.unique(np.column_stack([key, nnz]), axis=0, return_inverse=True)
-    else:
-        groups = np.asarray(groups).reshape(-1)
-        if groups.size != n:
-            raise FemError(f"solve_modes: dof_groups has {groups.size} entries for {n} DOFs")
-        _, groups = np.unique(groups, return_inverse=True)
-    groups = groups.reshape(-1)
-    g = int(groups.max()) + 1
-    if g == n:
-        Q = P
-    else:
-        R = sp.csc_matrix((np.ones(n), (groups, np.arange(n))), shape=(g, n))
-        Q = (R @ P @ R.T).tocsc()
-        Q.data[:] = 1.0
-    # diagonal dominance makes the LU of the pattern matrix pivot-free; only perm_c is used
-    deg = np.asarray(Q.sum(axis=0)).ravel()
-    Qn = (-Q + sp.diags(2.0 * deg + 1.0)).tocsc()
-    lu = spla.splu(Qn, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                   options=dict(SymmetricMode=True))
-    order_g = np.argsort(lu.perm_c)  # supervariables in elimination order
-    if g == n:
-        return order_g
-    rank = np.empty(g, dtype=np.int64)
-    rank[order_g] = np.arange(g)
-    return np.lexsort((np.arange(n), rank[groups]))
-
-
-class _Factor:
-    """Sparse ``A = L U`` (A symmetric) in a fixed symmetric ordering, no pivoting."""
-
-    def __init__(self, A: sp.csc_matrix, order: np.ndarray | None = None):
-        self.n = A.shape[0]
-        self.order = _supervariable_order(A) if order is None else order
-        Ap = A[self.order][:, self.order].tocsc()
-        try:
-            self.lu = spla.splu(Ap, permc_spec="NATURAL", diag_pivot_thresh=0.0,
-                                options=dict(SymmetricMode=True))
-        except RuntimeError as exc:  # exactly singular
-            raise FemError(f"solve_modes: shifted stiffness matrix is singular ({exc})") from None
-
-    def symmetric(self) -> bool:
-        """True when SuperLU kept the symmetric ordering (no row interchanges)."""
-        return bool(np.array_equal(self.lu.perm_r, self.lu.perm_c))
-
-    def negative_pivots(self) -> int:
-        return int(np.count_nonzero(self.lu.U.diagonal() < 0))
-
-    def solve(self, b: np.ndarray) -> np.ndarray:
-        x = np.empty_like(b)
-        x[self.order] = self.lu.solve(np.ascontiguousarray(b[self.order]))
-        return x
-
-
-# ----------------------------------------------------------------------------------------
 # Sturm count
 # ----------------------------------------------------------------------------------------
-def sturm_count(K, M, s: float, order: np.ndarray | None = None) -> tuple[int, str]:
+def sturm_count(K, M, s: float, order: np.ndarray | None = None, backend: str | Backend | None = None,
+                like: Factor | None = None) -> tuple[int, str]:
     """Number of eigenvalues of ``K phi = lambda M phi`` below ``s`` (rad^2/s^2).
 
     Sylvester's law of inertia: for ``K - s M = L D L^T`` the number of negative entries of
     ``D`` equals the number of eigenvalues below ``s`` (M positive semi-definite; massless
-    DOFs have infinite eigenvalues and are not counted). The sparse path uses SuperLU in
-    symmetric mode without pivoting (``U = D L^T``, so sign(diag U) = sign(D)); if SuperLU
-    had to interchange rows the count is redone densely (small models) or ``s`` is nudged.
+    DOFs have infinite eigenvalues and are not counted). The sparse path factors without
+    pivoting (:func:`fem.factor.factor_inertia`: SuperLU in symmetric mode, ``U = D L^T``,
+    or CHOLMOD's simplicial ``L D L^T``); if the factorization pivoted or met a zero pivot,
+    ``s`` is nudged (up to three times by 1e-9 relative).
+
+    Parameters
+    ----------
+    K, M : (n, n) sparse
+    s : float
+        The point, rad^2/s^2.
+    order : (n,) int, optional
+        SuperLU's fill-reducing ordering (computed when None).
+    backend : str or Backend, optional
+        ``"auto"`` (default), ``"superlu"``, ``"cholmod"``, ``"pardiso"`` or ``"PD+INERTIA"``
+        (:func:`fem.factor.resolve_backend`); the count uses its inertia part.
+    like : Factor, optional
+        A factor of ``K - sigma M`` whose ordering is reused (CHOLMOD).
 
     Returns
     -------
     count : int
     method : str
-        ``"superlu"`` or ``"dense-ldl"``.
+        ``"superlu"``, ``"cholmod"``, ``"pardiso"`` or ``"dense-ldl"``.
     """
     K = sp.csc_matrix(K, dtype=float)
     M = sp.csc_matrix(M, dtype=float)
     n = K.shape[0]
     if n <= DENSE_STURM_BELOW:
         return _dense_inertia((K - s * M).toarray()), "dense-ldl"
+    backend = resolve_backend(backend)
     for attempt in range(4):
         shift = s * (1.0 + 1e-9 * attempt)
         try:
-            f = _Factor((K - shift * M).tocsc(), order)
+            f = factor_inertia((K - shift * M).tocsc(), order, backend, like)
         except FemError:
             continue
-        if f.symmetric():
-            return f.negative_pivots(), "superlu"
+        if f.negative_pivots is not None:
+            return f.negative_pivots, backend.inertia
     raise FemError(
         f"Sturm check: could not factor K - s M without pivoting at s = {s:.6g}; "
         "rerun with check=False or another f_max"
@@ -297,11 +247,13 @@ def _dense_inertia(A: np.ndarray) -> int:
 
 
 def check_sturm(K, M, eigenvalues: np.ndarray, next_eigenvalue: float | None = None,
-                order: np.ndarray | None = None) -> SturmCheck:
+                order: np.ndarray | None = None, backend: str | Backend | None = None,
+                like: Factor | None = None) -> SturmCheck:
     """Check that ``eigenvalues`` (ascending) are *all* the eigenvalues up to the highest one.
 
     The count point is midway between the highest eigenvalue and ``next_eigenvalue`` (the
-    next computed one) when given, else 1e-6 (relative) above the highest one.
+    next computed one) when given, else 1e-6 (relative) above the highest one. ``order``,
+    ``backend`` and ``like`` as in :func:`sturm_count`.
     """
     lam = np.sort(np.asarray(eigenvalues, dtype=float))
     top = lam[-1]
@@ -310,7 +262,7 @@ def check_sturm(K, M, eigenvalues: np.ndarray, next_eigenvalue: float | None = N
         s = 0.5 * (top + next_eigenvalue)
     else:
         s = top + tiny
-    count, method = sturm_count(K, M, s, order)
+    count, method = sturm_count(K, M, s, order, backend, like)
     return SturmCheck(point=float(s), count=count, found=int(np.count_nonzero(lam < s)),
                       method=method)
 
@@ -385,6 +337,7 @@ def solve_modes(
     tol: float = 0.0,
     max_band_modes: int = 2000,
     dof_groups: np.ndarray | None = None,
+    backend: str | Backend | None = None,
 ) -> ModalResult:
     """Lowest natural modes of ``K phi = omega^2 M phi``.
 
@@ -419,7 +372,14 @@ def solve_modes(
         Refuse band requests that contain more modes than this.
     dof_groups : (n_dof,) int, optional
         A group label per DOF (e.g. its node) used to build the fill-reducing ordering on
-        the quotient graph; default: DOFs with identical sparsity pattern.
+        the quotient graph (SuperLU); default: DOFs with identical sparsity pattern.
+    backend : str, optional
+        Sparse factorizations (:mod:`fem.factor`): ``"auto"`` (default: the fastest
+        installed - CHOLMOD for the shift-invert solves and PARDISO for the Sturm count when
+        scikit-sparse / pypardiso are there, else SuperLU), ``"superlu"``, ``"cholmod"``,
+        ``"pardiso"`` or ``"PD+INERTIA"``; the environment variable
+        ``FLEXGAGE_SPARSE_BACKEND`` sets the default. ``ModalResult.backend`` and the Sturm
+        check's ``method`` name the factorizations used.
 
     Returns
     -------
@@ -434,11 +394,14 @@ def solve_modes(
     """
     from threadpoolctl import threadpool_limits
 
+    backend = resolve_backend(backend)  # imports the optional backends before the thread limit
+
     # one BLAS thread: the dense work here (block orthogonalization, small eigenproblems)
     # is skinny, and OpenBLAS's threaded path busy-waits -- on a shared 2-core machine it
     # doubled the CPU time of the eigen phase
     with threadpool_limits(limits=1, user_api="blas"):
-        return _solve_modes(K, M, n, f_max, sigma, dense_below, check, rigid_tol, tol, max_band_modes, dof_groups)
+        return _solve_modes(K, M, n, f_max, sigma, dense_below, check, rigid_tol, tol, max_band_modes,
+                            dof_groups, backend)
 
 
 def _solve_modes(
@@ -453,6 +416,7 @@ def _solve_modes(
     tol: float = 0.0,
     max_band_modes: int = 2000,
     dof_groups: np.ndarray | None = None,
+    backend: Backend = SUPERLU,
 ) -> ModalResult:
     t0 = time.perf_counter()
     K = _as_csc(K, "K")
@@ -491,9 +455,9 @@ def _solve_modes(
     if f_max is not None:
         t = time.perf_counter()
         lam_max = (2 * np.pi * f_max) ** 2
-        if not dense:
-            order = _supervariable_order(K + M, dof_groups)
-        band_count, _ = sturm_count(K, M, lam_max, order)
+        if not dense and backend.pd == "superlu":
+            order = supervariable_order(K + M, dof_groups)
+        band_count, _ = sturm_count(K, M, lam_max, order, backend)
         timings["band_count"] = time.perf_counter() - t
         k_req = band_count if n is None else min(n, band_count)
         if band_count > max_band_modes and (n is None or n > max_band_modes):
@@ -503,22 +467,22 @@ def _solve_modes(
         k_req = n
     if k_req == 0:
         res = ModalResult(np.zeros(0), np.zeros((ndof, 0)), 0,
-                          SturmCheck(lam_max, band_count, 0, "superlu" if not dense else "dense-ldl"),
+                          SturmCheck(lam_max, band_count, 0, backend.inertia if ndof > DENSE_STURM_BELOW else "dense-ldl"),
                           sigma, "dense" if dense else "lanczos", 0.0, rigid_tol * scale, timings)
         timings["total"] = time.perf_counter() - t0
         return res
     gap_tol = 1e-6
     Mr = M.tocsr()  # row-major products are the faster M x inside ARPACK
 
-    factor_cache: dict[str, _Factor] = {}
+    factor_cache: dict[str, Factor] = {}
 
     def lanczos(k: int, ncv: int | None):
         nonlocal order
         t = time.perf_counter()
-        if order is None:
-            order = _supervariable_order(K + M, dof_groups)
+        if order is None and backend.pd == "superlu":
+            order = supervariable_order(K + M, dof_groups)
         if "op" not in factor_cache:  # one factorization of K - sigma M per call of solve_modes
-            factor_cache["op"] = _Factor((K - sigma * M).tocsc(), order)
+            factor_cache["op"] = factor_pd((K - sigma * M).tocsc(), order, backend)
         fac = factor_cache["op"]
         timings["factor"] = timings.get("factor", 0.0) + time.perf_counter() - t
         t = time.perf_counter()
@@ -572,11 +536,11 @@ def _solve_modes(
         t = time.perf_counter()
         if band_count is not None and n is None:
             found = int(np.count_nonzero(lam < lam_max))
-            chk = SturmCheck(lam_max, band_count, found, "dense-ldl" if ndof <= DENSE_STURM_BELOW else "superlu")
+            chk = SturmCheck(lam_max, band_count, found, "dense-ldl" if ndof <= DENSE_STURM_BELOW else backend.inertia)
         elif j is None:  # all modes computed
-            chk = check_sturm(K, M, lam, None, order)
+            chk = check_sturm(K, M, lam, None, order, backend, factor_cache.get("op"))
         else:
-            chk = check_sturm(K, M, lam[:j], lam[j], order)
+            chk = check_sturm(K, M, lam[:j], lam[j], order, backend, factor_cache.get("op"))
         timings["sturm"] = timings.get("sturm", 0.0) + time.perf_counter() - t
         if chk.passed:
             break
@@ -605,4 +569,4 @@ def _solve_modes(
     timings["total"] = time.perf_counter() - t0
     return ModalResult(eigenvalues=lam, shapes=V, n_rigid=n_rigid, sturm=chk,
                        sigma=sigma, method=method, residual=res, rigid_threshold=thr,
-                       timings=timings)
+                       timings=timings, backend="dense" if method == "dense" else str(backend))

@@ -123,6 +123,7 @@ def solve_deck(args: argparse.Namespace) -> int:
             "notes": notes,
             "request": {"n": n, "f_max": f_max, "f_min": f_min},
             "solver": ma.modes.method,
+            "sparse_backend": ma.modes.backend,
             "residual": float(ma.modes.residual),
             "sturm_check": ma.modes.sturm.as_dict() if ma.modes.sturm else None,
             "timings_s": {k: round(v, 6) for k, v in timings.items()},

@@ -8,6 +8,7 @@ import scipy.sparse as sp
 from _fem_modal_helpers import BETA_L, beam, chain, chain_exact, lattice
 
 from fem.errors import FemError
+from fem.factor import available_backends
 from fem.modal import check_sturm, solve_modes, sturm_count
 
 
@@ -66,11 +67,12 @@ def test_sturm_check_catches_a_missed_mode():
     chk = check_sturm(K, M, missed)
     assert not chk.passed and chk.count == 6 and chk.found == 5
     assert check_sturm(K, M, lam).passed
-    # sparse path (SuperLU, no pivoting) and dense LDL^T agree on the inertia
+    # sparse paths (SuperLU / CHOLMOD, no pivoting) and dense LDL^T agree on the inertia
     s = 0.5 * (lam[3] + lam[4])
     big_K, big_M = chain(3000)
     assert sturm_count(K, M, s)[0] == 4
-    assert sturm_count(big_K, big_M, 0.5 * chain_exact(3000, 11)[9:].sum()) == (10, "superlu")
+    for backend in available_backends():
+        assert sturm_count(big_K, big_M, 0.5 * chain_exact(3000, 11)[9:].sum(), backend=backend) == (10, backend)
 
 
 def test_free_lattice_has_six_rigid_modes():

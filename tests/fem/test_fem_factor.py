@@ -1,0 +1,88 @@
+"""Sparse factorization backends of the modal solver (fem.factor): SuperLU and, when
+installed, CHOLMOD (scikit-sparse) and PARDISO (pypardiso) -- the same inertia as a dense
+count and the same modes to round-off."""
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+from _fem_modal_helpers import chain, lattice, plate_model
+
+from fem.assembly import assemble
+from fem.errors import FemError
+from fem.factor import (ENV_VAR, INERTIA_BACKENDS, PD_BACKENDS, Backend, available_backends, factor_inertia,
+                        factor_pd, resolve_backend)
+from fem.modal import solve_modes, sturm_count
+from fem.modal_analysis import _dof_nodes
+
+AVAILABLE = available_backends()
+PD = [b for b in PD_BACKENDS if b in AVAILABLE]
+INERTIA = [b for b in INERTIA_BACKENDS if b in AVAILABLE]
+
+
+def _dense_negative(A) -> int:
+    return int(np.count_nonzero(sla.eigvalsh(A) < 0))
+
+
+@pytest.mark.parametrize("backend", INERTIA)
+def test_inertia_matches_dense_on_a_free_lattice(backend):
+    # free 3-D truss (6 rigid modes, repeated eigenvalues from the cubic symmetry): at points
+    # between eigenvalues the negative pivots are the dense count of eigenvalues of K - s M
+    K, M = lattice(6, 6, 5)  # 540 DOFs: above the dense Sturm path
+    lam = sla.eigh(K.toarray(), M.toarray(), eigvals_only=True)
+    gaps = np.flatnonzero(np.diff(lam) > 1e-6 * lam[-1])[[8, 20, 40]]
+    for g in gaps:
+        s = 0.5 * (lam[g] + lam[g + 1])
+        A = (K - s * M).tocsc()
+        f = factor_inertia(A, None, Backend("superlu", backend))
+        assert f.negative_pivots == _dense_negative(A.toarray()) == g + 1
+        assert sturm_count(K, M, s, backend=f"superlu+{backend}") == (g + 1, backend)
+
+
+@pytest.mark.parametrize("backend", PD)
+def test_pd_factor_solves(backend):
+    K, M = chain(2000)
+    A = (K + 1e-3 * M).tocsc()
+    f = factor_pd(A, None, Backend(backend, "superlu"))
+    b = np.random.default_rng(0).standard_normal((2000, 3))
+    x = f.solve(b)
+    assert np.linalg.norm(A @ x - b) <= 1e-10 * np.linalg.norm(b)
+    assert f.negative_pivots == 0
+
+
+def test_backends_give_the_same_plate_modes():
+    # a folded L-section shell (web + flange), 20 modes, Sturm check on: every available backend returns the
+    # same frequencies to 1e-10 (round-off of two factorizations of K - sigma M; the
+    # eigenvalues are Rayleigh quotients, accurate to ~eps cond) and shapes to 1e-6
+    model = plate_model(20, 16, flange=3.0, nz=4)
+    system = assemble(model)
+    groups = _dof_nodes(system.T)
+    combos = [Backend(p, i) for p in PD for i in INERTIA]
+    res = {b: solve_modes(system.K, system.M, n=20, dof_groups=groups, backend=b) for b in combos}
+    ref = res[Backend("superlu", "superlu")]
+    for b, r in res.items():
+        assert r.backend == str(b) and r.sturm.passed and r.sturm.method == b.inertia
+        np.testing.assert_allclose(r.eigenvalues, ref.eigenvalues, rtol=1e-10)
+        overlap = np.abs(np.einsum("ij,ij->j", r.shapes, system.M @ ref.shapes))
+        assert np.all(overlap > 1 - 1e-6)
+
+
+def test_resolve_backend(monkeypatch):
+    monkeypatch.delenv(ENV_VAR, raising=False)
+    assert resolve_backend() == (PD[0], INERTIA[0])
+    assert resolve_backend("superlu") == ("superlu", "superlu")
+    assert str(resolve_backend("superlu")) == "superlu"
+    monkeypatch.setenv(ENV_VAR, "superlu")
+    assert resolve_backend() == ("superlu", "superlu")
+    monkeypatch.setenv(ENV_VAR, "mumps")
+    with pytest.raises(FemError, match=f"{ENV_VAR}='mumps'"):
+        resolve_backend()
+    with pytest.raises(FemError, match="backend='nope'"):
+        resolve_backend("nope")
+    with pytest.raises(FemError, match="unknown"):
+        resolve_backend("pardiso+superlu")  # PARDISO counts only
+    for b in ("cholmod", "pardiso"):
+        if b in AVAILABLE:
+            assert b in str(resolve_backend(b))
+        else:
+            with pytest.raises(FemError, match="not installed"):
+                resolve_backend(b)
