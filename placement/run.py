@@ -143,12 +143,15 @@ def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[
     norms = {c: np.empty((S, E, T, n)) for c in gaw}
     val = np.empty((S, E, T))
     continuation = T >= 4
+    lqg_runs: list[tuple[int, int]] = []  # (sweeps of the slowest candidate, fallbacks) per chunk
 
     def evaluate(si: int, sl: slice) -> int:
         rows = cands.rows(data, cands.surfaces[si], sl)  # (e, T, n)
         for c in maps:
             if c == "lqg_exact":
-                maps[c][si, sl] = lqg_cost(eb, rows, continuation=continuation).J
+                r = lqg_cost(eb, rows, continuation=continuation)
+                maps[c][si, sl] = r.J
+                lqg_runs.append((r.iterations, r.n_fallback))  # list.append is atomic across threads
             elif c == "lqg_discrete":
                 maps[c][si, sl] = lqg_cost_discrete(plant, rows, cfg.dt).J
             elif c == "lqg_approx":
@@ -198,6 +201,12 @@ def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[
     J_open = float(eb.J0) if eb is not None else float(Eigenbasis.of(plant).J0) if np.all(plant.zeta > 0) else float("nan")
     res = PlacementResult(cfg, plant, cands, maps, val, J_open)
     res.summary = _summary(res, data, eb, norms)
+    if lqg_runs:
+        # iteration counts of the exact LQG map (placement.json "lqg_solver")
+        res.summary["lqg_solver"] = {"candidates": S * E * T,
+                                     "max_sweeps": max(r[0] for r in lqg_runs),
+                                     "fallbacks": sum(r[1] for r in lqg_runs),
+                                     "fallback_share": sum(r[1] for r in lqg_runs) / (S * E * T)}
     return res
 
 

@@ -82,7 +82,12 @@ def test_place_plate_frozen_data_is_the_fe():
     omega, rows = _fe_rows()
     d = np.load(_DATA)
     np.testing.assert_allclose(omega, d["omega"], rtol=1e-9)
-    np.testing.assert_allclose(rows, d["rows"], rtol=1e-6, atol=1e-9 * np.abs(rows).max())
+    # a mode's sign is arbitrary: the plate is mirror-symmetric, so the largest strain that
+    # _fe_rows' convention keys on is tied between mirror elements of opposite sign in the
+    # antisymmetric modes and round-off (solver, factorization backend) picks one -- compare
+    # up to the sign of each mode
+    sign = np.sign(np.sum(rows * d["rows"], axis=(0, 1)))  # (n_modes,)
+    np.testing.assert_allclose(rows * sign, d["rows"], rtol=1e-6, atol=1e-9 * np.abs(rows).max())
 
 
 def _mp_cost(plant, row, dps=80, max_iter=400):
