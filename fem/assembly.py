@@ -359,13 +359,16 @@ def full_matrices(model: Model) -> tuple[sp.csr_matrix, sp.csr_matrix, dict[str,
         if idx.size == 0:
             raise FemError(f"{where}: the region has no line2 cells")
         _check_material(getattr(sec, "material", None), where)
-        for p in ("A", "Iy", "Iz", "J", "Iyz", "nsm"):
+        for p in ("A", "Iy", "Iz", "J", "Iyz", "nsm", "shear_y", "shear_z"):
             v = getattr(sec, p, 0.0)
             if not (np.isfinite(v) and (v > 0 if p == "A" else (v >= 0 or p == "Iyz"))):
                 raise FemError(f"{where}: {p} must be {'> 0' if p == 'A' else '>= 0'}, got {v}")
         rod = sec.Iy == 0 and sec.Iz == 0
         if (sec.Iy == 0) != (sec.Iz == 0) or (rod and sec.Iyz):
             raise FemError(f"{where}: Iy and Iz must both be > 0 (a beam) or both 0 (a rod)")
+        shear = bool(getattr(sec, "shear_y", 0.0) or getattr(sec, "shear_z", 0.0))
+        if shear and (rod or sec.Iyz):
+            raise FemError(f"{where}: shear areas need a beam about its principal axes (Iyz = 0)")
         if sec.Iyz and sec.Iy * sec.Iz <= sec.Iyz**2:
             raise FemError(f"{where}: Iy Iz must exceed Iyz^2 (got {sec.Iy}, {sec.Iz}, {sec.Iyz})")
         if idx.max() >= len(lines) or idx.min() < 0:
@@ -395,6 +398,8 @@ def full_matrices(model: Model) -> tuple[sp.csr_matrix, sp.csr_matrix, dict[str,
             Ke, Me = beam_matrices(
                 Xa, Xb, orient, mat.E * one, mat.shear_modulus * one, mat.rho * one, sec.A * one,
                 Iy, Iz, sec.J * one, nsm=sec.nsm * one, lumped=lumped, offset_a=wa, offset_b=wb,
+                shear_y=getattr(sec, "shear_y", 0.0) * one, shear_z=getattr(sec, "shear_z", 0.0) * one,
+                lumped_polar=np.broadcast_to(np.asarray(getattr(sec, "lumped_polar", False), bool), (ne,)),
             )
         except ValueError as exc:
             bad = np.asarray(exc.args[0])

@@ -1,4 +1,4 @@
-"""3-D Euler-Bernoulli beam (frame) element with consistent mass, vectorized.
+"""3-D Euler-Bernoulli or shear-flexible (Timoshenko) beam (frame) element, vectorized.
 
 Local frame: x' along the element from node a to node b; y' = the component of the
 section's ``orientation`` vector normal to x' (normalized); z' = x' x y'. ``Iz`` bends in
@@ -11,9 +11,20 @@ cubic-Hermite bending terms, rho A L / 6 (2, 1) axial and rho Ip L / 6 (2, 1) to
 polar moment Ip = Iy + Iz (Przemieniecki ch. 11). Rotary inertia of the cross-section in
 bending is neglected (Euler-Bernoulli).
 
+Transverse shear (optional, per element and plane): with the shear area ``As`` (``k A``) the
+bending stiffness of a plane becomes the shear-flexible one of Przemieniecki eq. (5.115),
+``EI / ((1 + Phi) L^3) [[12, 6L, -12, 6L], [6L, (4 + Phi) L^2, -6L, (2 - Phi) L^2], ...]``
+with ``Phi = 12 E I / (G As L^2)`` (exact for a uniform Timoshenko beam in statics), and the
+consistent translational mass the matching shear-deformable one (Przemieniecki eq. (11.41),
+rotary inertia neglected): ``rho A L / (1 + Phi)^2`` times ``13/35 + 7 Phi/10 + Phi^2/3``,
+``(11/210 + 11 Phi/120 + Phi^2/24) L``, ``9/70 + 3 Phi/10 + Phi^2/6``, ``-(13/420 + 3 Phi/40 +
+Phi^2/24) L``, ``(1/105 + Phi/60 + Phi^2/120) L^2``, ``-(1/140 + Phi/60 + Phi^2/120) L^2``
+(``Phi = 0``: the Hermite matrix above). ``As = 0`` (or inf) keeps the plane Euler-Bernoulli.
+
 Options (all per element): ``nsm`` non-structural mass per length (kg/m, translational
 only); ``lumped``: half the translational mass of the element at each end, no rotary inertia
-(the consistent mass otherwise); ``offset_a``/``offset_b``: the beam's ends lie at
+(the consistent mass otherwise) - with ``lumped_polar`` also half the polar inertia
+``rho (Iy + Iz) L`` about the axis at each end (Nastran's CBEAM; its CBAR has none); ``offset_a``/``offset_b``: the beam's ends lie at
 ``X + offset`` and are tied to their nodes by rigid arms, ``u_end = u_node + theta x offset``
 (K and M become ``T^T K T`` with ``T = [[I, -[w x]], [0, I]]`` per end, Przemieniecki ch. 5.7).
 An element with ``Iy = Iz = 0`` is a rod (axial and torsion only); its transverse consistent
@@ -102,11 +113,16 @@ def beam_matrices(
     lumped: bool = False,
     offset_a: np.ndarray | None = None,
     offset_b: np.ndarray | None = None,
+    shear_y: np.ndarray | None = None,
+    shear_z: np.ndarray | None = None,
+    lumped_polar: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Stiffness and mass (E, 12, 12) of 3-D beam elements in the model frame.
 
     All section/material arguments are (E,) arrays in SI units; ``orient`` (3,) or (E, 3);
-    ``offset_a``/``offset_b`` (E, 3) m (see the module docstring).
+    ``offset_a``/``offset_b`` (E, 3) m; ``shear_y``/``shear_z`` (E,) m^2 shear areas ``k A``
+    for shear along local y (bending with ``Iz``) and z (with ``Iy``), 0 or inf = rigid in
+    shear; ``lumped_polar`` (E,) bool (see the module docstring).
 
     Examples
     --------
@@ -143,6 +159,9 @@ def beam_matrices(
         half = 0.5 * mass_l * L
         for d in (0, 1, 2, 6, 7, 8):
             m[:, d, d] = half
+        if lumped_polar is not None:
+            polar = np.where(np.asarray(lumped_polar, bool), 0.5 * rho * (Iy + Iz) * L, 0.0)
+            m[:, 3, 3] = m[:, 9, 9] = polar
     else:
         put(m, [0, 6], (mass_l * L)[:, None, None] * cons)
         put(m, [3, 9], (rho * (Iy + Iz) * L)[:, None, None] * cons)
@@ -151,28 +170,44 @@ def beam_matrices(
     sc = np.array([1, 0, 1, 0])  # length powers: th entries carry L
     pw = (1 - sc)[:, None] + (1 - sc)[None, :]
 
-    def herm_k(EI):
+    def phi(EI, As):
+        if As is None:
+            return np.zeros(ne)
+        As = np.broadcast_to(np.asarray(As, float), (ne,))
+        ok = np.isfinite(As) & (As > 0)
+        return np.where(ok, 12.0 * EI / (G * np.where(ok, As, 1.0) * L**2), 0.0)
+
+    def herm_k(EI, ph):
         out = np.empty((ne, 4, 4))
         out[:] = np.array([[12, 6, -12, 6], [6, 4, -6, 2], [-12, -6, 12, -6], [6, 2, -6, 4]], float)
-        return (EI / L**3)[:, None, None] * out * L[:, None, None] ** pw
+        out[:, 1, 1] = out[:, 3, 3] = 4 + ph
+        out[:, 1, 3] = out[:, 3, 1] = 2 - ph
+        return (EI / ((1 + ph) * L**3))[:, None, None] * out * L[:, None, None] ** pw
 
-    def herm_m(mass):
-        out = np.empty((ne, 4, 4))
-        out[:] = np.array([[156, 22, 54, -13], [22, 4, 13, -3], [54, 13, 156, -22], [-13, -3, -22, 4]], float)
-        return (mass / 420.0)[:, None, None] * out * L[:, None, None] ** pw
+    def herm_m(mass, ph):  # Przemieniecki eq. (11.41), translational inertia
+        a = 13 / 35 + 7 * ph / 10 + ph**2 / 3
+        b = 11 / 210 + 11 * ph / 120 + ph**2 / 24
+        c = 9 / 70 + 3 * ph / 10 + ph**2 / 6
+        d = 13 / 420 + 3 * ph / 40 + ph**2 / 24
+        e = 1 / 105 + ph / 60 + ph**2 / 120
+        f = 1 / 140 + ph / 60 + ph**2 / 120
+        out = np.stack([np.stack(r, axis=-1) for r in (
+            (a, b, c, -d), (b, e, d, -f), (c, d, a, -b), (-d, -f, -b, e))], axis=-2)
+        return (mass / (1 + ph) ** 2)[:, None, None] * out * L[:, None, None] ** pw
 
     # x'-y' plane: v' with theta_z' = +dv/dx; x'-z' plane: w' with theta_y' = -dw/dx
     S = np.diag([1.0, -1.0, 1.0, -1.0])
-    put(k, [1, 5, 7, 11], herm_k(E * Iz))
-    put(k, [2, 4, 8, 10], S @ herm_k(E * Iy) @ S)
+    ph_y, ph_z = phi(E * Iz, shear_y), phi(E * Iy, shear_z)
+    put(k, [1, 5, 7, 11], herm_k(E * Iz, ph_y))
+    put(k, [2, 4, 8, 10], S @ herm_k(E * Iy, ph_z) @ S)
     if not lumped:
-        mh = herm_m(mass_l * L)
-        if rod.any():  # rods: linear transverse interpolation, no rotations
-            mh[rod] = 0.0
-            lin = (mass_l * L)[rod][:, None, None] * cons
-            mh[np.ix_(np.flatnonzero(rod), [0, 2], [0, 2])] = lin
-        put(m, [1, 5, 7, 11], mh)
-        put(m, [2, 4, 8, 10], S @ mh @ S)
+        for ph, idx, flip in ((ph_y, [1, 5, 7, 11], False), (ph_z, [2, 4, 8, 10], True)):
+            mh = herm_m(mass_l * L, ph)
+            if rod.any():  # rods: linear transverse interpolation, no rotations
+                mh[rod] = 0.0
+                lin = (mass_l * L)[rod][:, None, None] * cons
+                mh[np.ix_(np.flatnonzero(rod), [0, 2], [0, 2])] = lin
+            put(m, idx, S @ mh @ S if flip else mh)
 
     # rotate: T = blockdiag(R, R, R, R)
     k5 = k.reshape(ne, 4, 3, 4, 3)

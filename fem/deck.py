@@ -159,7 +159,9 @@ def _beam_sections(mesh: Mesh, deck, src: str) -> dict[str, BeamSection]:
             raise FemError(f"{where}: undefined material {card.material!r}")
         beams[card.elset] = BeamSection(mat, card.A, card.Iy, card.Iz, card.J, orientation=card.orientation,
                                         Iyz=card.Iyz, nsm=card.nsm, offset_a=card.offset_a,
-                                        offset_b=card.offset_b)
+                                        offset_b=card.offset_b, shear_y=getattr(card, "shear_y", 0.0),
+                                        shear_z=getattr(card, "shear_z", 0.0),
+                                        lumped_polar=getattr(card, "lumped_polar", False))
     lines = mesh.cells.get("line2")
     if lines is not None and len(lines):
         covered = np.zeros(len(lines), dtype=bool)

@@ -58,6 +58,10 @@ class BeamSection:
     model frame): the beam's ends lie at ``node + offset``, tied to the nodes by rigid arms.
     ``orientation`` and the offsets may be (n, 3) arrays over the region's line2 cells (in
     the region's row order). ``Iy = Iz = 0`` makes a rod (axial and torsion only).
+    ``shear_y``/``shear_z`` m^2: shear areas ``k A`` for shear along local y (bending with
+    ``Iz``) and z (with ``Iy``) - a shear-flexible (Timoshenko) beam; 0 = rigid in shear
+    (Euler-Bernoulli); not with ``Iyz``. ``lumped_polar`` (bool or (n,) bool): the lumped
+    mass also carries the polar inertia ``rho (Iy + Iz) L / 2`` at each end (Nastran CBEAM).
     """
 
     material: Material
@@ -70,6 +74,9 @@ class BeamSection:
     nsm: float = 0.0
     offset_a: np.ndarray | None = None
     offset_b: np.ndarray | None = None
+    shear_y: float = 0.0
+    shear_z: float = 0.0
+    lumped_polar: bool | np.ndarray = False
 
 
 @dataclass

@@ -88,6 +88,9 @@ class BeamSectionCard:
     nsm: float = 0.0
     offset_a: np.ndarray | None = None
     offset_b: np.ndarray | None = None
+    shear_y: float = 0.0
+    shear_z: float = 0.0
+    lumped_polar: bool | np.ndarray = False
     where: str = field(default="", compare=False)
 
 

@@ -41,7 +41,7 @@ def elastic(st: DeckState, card: Card) -> None:
     """``*ELASTIC`` (isotropic): ``E, nu``."""
     toks = _material_line(st, card)
     typ = card.params.get("TYPE", "ISOTROPIC").upper()
-    if typ != "ISOTROPIC":
+    if not (typ.startswith("ISO") and "ISOTROPIC".startswith(typ)):  # CalculiX also takes TYPE=ISO
         raise MeshError(f"{card.where()}: *ELASTIC, TYPE={typ} is not supported (isotropic only)")
     if len(toks) not in (2, 3):
         raise MeshError(f"{card.where(0)}: *ELASTIC: expected 'E, nu'")
@@ -95,7 +95,8 @@ def beam_section(st: DeckState, card: Card) -> None:
 
 def beam_general_section(st: DeckState, card: Card) -> None:
     """``*BEAM GENERAL SECTION, ELSET=, SECTION=GENERAL [, DENSITY=]``: ``A, I11, I12, I22, J``
-    (or a shape's dimensions), then n1, then ``E, G``."""
+    (or a shape's dimensions), then n1, then ``E, G``; or, as CalculiX writes it, ``MATERIAL=``
+    instead of the ``E, G`` line (e.g. ``SECTION=BOX`` or ``PIPE``)."""
     _beam(st, card, general=True)
 
 
@@ -130,9 +131,15 @@ def _beam(st: DeckState, card: Card, general: bool) -> None:
         if not np.linalg.norm(n1) > 0:
             raise MeshError(f"{card.where(1)}: *{card.name}: n1 is a zero vector")
     rec = {"elset": card.params["ELSET"], "shape": shape, "dims": vals, "n1": n1, "where": card.where()}
+    if general and card.params.get("MATERIAL") and len(rows) < 3:
+        general = False  # CalculiX's form: the material's E, nu, rho instead of an 'E, G' line
+    elif general and card.params.get("MATERIAL"):
+        raise MeshError(f"{card.where(2)}: *BEAM GENERAL SECTION with MATERIAL= and an 'E, G' line: give "
+                        "one of them")
     if general:
         if len(rows) < 3 or len(rows[2]) < 2:
-            raise MeshError(f"{card.where()}: *BEAM GENERAL SECTION: expected 'E, G' on the third data line")
+            raise MeshError(f"{card.where()}: *BEAM GENERAL SECTION: expected 'E, G' on the third data line "
+                            "(or MATERIAL= as CalculiX writes it)")
         E, G = (to_float(t, card, 2, "E/G") for t in rows[2][:2])
         if not (E > 0 and G > 0):
             raise MeshError(f"{card.where(2)}: *BEAM GENERAL SECTION: E and G must be > 0")

@@ -144,7 +144,7 @@ def _shell_sections(st, deck, shell_rows, material, notes) -> None:
 
 # -- bars, beams, rods --------------------------------------------------------------------
 def _beam_sections(st, deck, grids, line_regions, material, notes) -> None:
-    shear = 0
+    shear, ignored, unknown_k = 0, 0, set()
     for region, ks in line_regions.items():
         rows = [st.lines[k] for k in ks]
         r0 = rows[0]
@@ -158,15 +158,24 @@ def _beam_sections(st, deck, grids, line_regions, material, notes) -> None:
         rod = card in ("PROD", "PTUBE", "CONROD")
         if rod:
             A, Iy, Iz, Iyz, J = p["A"], 0.0, 0.0, 0.0, p["J"]
+            K = (0.0, 0.0)
         elif card in ("PBAR", "PBEAM"):
             A, Iz, Iy, Iyz, J = p["A"], p["I1"], p["I2"], p["I12"], p["J"]
-            shear += bool(p.get("shear"))
+            K = p["K"] if not Iyz else (0.0, 0.0)  # MSC ignores K1, K2 when I12 != 0
+            ignored += bool(Iyz and any(p["K"]))
         else:
             try:
                 c = nastran_section(p["shape"], p["dims"])
             except SectionError as e:
                 raise MeshError(f"{pw}: {card} {r0.pid}: {e}") from None
             A, Iz, Iy, Iyz, J = c.A, c.I1, c.I2, c.I12, c.J
+            # MSC derives the shear factors from the shape (PBARL remark 4); ROD: 0.9 (MSC's
+            # IFP9A message of the equivalent PBAR). Other shapes: not known here -> Euler-Bernoulli
+            K = (0.9, 0.9) if p["shape"] == "ROD" else (0.0, 0.0)
+            if p["shape"] != "ROD":
+                unknown_k.add(f"{card} {p['shape']}")
+        if not rod and any(K):
+            shear += 1
         if not A > 0:
             raise MeshError(f"{pw}: {card} {r0.pid}: area must be > 0")
         if not rod and not (Iy > 0 and Iz > 0):
@@ -207,10 +216,17 @@ def _beam_sections(st, deck, grids, line_regions, material, notes) -> None:
         deck.beam_sections.append(BeamSectionCard(
             region, mat.name, float(A), float(Iy), float(Iz), float(J), orient if not rod else np.array([0, 0, 1.0]),
             Iyz=float(Iyz), nsm=float(p.get("nsm", 0.0)),
-            offset_a=wa if np.any(wa) else None, offset_b=wb if np.any(wb) else None, where=pw))
+            offset_a=wa if np.any(wa) else None, offset_b=wb if np.any(wb) else None,
+            shear_y=0.0 if rod else float(K[0] * A), shear_z=0.0 if rod else float(K[1] * A),
+            lumped_polar=np.array([r.card == "CBEAM" for r in rows]), where=pw))
     if shear:
-        notes.append(f"{shear} bar/beam propert(y/ies) with shear factors K1/K2: transverse shear "
-                     "flexibility neglected (Euler-Bernoulli beams)")
+        notes.append(f"{shear} bar/beam propert(y/ies) with transverse shear flexibility (K1, K2 "
+                     "shear area factors: Timoshenko beams)")
+    if ignored:
+        notes.append(f"{ignored} PBAR/PBEAM(s) with I12 != 0: K1, K2 ignored as Nastran does")
+    if unknown_k:
+        notes.append(f"transverse shear flexibility neglected for {', '.join(sorted(unknown_k))} (Nastran "
+                     "derives shear factors from the section shape; Euler-Bernoulli here)")
 
 
 # -- masses, springs, rigid elements --------------------------------------------------------

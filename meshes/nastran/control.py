@@ -1,7 +1,7 @@
 """Executive and case control of a Nastran deck: the solution sequence and the sets a modal
 solution uses.
 
-- ``SOL 103`` (``SEMODES``, ``MODES``) is the normal-modes solution; ``SOL 101`` (statics), 111
+- ``SOL 103`` (``SEMODES``, ``MODES``, the old rigid format ``SOL 3``) is the normal-modes solution; ``SOL 101`` (statics), 111
   and 112 (modal frequency / transient response) are read for their structure with a note
   (their loads do not change the modes); any other sequence is refused.
 - ``SPC = n``, ``MPC = n`` and ``METHOD = n`` select the constraint sets and the EIGRL/EIGR
@@ -22,7 +22,7 @@ from ..errors import MeshError
 
 __all__ = ["Control", "parse_control"]
 
-_MODAL_SOL = {"103", "SEMODES", "MODES"}
+_MODAL_SOL = {"103", "3", "SEMODES", "MODES"}  # 3: the old rigid-format number (MSC, MYSTRAN)
 _STRUCTURE_SOL = {"101": "statics", "SESTATIC": "statics", "111": "modal frequency response",
                   "SEMFREQ": "modal frequency response", "112": "modal transient response",
                   "SEMTRAN": "modal transient response"}

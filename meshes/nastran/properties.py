@@ -46,7 +46,8 @@ def pbar(st: NastranState, c: BulkCard) -> None:
          "J": number(c.field(6), w + f" {pid} J", float, 0.0),
          "nsm": number(c.field(7), w + f" {pid} NSM", float, 0.0),
          "I12": number(c.field(19), w + f" {pid} I12", float, 0.0),
-         "shear": bool(c.field(17).strip() or c.field(18).strip())}
+         # K1, K2: shear area factors; blank = infinite shear stiffness (MSC QRG PBAR remark 4)
+         "K": tuple(number(c.field(i), w + f" {pid} K{i - 16}", float, 0.0) for i in (17, 18))}
     _new(st, pid, "PBAR", v, w)
 
 
@@ -102,7 +103,7 @@ def pbeam(st: NastranState, c: BulkCard) -> None:
     if any(extra):
         raise MeshError(f"{w} {pid}: non-structural inertia, warping (CW) or neutral-axis / mass "
                         "offsets from the shear centre are not supported (Euler-Bernoulli beam)")
-    v = {"mid": number(c.field(2), w + f" {pid} MID", int), **a, "shear": (k1, k2) != (0.0, 0.0)}
+    v = {"mid": number(c.field(2), w + f" {pid} MID", int), **a, "K": (k1, k2)}  # PBEAM: K default 1.0
     _new(st, pid, "PBEAM", v, w)
 
 

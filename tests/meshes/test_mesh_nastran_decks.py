@@ -141,3 +141,68 @@ def test_loads_and_outputs_are_skipped_in_one_note():
     notes = mesh.info["notes"]
     assert "cards that do not change the normal modes, skipped: FORCE, GRAV" in notes
     assert any(n.startswith("control statements that do not change the modes, skipped: DISPLACEMENT") for n in notes)
+
+
+def _free_field_deck(path, cards, sol="103"):
+    """A deck in free-field format (commas) from (name, fields...) tuples."""
+    lines = [f"SOL {sol}", "CEND", "SPC = 1", "METHOD = 1", "BEGIN BULK"]
+    for c in cards:  # 8 data fields a line; a continuation line starts with a comma (blank field 1)
+        fields = [str(f) for f in c]
+        lines.append(",".join(fields[:9]))
+        lines += ["," + ",".join(fields[i:i + 8]) for i in range(9, len(fields), 8)]
+    lines.append("ENDDATA")
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_pbar_k1_k2_make_timoshenko_bars_plane_by_plane(tmp_path):
+    """A pinned-pinned stubby bar (L/h = 6), PBAR K1 = 0.5 (plane 1: I1, displacement along the
+    orientation vector y), K2 = 5/6 (plane 2): each plane's bending frequencies match
+    omega^2 = (E I k^4 / rho A) / (1 + E I k^2 / (K G A)) (shear, no rotary inertia - Nastran's
+    lumped mass) within 0.5 % on 40 bars; blank K1, K2 = Euler-Bernoulli (MSC: infinite shear
+    stiffness) within 0.5 % of the classical values."""
+    E, nu, rho, L, b, h, n = 2.0e11, 0.3, 7800.0, 0.3, 0.02, 0.05, 40
+    G, A = E / (2 * (1 + nu)), b * h
+    I1, I2 = b * h**3 / 12, h * b**3 / 12  # I1: h along the element y (the orientation vector)
+    cards = [("GRID", i + 1, "", L * i / n, 0.0, 0.0) for i in range(n + 1)]
+    cards += [("CBAR", i + 1, 1, i + 1, i + 2, 0.0, 1.0, 0.0) for i in range(n)]
+    cards += [("MAT1", 1, E, "", nu, rho), ("EIGRL", 1, "", "", 12),
+              ("SPC1", 1, 1234, 1), ("SPC1", 1, 23, n + 1)]
+    pbar = ("PBAR", 1, 1, A, I1, I2, 0.229 * h * b**3, "", "", *[""] * 8, 0.5, 5 / 6)  # fields 17, 18: K1, K2
+    deck = _free_field_deck(tmp_path / "bars.bdf", cards + [pbar])
+    f, mesh = _modes(deck)
+    assert any("Timoshenko" in s for s in mesh.info["notes"])
+    k = np.arange(1, 4) * np.pi / L
+
+    def timo(I, K):
+        return np.sqrt((E * I * k**4 / (rho * A)) / (1 + (E * I * k**2 / (K * G * A) if K else 0))) / (2 * np.pi)
+
+    for want in (*timo(I1, 0.5), *timo(I2, 5 / 6)):
+        assert np.min(np.abs(f / want - 1)) < 5e-3, (want, f)
+    assert timo(I1, 0.5)[2] < 0.75 * timo(I1, 0)[2]  # shear matters in this deck
+    f0, _ = _modes(_free_field_deck(tmp_path / "eb.bdf", cards + [pbar[:17]]))
+    for want in (*timo(I1, 0), *timo(I2, 0)):
+        assert np.min(np.abs(f0 / want - 1)) < 5e-3, (want, f0)
+
+
+def test_cbeam_lumped_mass_carries_the_polar_inertia_cbar_does_not(tmp_path):
+    """A clamped-free PBEAML ROD shaft: with CBEAMs (lumped mass, MSC's default) the torsion mode
+    is (1 / 4L) sqrt(G / rho) (J = Ip for a circle) within 0.1 % on 100 elements; the same
+    shaft of CBARs has no torsional inertia, so a tip CONM2 I11 alone sets its torsion mode:
+    (1 / 2 pi) sqrt(G J / (L I11)) to round-off."""
+    E, nu, rho, L, r, n = 2.0e11, 0.3, 7800.0, 1.0, 0.01, 100
+    G = E / (2 * (1 + nu))
+    grids = [("GRID", i + 1, "", L * i / n, 0.0, 0.0) for i in range(n + 1)]
+    common = [("MAT1", 1, E, "", nu, rho), ("EIGRL", 1, "", "", 30), ("SPC1", 1, 123456, 1),
+              ("PBEAML", 1, 1, "", "ROD", "", "", "", "", r), ("PBARL", 2, 1, "", "ROD", "", "", "", "", r)]
+    beams = [("CBEAM", i + 1, 1, i + 1, i + 2, 0.0, 1.0, 0.0) for i in range(n)]
+    f, _ = _modes(_free_field_deck(tmp_path / "shaft.bdf", grids + common + beams))
+    want = np.sqrt(G / rho) / (4 * L)
+    assert np.min(np.abs(f / want - 1)) < 1e-3, (want, f)
+    I11 = 1e-3
+    bars = [("CBAR", i + 1, 2, i + 1, i + 2, 0.0, 1.0, 0.0) for i in range(n)]
+    conm2 = [("CONM2", 999, n + 1, 0, 0.0, "", "", "", "", I11)]
+    f2, _ = _modes(_free_field_deck(tmp_path / "bars.bdf", grids + common + bars + conm2))
+    J = np.pi * r**4 / 2
+    want2 = np.sqrt(G * J / (L * I11)) / (2 * np.pi)
+    assert np.min(np.abs(f2 / want2 - 1)) < 1e-9, (want2, f2)
