@@ -80,6 +80,12 @@ DECKS: list[dict] = [
      "source": MYS.format(commit="4ec8bcb5ef1e06984a22ed8ee4bcc28e6f0ce2ca", path="Benchmark/EB-AQ3U2S004-GIV.DAT"),
      "expect": "refuse", "reason": r"OMIT1",
      "about": "SOL 3, quarter of a simply supported thick plate, CQUAD4, WTMASS, Guyan reduction OMIT1"},
+    {"id": "mystran/EB-AQ3U2S004-LANCZOS", "root": "decks", "file": "mystran/EB-AQ3U2S004-LANCZOS-MODE-2-DPB.DAT",
+     "source": MYS.format(commit="4ec8bcb5ef1e06984a22ed8ee4bcc28e6f0ce2ca",
+                          path="Benchmark/EB-AQ3U2S004-LANCZOS-MODE-2-DPB.DAT"),
+     "expect": "solve", "tol": 0.02,
+     "about": "the same plate without OMIT1 (Lanczos); MYSTRAN DEBUG cards; t/a = 0.1 with PSHELL MID3 "
+              "(a Mindlin plate: beyond flexgage's Kirchhoff shells); published f06 not fetched"},
 ]
 
 _REFUSAL = re.compile(r"^flexgage: error: \S.*?(:\d+:|, line \d+)")

@@ -11,11 +11,12 @@ from ..ids import IdIndex
 from ..mesh import Mesh
 from .build_deck import deck_cards
 from .control import Control
-from .state import NastranState
+from ..split import split_elements
+from .state import ElementRow, NastranState
 
 __all__ = ["build_mesh", "Grids"]
 
-_SUPPORTED = ("CQUAD4, CTRIA3 (and CQUADR/CTRIAR), CBAR, CBEAM, CROD, CTUBE, CONROD, CELAS1/2, CBUSH, "
+_SUPPORTED = ("CQUAD4, CTRIA3 (and CQUADR/CTRIAR), CQUAD8, CTRIA6 (split), CBAR, CBEAM, CROD, CTUBE, CONROD, CELAS1/2, CBUSH, "
               "CONM1/2, RBE2, RBAR, RBE3")
 
 
@@ -158,6 +159,41 @@ class Grids:
         return self.frames.get(int(gid), np.eye(3))
 
 
+def _split_quadratic(st: NastranState, grids: Grids) -> Grids:
+    """CQUAD8/CTRIA6 -> four flat CQUAD4/CTRIA3 facets each under the parent's id, property and
+    ZOFFS (``meshes.split``); a CQUAD8's centre becomes a new grid (basic frame, id above the
+    deck's). Returns the grids including the centres."""
+    next_id = int(grids.ids.max()) + 1
+    for split, name in (("tri6", "CTRIA6"), ("quad8", "CQUAD8")):
+        rows = st.quadratic[split]
+        if not rows:
+            continue
+        conn = np.array([r.grids for r in rows], dtype=np.int64)
+        rr = grids.index.find(conn)
+        if (rr < 0).any():
+            e = int(np.flatnonzero((rr < 0).any(axis=1))[0])
+            g = int(conn[e][rr[e] < 0][0])
+            raise MeshError(f"{rows[e].where}: element {rows[e].eid} refers to grid {g}, which is not defined")
+        kind, facets, parent, new_ids, new_xyz = split_elements(split, conn, lambda ids: grids.xyz[grids.index.find(ids)],
+                                                                next_id)
+        next_id += len(new_ids)
+        for gid, x, p in zip(new_ids.tolist(), new_xyz, parent[::4].tolist()):
+            st.grid_ids.append(gid)
+            st.grid_cp.append(0)
+            st.grid_x.append(tuple(x))
+            st.grid_cd.append(0)
+            st.grid_ps.append("")
+            st.grid_where.append(f"{rows[p].where} (centre grid {gid} of CQUAD8 {rows[p].eid})")
+            st.grid_seq.append(rows[p].seq)
+        k = facets.shape[1]
+        st.shells[kind] += [ElementRow(rows[p].eid, rows[p].pid, f.tolist(), rows[p].zoffs, 0, [None] * k, rows[p].where,
+                                       rows[p].seq) for f, p in zip(facets, parent.tolist())]
+        st.notes.append(f"{len(rows)} {name} element(s) split into four linear facets each through their mid-side "
+                        "grids" + (" (and a centre grid)" if split == "quad8" else "")
+                        + "; strains are reported per original element")
+    return Grids(st)
+
+
 def build_mesh(st: NastranState, control: Control, has_case_control: bool) -> Mesh:
     """The mesh (deck units) of a fully read deck, ``mesh.deck`` its cards.
 
@@ -174,6 +210,8 @@ def build_mesh(st: NastranState, control: Control, has_case_control: bool) -> Me
         raise MeshError(f"{src}: {total} element(s) that flexgage does not solve: {'; '.join(parts)}; "
                         f"supported: {_SUPPORTED}")
     grids = Grids(st)
+    if st.quadratic["quad8"] or st.quadratic["tri6"]:
+        grids = _split_quadratic(st, grids)
     cells: dict[str, np.ndarray] = {}
     cell_ids: dict[str, np.ndarray] = {}
     regions: dict[str, dict[str, np.ndarray]] = {}

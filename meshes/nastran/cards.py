@@ -144,7 +144,7 @@ REFUSED_ELEMENTS = {
     "CBUSH1D": "1-D bush", "CBUSH2D": "2-D bush", "CELAS3": "scalar-point spring",
     "CELAS4": "scalar-point spring", "CMASS1": "scalar mass", "CMASS2": "scalar mass",
     "CMASS3": "scalar mass", "CMASS4": "scalar mass", "GENEL": "general element", "CRAC2D": "crack",
-    "CRAC3D": "crack", "CQUAD8": "8-node shell", "CTRIA6": "6-node shell", "CSEAM": "seam",
+    "CRAC3D": "crack", "CSEAM": "seam",
 }
 
 #: cards that change the modal problem and are not supported, with why

@@ -37,6 +37,29 @@ def shell(st: NastranState, c: BulkCard) -> None:
         st.skipped[f"{c.name} (read as {c.name[:-1]})"] = st.skipped.get(f"{c.name} (read as {c.name[:-1]})", 0) + 1
 
 
+def shell_quadratic(st: NastranState, c: BulkCard) -> None:
+    """``CQUAD8, EID, PID, G1..G6`` + ``G7, G8, T1..T4, THETA/MCID, ZOFFS`` + ``TFLAG``; ``CTRIA6,
+    EID, PID, G1..G6`` + ``THETA/MCID, ZOFFS, T1..T3, TFLAG``. Mid-side grids are required;
+    the builder splits the element into four flat facets through them (``meshes.split``)."""
+    quad = c.name == "CQUAD8"
+    k = 8 if quad else 6
+    w = c.where
+    eid = number(c.field(1), w + " id", int)
+    pid = number(c.field(2), w + f" {eid} PID", int, eid)
+    if any(not c.field(3 + i).strip() for i in range(k)):
+        raise MeshError(f"{w} {eid}: blank mid-side grids are not supported (give all {k} grids)")
+    g = [number(c.field(3 + i), w + f" {eid} G{i + 1}", int) for i in range(k)]
+    zfield, tfirst, tflag_field = (16, 11, 17) if quad else (10, 11, 14)
+    zo = c.field(zfield).strip()
+    zoffs = number(zo, w + f" {eid} ZOFFS", float) if zo else None
+    if any(c.field(tfirst + i).strip() for i in range(k // 2)) or c.field(tflag_field).strip():
+        raise MeshError(f"{w} {eid}: corner thicknesses T1..T{k // 2} / TFLAG on {c.name} are not supported "
+                        "(use the PSHELL thickness)")
+    st.new_element(eid, w)
+    st.quadratic["quad8" if quad else "tri6"].append(ElementRow(eid, pid, g, zoffs, 0, [None] * (k // 2), w,
+                                                                c.seq))
+
+
 def _orientation(c: BulkCard, w: str, eid: int, defaults: dict) -> tuple[np.ndarray | None, int | None]:
     f5, f6, f7 = (c.field(i).strip() for i in (5, 6, 7))
     if not (f5 or f6 or f7):
@@ -190,7 +213,7 @@ def cbush(st: NastranState, c: BulkCard) -> None:
 
 
 HANDLERS = {
-    **{name: shell for name in _SHELLS},
+    **{name: shell for name in _SHELLS}, "CQUAD8": shell_quadratic, "CTRIA6": shell_quadratic,
     "CBAR": bar_or_beam, "CBEAM": bar_or_beam, "BAROR": bar_default, "BEAMOR": bar_default,
     "CROD": rod, "CTUBE": rod, "CONROD": rod,
     "CONM2": conm2, "CONM1": conm1,

@@ -64,6 +64,8 @@ class NastranState:
     grdset: dict[str, Any] = field(default_factory=dict)
     coords: CoordSystems = field(default_factory=CoordSystems)
     shells: dict[str, list[ElementRow]] = field(default_factory=lambda: {"tri3": [], "quad4": []})
+    #: CQUAD8 / CTRIA6 (``"quad8"``/``"tri6"``), split into facets by the builder
+    quadratic: dict[str, list[ElementRow]] = field(default_factory=lambda: {"tri6": [], "quad8": []})
     lines: list[LineRow] = field(default_factory=list)
     #: property id -> (card name, values dict, where)
     properties: dict[int, tuple[str, dict, str]] = field(default_factory=dict)

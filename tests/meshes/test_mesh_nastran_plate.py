@@ -147,7 +147,7 @@ def test_rbe3_equals_its_mpc(tmp_path):
     ("RBE3,700,,70,123,1.,123,1,2\n,UM,3,1", r"line \d+, RBE3 700: RBE3 with UM"),
     ("FOOBAR,1,2", r"line \d+, FOOBAR: unsupported card FOOBAR"),
     ("PARAM,CM1,2.", r"line \d+, PARAM: PARAM,CM1,2\. scales the stiffness or mass"),
-    ("CQUAD8,800,1,1,2,3,4,5,6\n,7,8", r"CQUAD8 x1"),
+    ("CSHEAR,800,1,1,2,3,4", r"CSHEAR x1"),
     ("ASET1,123,1", r"Guyan reduction \(ASET1\) changes the modes"),
 ])
 def test_refusals_name_file_line_and_card(tmp_path, bulk, match):
