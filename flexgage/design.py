@@ -50,6 +50,7 @@ __all__ = [
     "UNITS",
     "load_design",
     "parse_design",
+    "design_from_dict",
     "default_design",
     "canonical_json",
 ]
@@ -449,6 +450,12 @@ def parse_design(text: str, path: str | Path | None = None) -> Design:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise DesignError(f"{where}: not valid TOML ({exc})") from None
+    return design_from_dict(raw, path, text)
+
+
+def design_from_dict(raw: dict[str, Any], path: str | Path | None = None, text: str = "") -> Design:
+    """Validate a design given as the parsed TOML tables (what :func:`parse_design` does
+    after reading the text; design studies validate each variant's tables with it)."""
     for t in raw:
         if t not in SCHEMA:
             raise DesignError(f"unknown table [{t}]; allowed are {', '.join(sorted(SCHEMA))}")
