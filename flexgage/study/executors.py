@@ -1,0 +1,203 @@
+"""Where a study's tasks run: in the driver (``serial``), in a process pool on this machine
+(``process``) or on a Dask cluster (``dask``).
+
+All three have the same two operations -- :meth:`Executor.submit` a picklable function call
+under a key, and :meth:`Executor.wait_first` -- so the study engine does not know which one
+it drives. Every task runs with one BLAS/OpenMP thread (threadpoolctl, in the task itself,
+so that the serial executor computes bit-for-bit what a worker computes) and with its
+progress output silenced; the driver draws the one progress bar of the study.
+
+``dask`` needs the optional extra ``flexgage[dask]`` (``dask.distributed``); it is imported
+here only, when a Dask executor is made. Without ``scheduler`` a ``LocalCluster`` of
+``workers`` single-threaded worker processes is started; with it (``tcp://host:8786``) the
+study runs on that cluster, whose workers must import the same flexgage (the task checks
+the code fingerprint) and see the same cache folder (a shared file system on a cluster).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import ctypes
+import multiprocessing
+import os
+import signal
+import sys
+from collections.abc import Callable
+from typing import Any
+
+from ..errors import DesignError
+
+__all__ = ["Executor", "make_executor", "EXECUTORS", "one_thread"]
+
+EXECUTORS = ("serial", "process", "dask")
+
+
+def one_thread():
+    """Context manager limiting BLAS/OpenMP pools to one thread (threadpoolctl)."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1)
+
+
+def _die_with_parent() -> None:
+    """Process-pool initializer: end this worker when the driver dies (Linux
+    ``PR_SET_PDEATHSIG``), so that a killed study leaves no orphan computing; ignore
+    Ctrl-C (the driver handles it and shuts the pool down)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL("libc.so.6", use_errno=True)
+            libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG = 1
+        except OSError:  # pragma: no cover - no libc
+            pass
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+class _Deferred(cf.Future):
+    """A future whose call runs in the driver when first waited for."""
+
+    def __init__(self, fn: Callable[..., Any], args: tuple) -> None:
+        super().__init__()
+        self._call = (fn, args)
+
+    def run(self) -> None:
+        fn, args = self._call
+        try:
+            self.set_result(fn(*args))
+        except Exception as exc:  # noqa: BLE001 - handed to the caller via the future
+            self.set_exception(exc)
+
+
+class Executor:
+    """Base class: runs calls in the driver, one after the other."""
+
+    name = "serial"
+
+    def __init__(self, workers: int = 1) -> None:
+        self.workers = workers
+
+    def submit(self, fn: Callable[..., Any], *args: Any, key: str) -> Any:
+        """Schedule ``fn(*args)``; returns a future. (The serial executor runs the call
+        when :meth:`wait_first` asks for it, one at a time, in submission order.)"""
+        return _Deferred(fn, args)
+
+    def wait_first(self, futures: list[Any]) -> tuple[list[Any], list[Any]]:
+        """Wait until at least one of ``futures`` is done: (done, not done)."""
+        done = [f for f in futures if f.done()]
+        if not done:
+            futures[0].run()
+            done = [futures[0]]
+        return done, [f for f in futures if f not in done]
+
+    @staticmethod
+    def result(fut: Any) -> Any:
+        return fut.result()
+
+    def describe(self) -> str:
+        return "serial (in the driver)"
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+class ProcessExecutor(Executor):
+    """A :class:`concurrent.futures.ProcessPoolExecutor` of ``workers`` processes."""
+
+    name = "process"
+
+    def __init__(self, workers: int) -> None:
+        super().__init__(workers)
+        method = "fork" if sys.platform.startswith("linux") else "spawn"
+        self.pool = cf.ProcessPoolExecutor(max_workers=workers,
+                                           mp_context=multiprocessing.get_context(method),
+                                           initializer=_die_with_parent)
+
+    def submit(self, fn: Callable[..., Any], *args: Any, key: str) -> Any:
+        return self.pool.submit(fn, *args)
+
+    def wait_first(self, futures: list[Any]) -> tuple[list[Any], list[Any]]:
+        done, rest = cf.wait(futures, return_when=cf.FIRST_COMPLETED)
+        return list(done), list(rest)
+
+    def describe(self) -> str:
+        return f"process pool, {self.workers} worker{'s' if self.workers != 1 else ''}"
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskExecutor(Executor):
+    """A ``dask.distributed`` client: of a new ``LocalCluster`` or of ``scheduler``."""
+
+    name = "dask"
+
+    def __init__(self, workers: int, scheduler: str | None) -> None:
+        super().__init__(workers)
+        try:
+            import distributed
+        except ImportError:
+            raise DesignError("--executor dask needs dask.distributed: "
+                              "pip install 'flexgage[dask]'") from None
+        self._distributed = distributed
+        self.cluster = None
+        if scheduler:
+            try:
+                self.client = distributed.Client(scheduler, timeout="20s")
+            except OSError as exc:
+                raise DesignError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+        else:
+            self.cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
+                                                    processes=True, dashboard_address=None)
+            self.client = distributed.Client(self.cluster)
+        self.scheduler = scheduler or self.cluster.scheduler_address
+        self.workers = len(self.client.scheduler_info().get("workers", {})) or workers
+
+    def submit(self, fn: Callable[..., Any], *args: Any, key: str) -> Any:
+        # The stage's content hash is the task key: the scheduler itself deduplicates
+        # identical tasks, within a study and across clients.
+        return self.client.submit(fn, *args, key=key, pure=False, retries=0)
+
+    def wait_first(self, futures: list[Any]) -> tuple[list[Any], list[Any]]:
+        done, rest = self._distributed.wait(futures, return_when="FIRST_COMPLETED")
+        return list(done), list(rest)
+
+    def describe(self) -> str:
+        where = f"scheduler {self.scheduler}" if self.cluster is None else "LocalCluster"
+        return f"dask, {where}, {self.workers} worker{'s' if self.workers != 1 else ''}"
+
+    def close(self) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def _cpus() -> int:
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1  # pragma: no cover - not Linux
+
+
+def make_executor(name: str, workers: int | None = None, scheduler: str | None = None) -> Executor:
+    """The executor ``name`` (one of :data:`EXECUTORS`).
+
+    ``workers`` defaults to the CPUs available to this process; ``scheduler`` is only for
+    ``dask``.
+    """
+    if name not in EXECUTORS:
+        raise DesignError(f"--executor {name!r}: allowed are {', '.join(EXECUTORS)}")
+    if scheduler and name != "dask":
+        raise DesignError("--scheduler needs --executor dask")
+    if workers is not None and workers < 1:
+        raise DesignError(f"--workers {workers}: must be >= 1")
+    n = workers or _cpus()
+    if name == "serial":
+        return Executor(1)
+    if name == "process":
+        return ProcessExecutor(n)
+    return DaskExecutor(n, scheduler)

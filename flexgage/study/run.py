@@ -1,0 +1,209 @@
+"""Run a validated study and write its results folder.
+
+``DIR/study.parquet`` and ``DIR/study.csv`` (one row per variant, identical whatever the
+executor), ``DIR/study.json`` (the definition, task counts, timings, warnings and any
+internal errors), ``DIR/study.html`` (the page an engineer reads) and, for optimizations,
+``DIR/best_design.toml`` (a runnable design file). The folder is written atomically
+(:class:`flexgage.outputs.ResultsFolder`); the stage cache lives beside the tables
+(``DIR/.flexgage-cache``, or the shared cache root), which is what makes a killed study
+resumable.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
+
+from ..design import Design
+from ..outputs import CACHE_DIR, ResultsFolder, check_output_dir
+from ..progress import Progress
+from . import columns
+from .engine import Engine, Variant
+from .executors import make_executor
+from .spec import Study
+
+__all__ = ["StudyResult", "run_study", "cache_root_for"]
+
+
+@dataclass
+class StudyResult:
+    """Outcome of :func:`run_study`: the folder, the rows (in variant order), the task
+    counts of the engine and, for optimizations, the best row."""
+
+    out: Path
+    rows: list[dict[str, Any]]
+    columns: list[str]
+    counts: dict[str, Any]
+    executor: str
+    seconds: float
+    errors: list[Any] = field(default_factory=list)
+    best: dict[str, Any] | None = None
+    optimizer: dict[str, Any] | None = None
+    best_toml: str | None = None
+
+    @property
+    def failed(self) -> list[dict[str, Any]]:
+        return [r for r in self.rows if r["status"] != "ok"]
+
+
+def cache_root_for(out: Path) -> Path:
+    """The stage cache of a study: ``FLEXGAGE_CACHE`` when set, else ``out/.flexgage-cache``."""
+    env = os.environ.get("FLEXGAGE_CACHE")
+    return Path(env).expanduser().absolute() if env else out / CACHE_DIR
+
+
+def _extra_columns(study: Study) -> list[str]:
+    if study.kind == "optimize":
+        return ["generation", "objective", "feasible"]
+    if study.kind == "sample" and study.options["sobol_indices"]:
+        return ["block", "base"]
+    return []
+
+
+def run_study(design: Design, study: Study, out: str | Path, *, executor: str = "process",
+              workers: int | None = None, scheduler: str | None = None, quiet: bool = False,
+              stream: TextIO | None = None) -> StudyResult:
+    """Run ``study`` on ``design`` and write the results folder ``out``.
+
+    Raises
+    ------
+    DesignError, OSError
+        Bad executor options, an unreachable scheduler, an output folder that is not a
+        flexgage results folder; failing variants do not raise (they are rows).
+    """
+    t0 = time.perf_counter()
+    outp = Path(out).expanduser().absolute()
+    check_output_dir(outp)
+    cache_root = cache_root_for(outp)
+    cache_root.mkdir(parents=True, exist_ok=True)
+    stream = stream if stream is not None else sys.stderr
+    prog = Progress("sweep", stream=stream, quiet=quiet)
+    with make_executor(executor, workers, scheduler) as ex:
+        prog.message(f"{_describe(study)} on {ex.describe()}")
+        engine = Engine(ex, cache_root, through=study.options["through"], progress=prog)
+        variants: list[Variant] = []
+
+        def batch(values: list[dict[str, Any]], tags: dict[str, Any]) -> list[dict[str, Any]]:
+            vs = []
+            for vals in values:
+                v = Variant(len(variants), vals, dict(tags))
+                try:
+                    v.design = study.design_of(vals)
+                except Exception as exc:  # noqa: BLE001 - a DesignError of this combination
+                    v.failed = ("design", str(exc).splitlines()[0])
+                vs.append(v)
+                variants.append(v)
+            engine.run(vs)
+            return [engine.row(v) for v in vs]
+
+        optimizer = None
+        if study.kind == "optimize":
+            from .optimize import run_optimization
+
+            optimizer = run_optimization(study, batch)
+        else:
+            vs = []
+            for i, (vals, tags) in enumerate(zip(study.points, study.tags)):
+                v = Variant(i, vals, dict(tags))
+                if i in study.infeasible:
+                    v.failed = ("mesh", study.infeasible[i])
+                else:
+                    v.design = study.design_of(vals)
+                vs.append(v)
+            variants = vs
+            engine.run(vs)
+        executor_text = ex.describe()
+    rows = [engine.row(v) for v in variants]
+    best = None
+    if study.kind == "optimize":
+        from .optimize import best_row, feasible
+
+        for r in rows:
+            r["objective"] = columns.evaluate(study.options["objective"], r)
+            r["feasible"] = feasible(study, r)
+        best = best_row(study, rows)
+    cols = columns.order_columns(study.names, _extra_columns(study), rows)
+    seconds = time.perf_counter() - t0
+    result = StudyResult(outp, rows, cols, engine.summary(), executor_text, seconds,
+                         engine.errors, best, optimizer)
+    _write(result, study, engine, variants)
+    prog.done(f"{len(rows)} variants, {len(result.failed)} failed, "
+              f"{result.counts['computed']} tasks computed, {result.counts['reused']} reused, "
+              f"{seconds:.1f} s")
+    return result
+
+
+def _describe(study: Study) -> str:
+    n = len(study.points) if study.kind != "optimize" else None
+    what = {"grid": "grid", "sample": f"{study.method} sample", "montecarlo": "Monte Carlo",
+            "optimize": f"{study.method} optimization"}[study.kind]
+    return f"{what} of {', '.join(study.names)}" + (f": {n} variants" if n is not None else "")
+
+
+def _mesh_arrays(engine: Engine, variants: list[Variant]) -> tuple | None:
+    """(nodes, conn) of the first successful variant's modes value, for the gage map."""
+    from ..cache import Cache
+    from ..stages import REGISTRY
+
+    cache = Cache(engine.cache_root)
+    for v in variants:
+        if v.failed is None:
+            for k in v.chain:
+                node = engine.nodes[k]
+                if node.stage == "modes":
+                    entry = cache.get("modes", k)
+                    if entry is not None:
+                        m = REGISTRY["modes"].load(entry)
+                        return m.nodes, m.conn
+    return None
+
+
+def _write(result: StudyResult, study: Study, engine: Engine, variants: list[Variant]) -> None:
+    from ..outputs import json_text
+    from .report import render_study_html, study_analysis
+    from .table import csv_text, write_parquet
+
+    rows, cols = result.rows, result.columns
+    stats = study_analysis(study, rows)
+    if result.best is not None:
+        result.best_toml = best_design_toml(study, variants[result.best["variant"]])
+    with ResultsFolder(result.out) as rf:
+        write_parquet(rows, cols, rf.path("study.parquet"))
+        rf.write_text("study.csv", csv_text(rows, cols))
+        if result.best_toml is not None:
+            rf.write_text("best_design.toml", result.best_toml)
+        rf.write_text("study.toml", study.text)
+        rf.write_text("study.json", json_text({
+            "design": study.design.name,
+            "study": {"kind": study.kind, "method": study.method, "options": study.options,
+                      "parameters": {p.name: p.describe() for p in study.parameters}},
+            "variants": len(rows), "failed": len(result.failed),
+            "executor": result.executor, "seconds": round(result.seconds, 3),
+            "driver_seconds": round(engine.driver_seconds, 3),
+            "tasks": result.counts, "optimizer": result.optimizer, "analysis": stats,
+            "warnings": sorted(engine.warnings),
+            "errors": [{"stage": e.stage, "key": e.key, "reason": e.reason, "traceback": e.detail}
+                       for e in engine.errors],
+        }))
+        rf.write_text("study.html", render_study_html(study, result, stats,
+                                                      _mesh_arrays(engine, variants)))
+        rf.commit()
+
+
+def best_design_toml(study: Study, v: Variant) -> str:
+    """The best design as a runnable design file (defaults filled in)."""
+    from ..design import _show
+
+    head = [f"# The best design of the optimization in {study.path.name if study.path else 'the study'}",
+            f"# ({study.options['sense']} {study.options['objective']}; variant {v.index}):"]
+    head += [f"#   {k} = {_show(val)}" for k, val in v.values.items()]
+    data = v.design.data
+    if data["geometry"]["kind"] == "file":
+        data = {**data, "geometry": {**data["geometry"], "file": str(v.design.mesh_file.resolve())}}
+    from ..design import to_toml
+
+    return "\n".join(head) + "\n" + to_toml(data)
