@@ -28,6 +28,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import threading
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -395,7 +396,10 @@ def _build_mesh(p: SuspensionParameters) -> tuple[Mesh, dict[str, Any]]:
     mm = 1e3  # geometry is built in millimetres (better conditioned for OCC tolerances)
     own = not gmsh.isInitialized()
     if own:
-        gmsh.initialize(readConfigFiles=False)
+        # gmsh installs a SIGINT handler, which Python allows only on the main thread (a
+        # Dask worker runs its tasks on a thread): no handler there
+        gmsh.initialize(readConfigFiles=False,
+                        interruptible=threading.current_thread() is threading.main_thread())
     gmsh.option.setNumber("General.Terminal", 0)
     name = f"flexgage_suspension_{id(p)}"
     gmsh.model.add(name)

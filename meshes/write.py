@@ -14,6 +14,7 @@ as 0-D physical groups of point elements, in format 4.1 or 2.2.
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -165,7 +166,10 @@ def write_msh(mesh: Mesh, path: str | Path, version: str = "4.1", binary: bool =
     path = Path(path)
     own = not gmsh.isInitialized()
     if own:
-        gmsh.initialize(readConfigFiles=False)
+        # gmsh installs a SIGINT handler, which Python allows only on the main thread (a
+        # Dask worker runs its tasks on a thread): no handler there
+        gmsh.initialize(readConfigFiles=False,
+                        interruptible=threading.current_thread() is threading.main_thread())
     gmsh.option.setNumber("General.Terminal", 0)
     gmsh.model.add(f"flexgage_write_{id(mesh)}")
     try:
