@@ -88,7 +88,7 @@ class Engine:
     # -- planning ---------------------------------------------------------------------------
     def _plan(self, v: Variant) -> None:
         from ..errors import USER_ERRORS
-        from ..stages.plan import plan
+        from ..stages import plan
 
         try:
             tasks = plan(v.design, stop_after=self.through)

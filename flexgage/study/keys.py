@@ -23,10 +23,11 @@ import tomllib
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..design import MATERIAL, SCHEMA, SECTION, Design, design_from_dict, suspension_parameters
+from ..design import MATERIAL, SCHEMA, SECTION, Design, design_from_dict
 from ..errors import DesignError
 
-__all__ = ["DesignKey", "design_key", "variant_tables", "variant_design", "base_tables"]
+__all__ = ["DesignKey", "design_key", "variant_tables", "variant_design", "base_tables",
+           "suspension_defaults"]
 
 #: Key kinds that can be sampled or optimized over an interval.
 NUMERIC = ("float", "int")
@@ -109,15 +110,24 @@ def _suspension_key(design: Design, name: str, path: tuple[str, ...]) -> DesignK
         raise DesignError(f'{name}: only with geometry.kind = "suspension"')
     if len(path) != 3:
         raise DesignError(f"{name}: expected geometry.suspension.PARAMETER")
-    known = suspension_parameters() or {}
+    known = suspension_defaults()
     if path[2] not in known:
         raise _unknown(name, known)
     given = design["geometry"]["suspension"]
-    nominal = given[path[2]] if path[2] in given else known[path[2]].default
+    nominal = given[path[2]] if path[2] in given else known[path[2]]
     kind = ("bool" if isinstance(nominal, bool) else "int" if isinstance(nominal, int)
             else "float" if isinstance(nominal, float) else "str" if isinstance(nominal, str)
             else "list")
     return DesignKey(name, path, kind, nominal)
+
+
+def suspension_defaults() -> dict[str, Any]:
+    """Parameters of :func:`meshes.suspension` with their defaults (SI units)."""
+    import dataclasses
+
+    from meshes.suspension import SuspensionParameters
+
+    return {f.name: f.default for f in dataclasses.fields(SuspensionParameters)}
 
 
 def base_tables(design: Design) -> dict[str, Any]:

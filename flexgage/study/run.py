@@ -110,7 +110,7 @@ def run_study(design: Design, study: Study, out: str | Path, *, executor: str = 
             for i, (vals, tags) in enumerate(zip(study.points, study.tags)):
                 v = Variant(i, vals, dict(tags))
                 if i in study.infeasible:
-                    v.failed = ("mesh", study.infeasible[i])
+                    v.failed = ("plan", study.infeasible[i])
                 else:
                     v.design = study.design_of(vals)
                 vs.append(v)

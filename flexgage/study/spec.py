@@ -63,7 +63,7 @@ STUDY = {
                            check=_atleast(1)),
     "keep_results": Key("bool", False, "write every variant's full results folder"),
     "through": Key("str", "synthesis", "last stage run per variant",
-                   choices=("mesh", "modes", "placement", "synthesis", "report")),
+                   choices=("mesh", "modes", "placement", "synthesis")),
 }
 GRID_AXIS = ("values", "linspace", "logspace", "geomspace")
 GRID_PARAM = dict.fromkeys(GRID_AXIS)  # checked by _parameter (values may be of any type)
@@ -405,10 +405,18 @@ def _extremes(p: Parameter, points: list[dict[str, Any]]) -> list[Any]:
     return uniq
 
 
+def _plan_checks(study: Study, design: Design) -> None:
+    """The checks the design run makes before any work (:func:`flexgage.stages.plan`:
+    suspension parameters, mesh file, placement configuration)."""
+    from ..stages import plan
+
+    plan(design, stop_after=study.options["through"])
+
+
 def _check_ranges(study: Study) -> None:
     """Each parameter's extreme values, alone on the base design: the schema and the cheap
     input checks of the design run must accept them (an impossible range otherwise)."""
-    from ..stages import precheck
+    from ..errors import USER_ERRORS
 
     points: list[dict[str, Any]] = []
     if study.kind == "montecarlo":
@@ -417,9 +425,8 @@ def _check_ranges(study: Study) -> None:
     for p in study.parameters:
         for v in _extremes(p, points):
             try:
-                d = variant_design(study.design, study._base, {p.key: v})
-                precheck(d)
-            except DesignError as exc:
+                _plan_checks(study, variant_design(study.design, study._base, {p.key: v}))
+            except USER_ERRORS as exc:
                 raise DesignError(f"parameters.\"{p.name}\": the value {_show(v)} is impossible: "
                                   f"{exc}") from None
 
@@ -455,7 +462,7 @@ def _make_points(study: Study) -> None:
 def _check_points(study: Study) -> None:
     """Every variant through the schema (a combination it refuses is an error of the study)
     and the cheap geometry checks (a combination that cannot be built is a failed row)."""
-    from ..stages import precheck
+    from ..errors import USER_ERRORS
 
     for i, pt in enumerate(study.points):
         try:
@@ -464,6 +471,6 @@ def _check_points(study: Study) -> None:
             shown = ", ".join(f"{k} = {_show(v)}" for k, v in pt.items())
             raise DesignError(f"variant {i} ({shown}): {exc}") from None
         try:
-            precheck(d)
-        except DesignError as exc:
+            _plan_checks(study, d)
+        except USER_ERRORS as exc:
             study.infeasible[i] = str(exc).splitlines()[0]

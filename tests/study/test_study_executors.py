@@ -1,0 +1,147 @@
+"""The same study on every executor gives byte-identical tables: serial, a process pool, and
+a real Dask cluster (a ``dask scheduler`` and two ``dask worker`` processes started here on
+localhost); a study killed with SIGKILL and started again recomputes only what is missing."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from study_fixtures import write_strip
+
+import flexgage
+
+pytest.importorskip("distributed")
+
+#: 2 variants (thickness and effort weight zipped): 1 mesh, 2 modes, 2 placement and 2
+#: synthesis tasks.
+GRID = """
+[study]
+kind = "grid"
+combine = "zip"
+[parameters."geometry.sections.strip.thickness"]
+values = [0.1e-3, 0.11e-3]
+[parameters."synthesis.effort_weight"]
+values = [5e-7, 2e-6]
+"""
+ROOT = Path(flexgage.__file__).resolve().parents[1]
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    env.pop("FLEXGAGE_CACHE", None)
+    return env
+
+
+def _sweep(design: Path, study: Path, out: Path, *extra: str, check: bool = True):
+    cmd = [sys.executable, "-m", "flexgage", "sweep", str(design), str(study), "--out", str(out), *extra]
+    return subprocess.run(cmd, env=_env(), capture_output=True, text=True, timeout=600, check=check)
+
+
+@pytest.fixture(scope="module")
+def grid(tmp_path_factory):
+    d = tmp_path_factory.mktemp("exec")
+    design = write_strip(d)
+    (d / "grid.toml").write_text(GRID)
+    return design, d / "grid.toml"
+
+
+@pytest.fixture(scope="module")
+def dask_cluster(tmp_path_factory):
+    """``dask scheduler`` + two single-threaded ``dask worker`` processes on localhost."""
+    d = tmp_path_factory.mktemp("dask")
+    sched_file = d / "scheduler.json"
+    dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    worker = [sys.executable, "-m", "distributed.cli.dask_worker"]
+    procs = [subprocess.Popen(dask + ["--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                                      "--scheduler-file", str(sched_file)],
+                              env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        for _ in range(600):
+            if sched_file.is_file() and sched_file.stat().st_size:
+                break
+            time.sleep(0.1)
+        address = json.loads(sched_file.read_text())["address"]
+        for i in range(2):
+            procs.append(subprocess.Popen(
+                worker + [address, "--nthreads", "1", "--nworkers", "1", "--no-dashboard",
+                          "--name", f"w{i}", "--local-directory", str(d / f"w{i}")],
+                env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        import distributed
+
+        with distributed.Client(address, timeout="60s") as c:
+            c.wait_for_workers(2, timeout=120)
+        yield address
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def test_tables_are_byte_identical_across_executors(grid, dask_cluster, tmp_path):
+    from flexgage.design import load_design
+    from flexgage.study import load_study, run_study
+
+    design, study = grid
+    d = load_design(design)
+    s = load_study(study, d)
+    runs = {"serial": {"executor": "serial"},
+            "process": {"executor": "process", "workers": 2},
+            "dask": {"executor": "dask", "scheduler": dask_cluster}}
+    out = {}
+    for name, opts in runs.items():
+        res = run_study(d, s, tmp_path / name, quiet=True, **opts)  # each with a fresh cache
+        assert (res.counts["tasks"], res.counts["computed"]) == (7, 7), (name, res.counts)
+        out[name] = tmp_path / name
+    assert res.executor.startswith(f"dask, scheduler {dask_cluster}, 2 workers")
+    for f in ("study.csv", "study.parquet"):
+        ref = (out["serial"] / f).read_bytes()
+        for name in ("process", "dask"):
+            assert (out[name] / f).read_bytes() == ref, (name, f)
+    rows = (out["serial"] / "study.csv").read_text().splitlines()
+    assert len(rows) == 3 and all(",ok,," in r for r in rows[1:])
+
+
+def test_resume_after_sigkill_recomputes_only_the_missing_tasks(grid, tmp_path):
+    design, _ = grid
+    study = tmp_path / "thick.toml"
+    study.write_text("""
+[study]
+kind = "grid"
+through = "modes"
+[parameters."geometry.sections.strip.thickness"]
+linspace = [0.08e-3, 0.12e-3, 6]
+""")
+    out = tmp_path / "res"
+    cmd = [sys.executable, "-m", "flexgage", "sweep", str(design), str(study), "--out", str(out),
+           "--executor", "serial"]
+    proc = subprocess.Popen(cmd, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    cache = out / ".flexgage-cache"
+    try:
+        for _ in range(3000):  # until two modes tasks are in the cache
+            if len(list(cache.glob("modes-*"))) >= 2 or proc.poll() is not None:
+                break
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL, "the study finished before it was killed"
+    done = len(list(cache.glob("modes-*")))
+    assert 2 <= done < 6 and not (out / "study.csv").exists()
+    r = _sweep(design, study, out, "--executor", "serial")
+    reused = 1 + done  # the mesh and the finished modes
+    assert f"stage tasks: 7 distinct, {7 - reused} computed, {reused} reused from the cache" in r.stdout
+    fresh = _sweep(design, study, tmp_path / "fresh", "--executor", "serial")
+    assert "7 computed, 0 reused" in fresh.stdout
+    assert (out / "study.csv").read_bytes() == (tmp_path / "fresh" / "study.csv").read_bytes()

@@ -1,0 +1,229 @@
+"""Design studies end to end on the small strip design (tests/study/study_fixtures.py):
+grid, Latin hypercube, Monte Carlo and optimization studies; shared stages computed once;
+a failing variant in the middle; the rows against the design run and against the closed-form
+scaling of plate frequencies."""
+
+from __future__ import annotations
+
+import json
+import tomllib
+
+import numpy as np
+import pytest
+from study_fixtures import YOUNG, write_strip
+
+from flexgage.cli import main
+from flexgage.design import load_design
+from flexgage.study import load_study, run_study
+from flexgage.study.table import read_table
+
+
+@pytest.fixture(scope="module")
+def strip(tmp_path_factory):
+    return write_strip(tmp_path_factory.mktemp("strip"))
+
+
+def _study(folder, text: str):
+    p = folder / f"study{abs(hash(text)) % 10**8}.toml"
+    p.write_text(text)
+    return p
+
+
+EFFORT_GRID = """
+[study]
+kind = "grid"
+[parameters."synthesis.effort_weight"]
+values = [5e-7, 1e-6, 2e-6]
+"""
+
+
+@pytest.fixture(scope="module")
+def effort_grid(strip):
+    """The effort-weight grid, serial executor: (result, study)."""
+    d = load_design(strip)
+    s = load_study(_study(strip.parent, EFFORT_GRID), d)
+    return run_study(d, s, strip.parent / "effort", executor="serial", quiet=True), s
+
+
+def test_sweep_of_a_synthesis_key_computes_the_shared_stages_once(effort_grid, strip):
+    res, _ = effort_grid
+    st = res.counts["stages"]
+    assert {k: (v["variants"], v["tasks"], v["computed"]) for k, v in st.items()} == {
+        "mesh": (3, 1, 1), "modes": (3, 1, 1), "placement": (3, 1, 1), "synthesis": (3, 3, 3)}
+    assert [r["status"] for r in res.rows] == ["ok"] * 3
+    # the same modes and gage for all, and a costlier VCM voltage gives a larger PES
+    assert len({r["f_T1_hz"] for r in res.rows}) == 1 and len({r["gage_element"] for r in res.rows}) == 1
+    pes = [r["pes_sigma_nm"] for r in res.rows]
+    assert pes[0] < pes[1] < pes[2]
+    # the row of the default weight is the design run's summary
+    from flexgage.pipeline import run_design
+
+    run = run_design(load_design(strip), strip.parent / "run", quiet=True, stop_after="synthesis")
+    syn = json.loads((strip.parent / "run" / "synthesis.json").read_text())
+    modes = json.loads((strip.parent / "run" / "modes.json").read_text())
+    assert res.rows[1]["pes_sigma_nm"] == syn["pes_sigma_nm"]
+    assert [res.rows[1][f"f{k}_hz"] for k in (1, 2, 3, 4)] == modes["frequencies_hz"]
+    assert res.rows[1]["gage_element"] == run.summary["best_gage"]["element"]
+    # the table files
+    assert read_table(res.out / "study.parquet") == [
+        {c: r.get(c) for c in res.columns} for r in res.rows]
+    assert (res.out / "study.csv").read_text().splitlines()[0].startswith(
+        "variant,synthesis.effort_weight,status,failed_stage,reason,")
+
+
+def test_failing_variant_in_the_middle_is_a_row_with_its_reason(strip, capsys):
+    p = _study(strip.parent, """
+[study]
+kind = "grid"
+through = "modes"
+[parameters."modes.count"]
+values = [3, 400, 4]
+""")
+    out = strip.parent / "failing"
+    code = main(["sweep", str(strip), str(p), "--out", str(out), "--executor", "process",
+                 "--workers", "2"])
+    assert code == 0
+    rows = read_table(out / "study.parquet")
+    assert [r["status"] for r in rows] == ["ok", "failed", "ok"]
+    assert rows[1]["failed_stage"] == "modes"
+    assert "400 modes requested but the model has 300 DOFs" in rows[1]["reason"]
+    assert rows[0]["f3_hz"] == pytest.approx(rows[2]["f3_hz"], rel=1e-9) and rows[1]["f1_hz"] is None
+    assert "3 variants (1 failed)" in capsys.readouterr().out
+    assert "400 modes requested" in (out / "study.html").read_text()
+
+
+def test_latin_hypercube_rows_follow_the_plate_scaling_laws(strip):
+    """Flat-plate bending modes: f ~ t sqrt(E / rho) (Kirchhoff plate, DKQ element: bending
+    stiffness ~ E t^3, translational mass ~ rho t). The rotary inertia rho t^3 / 12 of the
+    consistent mass breaks f ~ t at O((t / L)^2) = 1e-4 (measured 1e-5 for B1), so f_B1 / (t
+    sqrt(E)) agrees to 1e-3 across the variants; Spearman's rho of f_B1 with t is high."""
+    d = load_design(strip)
+    s = load_study(_study(strip.parent, """
+[study]
+kind = "sample"
+method = "lhs"
+n = 5
+seed = 3
+through = "modes"
+[parameters."geometry.sections.strip.thickness"]
+bounds = [0.08e-3, 0.12e-3]
+[parameters."materials.steel.E"]
+bounds = [180e9, 200e9]
+"""), d)
+    res = run_study(d, s, strip.parent / "lhs", executor="process", workers=2, quiet=True)
+    assert res.counts["stages"]["mesh"]["tasks"] == 1 and res.counts["stages"]["modes"]["tasks"] == 5
+    t = np.array([r["geometry.sections.strip.thickness"] for r in res.rows])
+    e = np.array([r["materials.steel.E"] for r in res.rows])
+    f = np.array([r["f_B1_hz"] for r in res.rows])
+    ratio = f / (t * np.sqrt(e))
+    assert np.ptp(ratio) / ratio.mean() < 1e-3, ratio
+    stats = json.loads((res.out / "study.json").read_text())["analysis"]
+    assert stats["rank_correlation"]["f_B1_hz"]["geometry.sections.strip.thickness"] > 0.8
+
+
+def test_tolerance_monte_carlo_percentiles(strip):
+    """E ~ N(193 GPa, 1 %): every frequency scales with sqrt(E) exactly (K ~ E, M fixed)."""
+    d = load_design(strip)
+    s = load_study(_study(strip.parent, """
+[study]
+kind = "montecarlo"
+n = 8
+seed = 11
+through = "modes"
+[parameters."materials.steel.E"]
+tolerance = 0.03
+"""), d)
+    res = run_study(d, s, strip.parent / "mc", executor="serial", quiet=True)
+    e = np.array([r["materials.steel.E"] for r in res.rows])
+    assert e.std() / YOUNG == pytest.approx(0.01, rel=0.6)  # 8 samples of sigma = 1 %
+    f = np.array([[r[f"f{k}_hz"] for k in (1, 2, 3, 4)] for r in res.rows])
+    f0 = f / np.sqrt(e / YOUNG)[:, None]
+    assert np.all(np.ptp(f0, axis=0) / f0.mean(axis=0) < 1e-9)
+    p = {q["output"]: q for q in json.loads((res.out / "study.json").read_text())["analysis"]["percentiles"]}
+    assert p["f_B1_hz"]["P50"] == pytest.approx(np.percentile(f[:, 0], 50))
+    assert p["f_T1_hz"]["P99"] == pytest.approx(np.percentile(f[:, 1], 99))
+    html = (res.out / "study.html").read_text()
+    assert 'id="distributions"' in html and "P99" in html
+
+
+OPT = """
+[study]
+kind = "optimize"
+method = "{method}"
+objective = "pes_sigma_nm"
+sense = "minimize"
+seed = 2
+maxiter = 2
+popsize = 4
+max_evaluations = 8
+[parameters."synthesis.effort_weight"]
+bounds = [2e-7, 4e-6]
+scale = "log"
+{constraints}
+"""
+
+
+def test_differential_evolution_with_a_margin_constraint(strip):
+    """A smaller VCM effort weight lowers the PES but also the phase margin: the best
+    feasible design is the one that meets the 33 degree margin."""
+    d = load_design(strip)
+    s = load_study(_study(strip.parent, OPT.format(method="differential_evolution", constraints="""
+[[constraints]]
+output = "phase_margin_deg"
+min = 33.0
+""")), d)
+    res = run_study(d, s, strip.parent / "de", executor="process", workers=2, quiet=True)
+    rows = res.rows
+    assert len(rows) >= 5 and {r["generation"] for r in rows} >= {0, 1}
+    # every evaluated design is a row; modes and placement were computed once for all
+    st = res.counts["stages"]
+    assert st["modes"]["tasks"] == 1 and st["synthesis"]["tasks"] == len(
+        {r["synthesis.effort_weight"] for r in rows})
+    feas = [r for r in rows if r["feasible"]]
+    assert feas and all(r["phase_margin_deg"] >= 33.0 for r in feas)
+    best = res.best
+    assert best["pes_sigma_nm"] == min(r["pes_sigma_nm"] for r in feas)
+    infeasible = [r for r in rows if not r["feasible"]]
+    assert all(r["pes_sigma_nm"] < best["pes_sigma_nm"] for r in infeasible if r["status"] == "ok")
+    # best_design.toml is a runnable design with the best value
+    text = (res.out / "best_design.toml").read_text()
+    assert tomllib.loads(text)["synthesis"]["effort_weight"] == best["synthesis.effort_weight"]
+    assert load_design(res.out / "best_design.toml")["synthesis"]["effort_weight"] == best[
+        "synthesis.effort_weight"]
+    assert 'id="optimization"' in (res.out / "study.html").read_text()
+
+
+def test_nelder_mead_keeps_every_evaluation(strip):
+    d = load_design(strip)
+    s = load_study(_study(strip.parent, OPT.format(method="nelder-mead", constraints="").replace(
+        "popsize = 4\n", "").replace("maxiter = 2\n", "")), d)
+    res = run_study(d, s, strip.parent / "nm", executor="serial", quiet=True)
+    assert 3 <= len(res.rows) <= 9  # maxfev 8 (+ the start point scipy may re-evaluate)
+    pes = [r["pes_sigma_nm"] for r in res.rows]
+    assert res.best["pes_sigma_nm"] == min(pes)
+    # PES rises with the effort weight: the search moves down to the lower bound
+    assert res.best["synthesis.effort_weight"] < 1e-6
+
+
+def test_study_html_in_chromium(effort_grid, strip, tmp_path):
+    """study.html of the grid in a real browser: no console errors, images decode, the
+    sections of a grid study, a non-trivial screenshot; and the page of a study with a
+    failed variant lists it."""
+    from browser import Chrome, check_page, need_chromium
+
+    need_chromium()
+    res, _ = effort_grid
+    chrome = Chrome(tmp_path / "profile")
+    try:
+        ids = check_page(chrome, res.out / "study.html", tmp_path / "study.png")
+        assert ids == ["definition", "responses", "sensitivity", "gage", "failed", "table",
+                       "provenance"]
+        text = chrome.js("return document.getElementById('provenance').innerText")
+        assert "synthesis\t3\t3\t3\t0\t0" in text and "modes\t3\t1\t1\t0\t0" in text
+        failed = strip.parent / "failing" / "study.html"
+        if failed.is_file():  # written by test_failing_variant_in_the_middle...
+            chrome.get(failed.as_uri())
+            rows = chrome.js("return document.querySelectorAll('#failed tr').length")
+            assert rows == 2
+    finally:
+        chrome.close()
