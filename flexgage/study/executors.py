@@ -99,11 +99,19 @@ class Executor:
     def close(self) -> None:
         pass
 
+    def abort(self) -> None:
+        """Stop at once (Ctrl-C, an error in the driver): running tasks are killed; what
+        they had not stored is simply missing from the cache."""
+        self.close()
+
     def __enter__(self) -> Executor:
         return self
 
-    def __exit__(self, *exc: Any) -> None:
-        self.close()
+    def __exit__(self, exc_type: Any, *exc: Any) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
 
 
 class ProcessExecutor(Executor):
@@ -130,6 +138,14 @@ class ProcessExecutor(Executor):
 
     def close(self) -> None:
         self.pool.shutdown(wait=True, cancel_futures=True)
+
+    def abort(self) -> None:
+        procs = list(getattr(self.pool, "_processes", {}).values())  # no public API for this
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        for p in procs:
+            p.kill()
+        for p in procs:
+            p.join(timeout=10)
 
 
 class DaskExecutor(Executor):
@@ -175,6 +191,11 @@ class DaskExecutor(Executor):
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+
+    def abort(self) -> None:
+        # closing the client releases its futures: the scheduler forgets the tasks (a
+        # LocalCluster is shut down with it)
+        self.close()
 
 
 def _cpus() -> int:

@@ -40,6 +40,8 @@ class StudyResult:
     counts: dict[str, Any]
     executor: str
     seconds: float
+    engine_seconds: float = 0.0
+    startup_seconds: float = 0.0
     errors: list[Any] = field(default_factory=list)
     best: dict[str, Any] | None = None
     optimizer: dict[str, Any] | None = None
@@ -82,7 +84,9 @@ def run_study(design: Design, study: Study, out: str | Path, *, executor: str = 
     cache_root.mkdir(parents=True, exist_ok=True)
     stream = stream if stream is not None else sys.stderr
     prog = Progress("sweep", stream=stream, quiet=quiet)
+    t_start = time.perf_counter()
     with make_executor(executor, workers, scheduler) as ex:
+        startup = time.perf_counter() - t_start
         prog.message(f"{_describe(study)} on {ex.describe()}")
         engine = Engine(ex, cache_root, through=study.options["through"], progress=prog)
         variants: list[Variant] = []
@@ -129,7 +133,7 @@ def run_study(design: Design, study: Study, out: str | Path, *, executor: str = 
     cols = columns.order_columns(study.names, _extra_columns(study), rows)
     seconds = time.perf_counter() - t0
     result = StudyResult(outp, rows, cols, engine.summary(), executor_text, seconds,
-                         engine.errors, best, optimizer)
+                         engine.driver_seconds, startup, engine.errors, best, optimizer)
     _write(result, study, engine, variants)
     prog.done(f"{len(rows)} variants, {len(result.failed)} failed, "
               f"{result.counts['computed']} tasks computed, {result.counts['reused']} reused, "
@@ -183,7 +187,8 @@ def _write(result: StudyResult, study: Study, engine: Engine, variants: list[Var
                       "parameters": {p.name: p.describe() for p in study.parameters}},
             "variants": len(rows), "failed": len(result.failed),
             "executor": result.executor, "seconds": round(result.seconds, 3),
-            "driver_seconds": round(engine.driver_seconds, 3),
+            "engine_seconds": round(engine.driver_seconds, 3),
+            "executor_startup_seconds": round(result.startup_seconds, 3),
             "tasks": result.counts, "optimizer": result.optimizer, "analysis": stats,
             "warnings": sorted(engine.warnings),
             "errors": [{"stage": e.stage, "key": e.key, "reason": e.reason, "traceback": e.detail}

@@ -49,8 +49,8 @@ STUDY = {
                    choices=("product", "zip")),
     "method": Key("str", "", "sampler (sample, montecarlo) or optimizer (optimize); default: "
                   "lhs, random, differential_evolution"),
-    "n": Key("int", 0, "sample, montecarlo: number of points (sample with sobol_indices: "
-             "base samples, n (d + 2) variants)", check=_atleast(1)),
+    "n": Key("int", 0, "sample, montecarlo (required): number of points (with sobol_indices: "
+             "base samples, giving n (d + 2) variants for d keys)", check=_atleast(1)),
     "seed": Key("int", 0, "seed of the sampler / optimizer", check=_nonneg),
     "sobol_indices": Key("bool", False, "sample: the Saltelli design, for Sobol' indices"),
     "objective": Key("str", "", "optimize: the output (or expression of outputs) to optimize"),
@@ -61,7 +61,6 @@ STUDY = {
     "tol": Key("float", 0.01, "optimize: relative convergence tolerance", check=_positive),
     "max_evaluations": Key("int", 200, "optimize, Nelder-Mead: designs evaluated at most",
                            check=_atleast(1)),
-    "keep_results": Key("bool", False, "write every variant's full results folder"),
     "through": Key("str", "synthesis", "last stage run per variant",
                    choices=("mesh", "modes", "placement", "synthesis")),
 }
@@ -78,8 +77,9 @@ MC_PARAM = {
     "std": Key("optfloat", None, "standard deviation", check=_positive),
     "low": Key("optfloat", None, "lower limit (uniform, truncnorm)"),
     "high": Key("optfloat", None, "upper limit (uniform, truncnorm)"),
-    "tolerance": Key("optfloat", None, "relative tolerance band +-t about the mean "
-                     "(normal: t = sigmas x std / |mean|)", check=_positive),
+    "tolerance": Key("optfloat", None, "relative tolerance: the band mean x (1 +- t), which "
+                     "is `sigmas` standard deviations wide for normal and truncnorm, and the "
+                     "range of uniform", check=_positive),
     "sigmas": Key("float", 3.0, "standard deviations in the tolerance band", check=_positive),
 }
 PARAM_TABLE = {"grid": GRID_PARAM, "sample": RANGE_PARAM, "optimize": RANGE_PARAM,
@@ -474,3 +474,27 @@ def _check_points(study: Study) -> None:
             _plan_checks(study, d)
         except USER_ERRORS as exc:
             study.infeasible[i] = str(exc).splitlines()[0]
+
+
+def schema_markdown() -> str:
+    """The key tables of ``docs/studies.md`` (generated from the schema; a test checks that
+    the document contains them verbatim)."""
+    from ..design import _KIND_TEXT
+
+    def table(head: str, keys: dict[str, Key]) -> list[str]:
+        out = [f"#### {head}\n", "| key | type | default | meaning |", "|---|---|---|---|"]
+        for k, key in keys.items():
+            d = "(none)" if key.default in (None, "") else f"`{_show(key.default)}`"
+            allowed = (" Allowed: " + ", ".join(f"`{c}`" for c in key.choices) + ".") if key.choices else ""
+            out.append(f"| `{k}` | {_KIND_TEXT[key.kind]} | {d} | {key.doc}.{allowed} |")
+        return out + [""]
+
+    lines = table("`[study]`", STUDY)
+    lines += ["#### `[parameters.\"KEY\"]` of a grid\n",
+              "Exactly one of: `values = [...]` (any type the key takes), "
+              "`linspace = [start, stop, n]`, `logspace = [start_exp, stop_exp, n]` (base-10 "
+              "exponents, as numpy and MATLAB), `geomspace = [start, stop, n]` (end values).", ""]
+    lines += table("`[parameters.\"KEY\"]` of a sample or an optimization", RANGE_PARAM)
+    lines += table("`[parameters.\"KEY\"]` of a Monte Carlo study", MC_PARAM)
+    lines += table("`[[constraints]]` of an optimization", CONSTRAINT)
+    return "\n".join(lines)

@@ -1,0 +1,130 @@
+"""Benchmark of design studies (``flexgage sweep``): a 32-variant geometry sweep of the
+bundled suspension on the serial, process and dask executors, in one run.
+
+    python benchmarks/sweep.py [--workers 2] [--through synthesis] [--quick]
+
+The study: hinge thickness (4 values) x rail height (4 values) x VCM effort weight
+(2 values) = 32 variants, 16 geometries. Each executor starts from an empty cache of its own.
+Printed per executor: wall time, speedup over serial, the stage tasks (distinct, computed,
+reused: the dedup of the shared stages -- the effort weight shares mesh, modes and
+placement), the summed task time, the executor overhead per variant
+``(wall - sum(task seconds) / workers) / variants`` and, from a second run on the full
+cache (every task a hit), the cost per variant of a resumed study. Then whether the three
+tables are byte-identical. ``uptime`` is printed before and after: the reference machine
+is shared, so absolute times are noisy and the ratios of one run are what counts.
+
+``--quick`` runs the coarse SMALL mesh of the app tests with 8 variants (a smoke test).
+Targets (issue 12): speedup >= 1.8 on 2 cores, overhead < 0.2 s per variant.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+# this folder holds scripts named like the packages (benchmarks/synthesis.py): keep it off
+# sys.path so that ``import synthesis`` finds the package
+_HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _HERE]
+
+from flexgage.design import parse_design  # noqa: E402
+from flexgage.study import parse_study, run_study  # noqa: E402
+
+STUDY = """
+[study]
+kind = "grid"
+through = "{through}"
+[parameters."geometry.suspension.hinge_thickness"]
+values = {hinge}
+[parameters."geometry.suspension.rail_height"]
+values = {rail}
+[parameters."synthesis.effort_weight"]
+values = [1e-6, 2e-6]
+"""
+QUICK_DESIGN = """
+[geometry.suspension]
+element_size = 0.5e-3
+hinge_element_size = 0.25e-3
+flexure_element_size = 0.15e-3
+[modes]
+count = 4
+[placement]
+theta_step_deg = 10.0
+"""
+
+
+def _uptime() -> str:
+    try:
+        return subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+    except OSError:  # pragma: no cover
+        return "uptime unavailable"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--through", default="synthesis", choices=("modes", "placement", "synthesis"))
+    ap.add_argument("--quick", action="store_true", help="coarse mesh, 8 variants")
+    ap.add_argument("--executors", default="serial,process,dask")
+    args = ap.parse_args(argv)
+    if args.quick:
+        design = parse_design(QUICK_DESIGN)
+        hinge, rail = [45e-6, 57e-6], [0.25e-3, 0.35e-3]
+    else:
+        design = parse_design("")
+        hinge, rail = [45e-6, 49e-6, 53e-6, 57e-6], [0.20e-3, 0.25e-3, 0.30e-3, 0.35e-3]
+    study = parse_study(STUDY.format(through=args.through, hinge=hinge, rail=rail), design)
+    n = len(study.points)
+    print(f"load before: {_uptime()}")
+    print(f"study: {n} variants ({len(hinge) * len(rail)} geometries x 2 effort weights), "
+          f"through {args.through}, {'coarse mesh' if args.quick else 'the bundled suspension'}")
+    results = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in args.executors.split(","):
+            out = Path(tmp) / name
+            t0 = time.perf_counter()
+            res = run_study(design, study, out, executor=name,
+                            workers=None if name == "serial" else args.workers, quiet=True)
+            wall = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            again = run_study(design, study, out, executor=name,
+                              workers=None if name == "serial" else args.workers, quiet=True)
+            warm = time.perf_counter() - t0
+            results[name] = (res, wall, again, warm, (out / "study.csv").read_bytes(),
+                             (out / "study.parquet").read_bytes())
+            task_s = sum(s["seconds"] for s in res.counts["stages"].values())
+            w = 1 if name == "serial" else args.workers
+            print(f"\n{name}: {res.executor}")
+            print(f"  wall {wall:8.1f} s  (summed task time {task_s:.1f} s)  "
+                  f"failed variants {len(res.failed)}, internal errors {len(res.errors)}")
+            for stage, c in res.counts["stages"].items():
+                print(f"  {stage:<10} variants {c['variants']:3d}  tasks {c['tasks']:3d}  "
+                      f"computed {c['computed']:3d}  reused {c['reused']:3d}  {c['seconds']:7.1f} s")
+            eng = res.engine_seconds
+            print(f"  executor start-up {res.startup_seconds:.1f} s, engine {eng:.1f} s (the tasks "
+                  f"on the executor), writing the folder and study.html "
+                  f"{wall - eng - res.startup_seconds:.1f} s")
+            print(f"  executor overhead per variant: {(eng - task_s / w) / n:6.3f} s "
+                  f"(engine time - task time / workers)")
+            print(f"  rerun on the full cache: {warm:.1f} s, engine {again.engine_seconds:.1f} s = "
+                  f"{again.engine_seconds / n:.3f} s per variant ({again.counts['reused']} tasks "
+                  f"reused, {again.counts['computed']} computed)")
+    base = results.get("serial")
+    if base:
+        print()
+        for name, (res, wall, *_rest) in results.items():
+            print(f"speedup {name:<8} {base[1] / wall:5.2f}x")
+    tables = {k: (v[4], v[5]) for k, v in results.items()}
+    same = len({t for t in tables.values()}) == 1
+    print(f"tables byte-identical across {', '.join(tables)}: {same}")
+    print(f"load after: {_uptime()}")
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
