@@ -28,6 +28,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="dask scheduler address, e.g. tcp://host:8786 (default: a LocalCluster)")
     parser.add_argument("--workers", type=int, default=None, metavar="N",
                         help="worker processes (default: the CPUs of this machine)")
+    parser.add_argument("--cache", default=None, metavar="DIR",
+                        help="stage cache root shared with other runs and studies (default: "
+                             "$FLEXGAGE_CACHE, else OUT/.flexgage-cache); on a cluster, a "
+                             "folder every worker sees")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -39,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path(args.study).with_name(Path(args.study).stem + "-results")
     quiet = bool(getattr(args, "quiet", False))
     res = run_study(design, study, out, executor=args.executor, workers=args.workers,
-                    scheduler=args.scheduler, quiet=quiet)
+                    scheduler=args.scheduler, cache_dir=args.cache, quiet=quiet)
     if not quiet:
         c = res.counts
         print(f"{len(res.rows)} variants ({len(res.failed)} failed) in {res.seconds:.1f} s on "

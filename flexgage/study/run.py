@@ -11,22 +11,22 @@ resumable.
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
+from ..cache import cache_root as flexgage_cache_root
 from ..design import Design
-from ..outputs import CACHE_DIR, ResultsFolder, check_output_dir
+from ..outputs import ResultsFolder, check_output_dir
 from ..progress import Progress
 from . import columns
 from .engine import Engine, Variant
 from .executors import make_executor
 from .spec import Study
 
-__all__ = ["StudyResult", "run_study", "cache_root_for"]
+__all__ = ["StudyResult", "run_study"]
 
 
 @dataclass
@@ -52,12 +52,6 @@ class StudyResult:
         return [r for r in self.rows if r["status"] != "ok"]
 
 
-def cache_root_for(out: Path) -> Path:
-    """The stage cache of a study: ``FLEXGAGE_CACHE`` when set, else ``out/.flexgage-cache``."""
-    env = os.environ.get("FLEXGAGE_CACHE")
-    return Path(env).expanduser().absolute() if env else out / CACHE_DIR
-
-
 def _extra_columns(study: Study) -> list[str]:
     if study.kind == "optimize":
         return ["generation", "objective", "feasible"]
@@ -67,9 +61,13 @@ def _extra_columns(study: Study) -> list[str]:
 
 
 def run_study(design: Design, study: Study, out: str | Path, *, executor: str = "process",
-              workers: int | None = None, scheduler: str | None = None, quiet: bool = False,
+              workers: int | None = None, scheduler: str | None = None,
+              cache_dir: str | Path | None = None, quiet: bool = False,
               stream: TextIO | None = None) -> StudyResult:
     """Run ``study`` on ``design`` and write the results folder ``out``.
+
+    The stage cache is ``cache_dir``, else ``$FLEXGAGE_CACHE``, else ``out/.flexgage-cache``
+    (:func:`flexgage.cache.cache_root`); on a cluster it must be a folder every worker sees.
 
     Raises
     ------
@@ -80,7 +78,7 @@ def run_study(design: Design, study: Study, out: str | Path, *, executor: str = 
     t0 = time.perf_counter()
     outp = Path(out).expanduser().absolute()
     check_output_dir(outp)
-    cache_root = cache_root_for(outp)
+    cache_root = flexgage_cache_root(outp, cache_dir)
     cache_root.mkdir(parents=True, exist_ok=True)
     stream = stream if stream is not None else sys.stderr
     prog = Progress("sweep", stream=stream, quiet=quiet)
