@@ -12,7 +12,7 @@ from .figures import PERCENTILES, numeric
 from .sensitivity import rank_correlation, sobol_indices
 from .spec import Study
 
-__all__ = ["key_outputs", "percentiles", "correlations", "sobol", "gage_counts"]
+__all__ = ["key_outputs", "percentiles", "correlations", "sobol", "gage_counts", "gage_spread"]
 
 #: Outputs shown first, when present and varying.
 PREFERRED = ("f_B1_hz", "f_T1_hz", "f_S1_hz", "f_B2_hz", "f_T2_hz", "f_G1_hz", "gage_cost",
@@ -74,21 +74,44 @@ def sobol(study: Study, rows: list[dict[str, Any]], outputs: list[str]) -> dict[
     return out
 
 
-def gage_counts(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """How often each gage (element, region, surface, angle) is the best one, most often
-    first; with the mean centroid of its element (m)."""
+def gage_counts(rows: list[dict[str, Any]], cell_m: float = 0.25e-3) -> list[dict[str, Any]]:
+    """How often each gage is the best one, most often first.
+
+    Variants of one mesh are grouped by element, surface and angle. Variants of different
+    geometries are different meshes (their element numbers are unrelated), so gages are
+    grouped by region, surface, angle and location: element centroids on a ``cell_m`` grid
+    (default 0.25 mm, the hinge's element size of the bundled suspension). Each group has
+    its elements, count, share and mean centroid (m)."""
     groups: dict[tuple, list[dict]] = {}
     for r in rows:
-        if r.get("status") == "ok" and r.get("gage_element") is not None:
-            k = (r["gage_element"], r.get("gage_region"), r.get("gage_surface"), r.get("gage_theta_deg"))
-            groups.setdefault(k, []).append(r)
+        if r.get("status") != "ok" or r.get("gage_element") is None:
+            continue
+        x, y = r.get("gage_x_m"), r.get("gage_y_m")
+        where = (r["gage_element"],) if x is None else (round(x / cell_m), round(y / cell_m))
+        k = (r.get("gage_region"), r.get("gage_surface"), r.get("gage_theta_deg"), *where)
+        groups.setdefault(k, []).append(r)
     n = sum(len(g) for g in groups.values())
     out = []
-    for (el, reg, surf, th), g in groups.items():
-        xy = [(r.get("gage_x_m"), r.get("gage_y_m")) for r in g if r.get("gage_x_m") is not None]
-        out.append({"element": el, "region": reg, "surface": surf, "theta_deg": th,
-                    "count": len(g), "share": len(g) / n,
+    for (reg, surf, th, *_), g in groups.items():
+        xy = [(r["gage_x_m"], r["gage_y_m"]) for r in g if r.get("gage_x_m") is not None]
+        out.append({"elements": sorted({r["gage_element"] for r in g}), "region": reg,
+                    "surface": surf, "theta_deg": th, "count": len(g), "share": len(g) / n,
                     "x_m": float(np.mean([p[0] for p in xy])) if xy else None,
                     "y_m": float(np.mean([p[1] for p in xy])) if xy else None})
-    out.sort(key=lambda d: (-d["count"], d["element"], str(d["surface"]), d["theta_deg"] or 0))
+    out.sort(key=lambda d: (-d["count"], d["elements"], str(d["surface"]), d["theta_deg"] or 0))
     return out
+
+
+def gage_spread(rows: list[dict[str, Any]]) -> dict[str, float] | None:
+    """Scatter of the best gage over the successful variants: the RMS distance of its
+    centroid from their mean (m) and the circular spread of its angle (deg, the angle taken
+    modulo 180 deg: 0 and 180 are one gage direction)."""
+    ok = [r for r in rows if r.get("status") == "ok" and r.get("gage_x_m") is not None]
+    if len(ok) < 2:
+        return None
+    xy = np.array([[r["gage_x_m"], r["gage_y_m"]] for r in ok])
+    rms = float(np.sqrt(((xy - xy.mean(axis=0)) ** 2).sum(axis=1).mean()))
+    a = np.deg2rad(2 * np.array([r["gage_theta_deg"] for r in ok]))  # axial: double the angle
+    R = np.hypot(np.cos(a).mean(), np.sin(a).mean())
+    spread = float(np.rad2deg(np.sqrt(max(-2 * np.log(max(R, 1e-12)), 0.0))) / 2)
+    return {"rms_distance_m": rms, "theta_spread_deg": spread, "variants": len(ok)}

@@ -166,5 +166,4 @@ def variant_design(base_design: Design, base: dict[str, Any],
     """
     d = design_from_dict(variant_tables(base, values), base_design.path)
     d.base_dir = base_design.base_dir
-    d.text = d.to_toml()
     return d

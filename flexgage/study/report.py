@@ -48,7 +48,8 @@ def study_analysis(study, rows: list[dict[str, Any]]) -> dict[str, Any]:
     """The statistics of the page (also written to ``study.json``)."""
     outs = analysis.key_outputs(rows)
     ok = [r for r in rows if r["status"] == "ok"]
-    out: dict[str, Any] = {"outputs": outs, "gage_counts": analysis.gage_counts(rows)}
+    out: dict[str, Any] = {"outputs": outs, "gage_counts": analysis.gage_counts(rows),
+                           "gage_spread": analysis.gage_spread(rows)}
     if study.kind in ("montecarlo", "sample"):
         out["percentiles"] = analysis.percentiles(ok, outs)
     if study.kind != "optimize" and len(ok) >= 3:
@@ -81,7 +82,7 @@ def render_study_html(study, result, stats: dict[str, Any], mesh: tuple | None) 
         xy = np.array([[g["x_m"], g["y_m"]] for g in gc])
         figs["gage"] = _img(figures.gage_map_figure(
             mesh[0], mesh[1], xy, np.array([g["count"] for g in gc], float),
-            [f"{g['element']}" for g in gc]))
+            [",".join(map(str, g["elements"])) for g in gc]))
     opt = None
     if study.kind == "optimize":
         hist = history(study, rows)

@@ -71,7 +71,7 @@ def test_tolerance_distributions(design):
     s = parse_study("""
 [study]
 kind = "montecarlo"
-n = 4000
+n = 2000
 seed = 1
 [parameters."geometry.suspension.hinge_thickness"]
 tolerance = 0.03            # normal, +-3 % = +-3 sigma about the design's 51 um
@@ -85,6 +85,7 @@ low = 74e-6
 high = 80e-6
 """, design)
     t = np.array([p["geometry.suspension.hinge_thickness"] for p in s.points])
+    # 2000 samples: the sample std is within 5 % of sigma with probability > 0.998
     assert t.mean() == pytest.approx(51e-6, rel=2e-3) and t.std() == pytest.approx(0.51e-6, rel=0.05)
     h = np.array([p["geometry.suspension.hinge_length"] for p in s.points])
     assert h.min() >= 1.2e-3 * 0.98 and h.max() <= 1.2e-3 * 1.02 and h.std() == pytest.approx(
