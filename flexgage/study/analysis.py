@@ -102,16 +102,29 @@ def gage_counts(rows: list[dict[str, Any]], cell_m: float = 0.25e-3) -> list[dic
     return out
 
 
+def _spread(xy: np.ndarray, theta_deg: np.ndarray) -> tuple[float, float]:
+    """RMS distance from the mean location (m), circular spread of axial angles (deg)."""
+    rms = float(np.sqrt(((xy - xy.mean(axis=0)) ** 2).sum(axis=1).mean()))
+    a = np.deg2rad(2 * theta_deg)  # a gage direction is an axis: 0 and 180 deg are one
+    R = np.hypot(np.cos(a).mean(), np.sin(a).mean())
+    return rms, float(np.rad2deg(np.sqrt(max(-2 * np.log(max(R, 1e-12)), 0.0))) / 2)
+
+
 def gage_spread(rows: list[dict[str, Any]]) -> dict[str, float] | None:
-    """Scatter of the best gage over the successful variants: the RMS distance of its
-    centroid from their mean (m) and the circular spread of its angle (deg, the angle taken
-    modulo 180 deg: 0 and 180 are one gage direction)."""
+    """Scatter of the best gage over the successful variants: RMS distance of its centroid
+    from the mean location (m) and circular standard deviation of its direction (deg); and
+    the same with mirror images across y = 0 folded onto y >= 0 ((x, -y, 180 - theta) is the
+    mirror image of (x, y, theta): for a symmetric design the two are equally good)."""
     ok = [r for r in rows if r.get("status") == "ok" and r.get("gage_x_m") is not None]
     if len(ok) < 2:
         return None
     xy = np.array([[r["gage_x_m"], r["gage_y_m"]] for r in ok])
-    rms = float(np.sqrt(((xy - xy.mean(axis=0)) ** 2).sum(axis=1).mean()))
-    a = np.deg2rad(2 * np.array([r["gage_theta_deg"] for r in ok]))  # axial: double the angle
-    R = np.hypot(np.cos(a).mean(), np.sin(a).mean())
-    spread = float(np.rad2deg(np.sqrt(max(-2 * np.log(max(R, 1e-12)), 0.0))) / 2)
-    return {"rms_distance_m": rms, "theta_spread_deg": spread, "variants": len(ok)}
+    th = np.array([r["gage_theta_deg"] for r in ok], float)
+    rms, spread = _spread(xy, th)
+    neg = xy[:, 1] < 0
+    xy_f, th_f = xy.copy(), th.copy()
+    xy_f[neg, 1] *= -1
+    th_f[neg] = 180.0 - th_f[neg]
+    rms_f, spread_f = _spread(xy_f, th_f)
+    return {"rms_distance_m": rms, "theta_spread_deg": spread, "folded_rms_distance_m": rms_f,
+            "folded_theta_spread_deg": spread_f, "variants": len(ok)}

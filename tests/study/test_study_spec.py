@@ -145,3 +145,12 @@ values = [0.9e-3, 1.1e-3]
     assert len(s.points) == 4
     assert list(s.infeasible) == [1]
     assert "window_length" in s.infeasible[1]
+
+
+def test_docs_hold_the_study_schema():
+    from pathlib import Path
+
+    from flexgage.study.spec import schema_markdown
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "studies.md").read_text()
+    assert schema_markdown() in doc
