@@ -200,7 +200,10 @@ class Engine:
             if value is None:
                 from ..cache import Cache
 
-                value = REGISTRY[node.stage].load(Cache(self.cache_root).get(node.stage, node.key))
+                value = Cache(self.cache_root).fetch(node.stage, node.key, REGISTRY[node.stage].load)
+                if value is None:
+                    raise FileNotFoundError(f"the {node.stage} entry {node.key[:12]} vanished "
+                                            f"from the cache {self.cache_root} during the study")
             try:
                 check(v.design, value)
             except DesignError as exc:

@@ -157,9 +157,8 @@ def _mesh_arrays(engine: Engine, variants: list[Variant]) -> tuple | None:
             for k in v.chain:
                 node = engine.nodes[k]
                 if node.stage == "modes":
-                    entry = cache.get("modes", k)
-                    if entry is not None:
-                        m = REGISTRY["modes"].load(entry)
+                    m = cache.fetch("modes", k, REGISTRY["modes"].load)
+                    if m is not None:
                         return m.nodes, m.conn
     return None
 

@@ -15,6 +15,7 @@ import logging
 import time
 import traceback
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -93,14 +94,32 @@ def fragment(stage: str, value: Any, upstream: dict[str, Any]) -> dict[str, Any]
     return {}
 
 
-def _load(cache: Any, name: str, key: str) -> Any:
-    from ..stages import REGISTRY
+class _Upstream(Mapping):
+    """The upstream values of a task, each loaded from the cache on first access (a task
+    whose own value is cached never loads them)."""
 
-    entry = cache.get(name, key)
-    if entry is None:
-        raise FileNotFoundError(f"the {name} stage's cache entry {key[:12]} is missing "
-                                f"(cache {cache.root}); was it pruned during the study?")
-    return REGISTRY[name].load(entry)
+    def __init__(self, cache: Any, keys: dict[str, str]) -> None:
+        self.cache, self.keys = cache, {n: k for n, k in keys.items() if k}
+        self.values: dict[str, Any] = {}
+
+    def __getitem__(self, name: str) -> Any:
+        if name not in self.values:
+            from ..stages import REGISTRY
+
+            key = self.keys[name]  # KeyError: an absent optional stage
+            value = self.cache.fetch(name, key, REGISTRY[name].load)
+            if value is None:
+                raise FileNotFoundError(
+                    f"the {name} stage's cache entry {key[:12]} is missing or invalid "
+                    f"({self.cache.root}): was it pruned during the study?")
+            self.values[name] = value
+        return self.values[name]
+
+    def __iter__(self):
+        return iter(self.keys)
+
+    def __len__(self) -> int:
+        return len(self.keys)
 
 
 def run_stage(stage: str, key: str, inputs: dict[str, Any], upstream: dict[str, str],
@@ -148,7 +167,7 @@ def run_stage(stage: str, key: str, inputs: dict[str, Any], upstream: dict[str, 
 def _run(stage: str, key: str, inputs: dict[str, Any], upstream: dict[str, str],
          cache_root: str) -> tuple[dict[str, Any], bool]:
     from ..cache import Cache
-    from ..progress import Progress
+    from ..pipeline import obtain
     from ..stages import REGISTRY, stage_key
 
     st = REGISTRY[stage]
@@ -156,13 +175,7 @@ def _run(stage: str, key: str, inputs: dict[str, Any], upstream: dict[str, str],
         raise StageCodeMismatch(f"the {stage} task's key differs on this worker: it runs other "
                                 "flexgage code or library versions than the driver")
     cache = Cache(Path(cache_root))
-    entry = cache.get(stage, key)
-    reused = entry is not None
-    # upstream values: all of them to compute, only what the columns need to reuse
-    wanted = [n for n, k in upstream.items() if k and (not reused or n in _COLUMNS_NEED.get(stage, ()))]
-    up = {n: _load(cache, n, upstream[n]) for n in wanted}
-    if not reused:
-        value = st.compute(inputs, up, Progress(stage, quiet=True))
-        entry = cache.put(stage, key, lambda d: st.save(value, d))
-    value = st.load(entry)  # exactly what later runs and other variants see
-    return fragment(stage, value, up), reused
+    up = _Upstream(cache, upstream)
+    value, rec = obtain(st, inputs, up, up.keys, cache)  # the design run's one path
+    need = {n: up[n] for n in _COLUMNS_NEED.get(stage, ()) if n in up.keys}
+    return fragment(stage, value, need), rec.status == "cached"
