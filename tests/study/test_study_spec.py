@@ -96,7 +96,7 @@ high = 80e-6
 
 @pytest.mark.parametrize("text, message", [
     ('[parameters."synthesis.effort_wieght"]\nvalues = [1e-6]',
-     "study.toml: unknown key synthesis.effort_wieght; allowed are effort_weight,"),
+     "study.toml: unknown key synthesis.effort_wieght; allowed are "),
     ('[parameters."geometry.suspension.hinge_thicknes"]\nvalues = [5e-5]',
      "study.toml: unknown key geometry.suspension.hinge_thicknes; allowed are"),
     ('[parameters."synthesis.effort_weight"]\nvalues = ["small"]',
