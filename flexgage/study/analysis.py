@@ -15,12 +15,12 @@ from .spec import Study
 __all__ = ["key_outputs", "percentiles", "correlations", "sobol", "gage_counts", "gage_spread"]
 
 #: Outputs shown first, when present and varying.
-PREFERRED = ("f_B1_hz", "f_T1_hz", "f_S1_hz", "f_B2_hz", "f_T2_hz", "f_G1_hz", "gage_cost",
-             "gage_theta_deg", "gage_validity", "required_resolution", "pes_sigma_nm",
-             "phase_margin_deg", "gain_margin_db", "crossover_hz")
+PREFERRED = ("f_B1_hz", "f_T1_hz", "f_S1_hz", "pes_sigma_nm", "gage_cost", "phase_margin_deg",
+             "f_B2_hz", "f_T2_hz", "f_G1_hz", "gage_theta_deg", "gage_validity",
+             "required_resolution", "gain_margin_db", "crossover_hz")
 
 
-def key_outputs(rows: list[dict[str, Any]], limit: int = 8) -> list[str]:
+def key_outputs(rows: list[dict[str, Any]], limit: int = 12) -> list[str]:
     """Numeric outputs that vary across the successful variants, preferred ones first."""
     ok = [r for r in rows if r.get("status") == "ok"]
     cands = list(PREFERRED)

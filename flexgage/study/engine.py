@@ -84,6 +84,7 @@ class Engine:
         self.warnings: set[str] = set()
         self.counts: dict[str, StageCounts] = {}
         self.driver_seconds = 0.0
+        self.label = ""  # shown before the task counts (an optimizer's generation)
 
     # -- planning ---------------------------------------------------------------------------
     def _plan(self, v: Variant) -> None:
@@ -160,7 +161,8 @@ class Engine:
 
     def _tick(self, done: int, total: int, by_index: dict[int, Variant]) -> None:
         if self.progress is not None:
-            self.progress.update(done, max(total, 1), f"{done}/{total} tasks")
+            what = f"{done}/{total} tasks of {len(by_index)} variants"
+            self.progress.update(done, max(total, 1), f"{self.label} {what}".strip())
 
     def _account(self, node: _Node) -> None:
         r = node.result

@@ -39,11 +39,23 @@ def one_thread():
     return threadpool_limits(limits=1)
 
 
-def _die_with_parent() -> None:
+def _init_worker(counter: Any = None) -> None:
     """Process-pool initializer: end this worker when the driver dies (Linux
     ``PR_SET_PDEATHSIG``), so that a killed study leaves no orphan computing; ignore
-    Ctrl-C (the driver handles it and shuts the pool down)."""
+    Ctrl-C (the driver handles it and shuts the pool down); bind the worker to one CPU of
+    those the driver may use (worker i to the i-th, round robin), so that libraries sizing
+    their thread pools by the CPUs they may use (the placement map) run one thread per
+    worker instead of oversubscribing the cores."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if counter is not None and hasattr(os, "sched_setaffinity"):
+        with counter.get_lock():
+            i = counter.value
+            counter.value += 1
+        cpus = sorted(os.sched_getaffinity(0))
+        try:
+            os.sched_setaffinity(0, {cpus[i % len(cpus)]})
+        except OSError:  # pragma: no cover - a restricted container
+            pass
     if sys.platform.startswith("linux"):
         try:
             libc = ctypes.CDLL("libc.so.6", use_errno=True)
@@ -121,10 +133,11 @@ class ProcessExecutor(Executor):
 
     def __init__(self, workers: int) -> None:
         super().__init__(workers)
-        method = "fork" if sys.platform.startswith("linux") else "spawn"
-        self.pool = cf.ProcessPoolExecutor(max_workers=workers,
-                                           mp_context=multiprocessing.get_context(method),
-                                           initializer=_die_with_parent)
+        ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+        pin = workers <= _cpus()  # more workers than CPUs: leave the scheduling to the OS
+        self.pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                                           initializer=_init_worker,
+                                           initargs=(ctx.Value("i", 0) if pin else None,))
 
     def submit(self, fn: Callable[..., Any], *args: Any, key: str) -> Any:
         return self.pool.submit(fn, *args)

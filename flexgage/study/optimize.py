@@ -2,7 +2,9 @@
 constraints on other outputs, every evaluated design kept as a row of the study table.
 
 * ``differential_evolution`` -- :func:`scipy.optimize.differential_evolution` with
-  ``updating="deferred"`` and ``vectorized=True``: each generation's trial population is one
+  ``updating="deferred"``, ``vectorized=True`` and the design's own values as ``x0`` (a
+  member of the first population, so the table holds the baseline): each generation's trial
+  population is one
   batch of variants run on the study's executor (in parallel, deduplicated by stage key).
   scipy's ``workers=`` map would parallelize the objective only -- it evaluates constraint
   functions member by member outside that map -- whereas the vectorized hook hands the
@@ -115,7 +117,8 @@ def run_optimization(study: Study, evaluate_batch: Callable[[list[dict], dict], 
         res = optimize.differential_evolution(
             energies, [(0.0, 1.0)] * d, maxiter=opts["maxiter"], popsize=opts["popsize"],
             tol=opts["tol"], rng=opts["seed"], polish=False, updating="deferred",
-            vectorized=True, constraints=cons or (), init="latinhypercube")
+            vectorized=True, constraints=cons or (), init="latinhypercube",
+            x0=_values_to_unit(study))  # the design itself is a member of the first population
     else:
         x0 = _values_to_unit(study)
         simplex = np.vstack([x0] + [x0 + np.where(np.arange(d) == i, 0.1 if x0[i] <= 0.9 else -0.1, 0.0)

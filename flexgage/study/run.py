@@ -90,6 +90,7 @@ def run_study(design: Design, study: Study, out: str | Path, *, executor: str = 
         variants: list[Variant] = []
 
         def batch(values: list[dict[str, Any]], tags: dict[str, Any]) -> list[dict[str, Any]]:
+            engine.label = f"generation {tags['generation']}:" if "generation" in tags else ""
             vs = []
             for vals in values:
                 v = Variant(len(variants), vals, dict(tags))
