@@ -1,7 +1,7 @@
 """Benchmark of design studies (``flexgage sweep``): a 32-variant geometry sweep of the
 bundled suspension on the serial, process and dask executors, in one run.
 
-    python benchmarks/sweep.py [--workers 2] [--through synthesis] [--quick]
+    python benchmarks/sweep.py [DESIGN.toml] [--workers 2] [--through synthesis] [--quick]
 
 The study: hinge thickness (4 values) x rail height (4 values) x VCM effort weight
 (2 values) = 32 variants, 16 geometries. Each executor starts from an empty cache of its own.
@@ -32,7 +32,7 @@ from pathlib import Path
 _HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _HERE]
 
-from flexgage.design import parse_design  # noqa: E402
+from flexgage.design import load_design, parse_design  # noqa: E402
 from flexgage.study import parse_study, run_study  # noqa: E402
 
 STUDY = """
@@ -67,6 +67,8 @@ def _uptime() -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("design", nargs="?", default=None,
+                    help="design file (default: the embedded default design)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--through", default="synthesis", choices=("modes", "placement", "synthesis"))
     ap.add_argument("--quick", action="store_true", help="coarse mesh, 8 variants")
@@ -76,7 +78,7 @@ def main(argv=None) -> int:
         design = parse_design(QUICK_DESIGN)
         hinge, rail = [45e-6, 57e-6], [0.25e-3, 0.35e-3]
     else:
-        design = parse_design("")
+        design = load_design(args.design)
         hinge, rail = [45e-6, 49e-6, 53e-6, 57e-6], [0.20e-3, 0.25e-3, 0.30e-3, 0.35e-3]
     study = parse_study(STUDY.format(through=args.through, hinge=hinge, rail=rail), design)
     n = len(study.points)

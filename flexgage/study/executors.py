@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import ctypes
+import logging
 import multiprocessing
 import os
 import signal
@@ -182,7 +183,8 @@ class DaskExecutor(Executor):
                 raise DesignError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
         else:
             self.cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
-                                                    processes=True, dashboard_address=None)
+                                                    processes=True, dashboard_address=None,
+                                                    silence_logs=logging.ERROR)
             self.client = distributed.Client(self.cluster)
         self.scheduler = scheduler or self.cluster.scheduler_address
         self.workers = len(self.client.scheduler_info().get("workers", {})) or workers
