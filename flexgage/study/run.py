@@ -11,6 +11,7 @@ resumable.
 
 from __future__ import annotations
 
+import shutil
 import sys
 import time
 from dataclasses import dataclass, field
@@ -120,6 +121,8 @@ def run_study(design: Design, study: Study, out: str | Path, *, executor: str = 
             variants = vs
             engine.run(vs)
         executor_text = ex.describe()
+        kept = _keep_results(study, ex, variants, outp, cache_root, prog) \
+            if study.options["keep_results"] else {}
     rows = [engine.row(v) for v in variants]
     best = None
     if study.kind == "optimize":
@@ -133,7 +136,7 @@ def run_study(design: Design, study: Study, out: str | Path, *, executor: str = 
     seconds = time.perf_counter() - t0
     result = StudyResult(outp, rows, cols, engine.summary(), executor_text, seconds,
                          engine.driver_seconds, startup, engine.errors, best, optimizer)
-    _write(result, study, engine, variants)
+    _write(result, study, engine, variants, kept)
     prog.done(f"{len(rows)} variants, {len(result.failed)} failed, "
               f"{result.counts['computed']} tasks computed, {result.counts['reused']} reused, "
               f"{seconds:.1f} s")
@@ -145,6 +148,32 @@ def _describe(study: Study) -> str:
     what = {"grid": "grid", "sample": f"{study.method} sample", "montecarlo": "Monte Carlo",
             "optimize": f"{study.method} optimization"}[study.kind]
     return f"{what} of {', '.join(study.names)}" + (f": {n} variants" if n is not None else "")
+
+
+def _keep_results(study: Study, ex: Any, variants: list[Variant], out: Path, cache_root: Path,
+                  prog: Progress) -> dict[int, str]:
+    """Each successful variant's results folder, written on the executor into a staging
+    folder next to the study's (moved in by :func:`_write`). Returns the variants whose
+    folder failed, with the reason."""
+    from .tasks import write_variant_results
+
+    stage = out.parent / f".{out.name}.variants-staging"
+    shutil.rmtree(stage, ignore_errors=True)  # of an interrupted earlier run
+    ok = [v for v in variants if v.failed is None]
+    futs = {ex.submit(write_variant_results, v.design, str(stage / f"{v.index:04d}"),
+                      str(cache_root), study.options["through"], key=f"results-{v.index}"): v
+            for v in ok}
+    failed: dict[int, str] = {}
+    pending, done = list(futs), 0
+    while pending:
+        finished, pending = ex.wait_first(pending)
+        for f in finished:
+            done += 1
+            reason = ex.result(f)
+            if reason:
+                failed[futs[f].index] = reason
+        prog.update(done, len(ok), f"results folders {done}/{len(ok)}")
+    return failed
 
 
 def _mesh_arrays(engine: Engine, variants: list[Variant]) -> tuple | None:
@@ -164,7 +193,8 @@ def _mesh_arrays(engine: Engine, variants: list[Variant]) -> tuple | None:
     return None
 
 
-def _write(result: StudyResult, study: Study, engine: Engine, variants: list[Variant]) -> None:
+def _write(result: StudyResult, study: Study, engine: Engine, variants: list[Variant],
+           kept: dict[int, str]) -> None:
     from ..outputs import json_text
     from .report import render_study_html, study_analysis
     from .table import csv_text, write_parquet
@@ -194,7 +224,15 @@ def _write(result: StudyResult, study: Study, engine: Engine, variants: list[Var
         }))
         rf.write_text("study.html", render_study_html(study, result, stats,
                                                       _mesh_arrays(engine, variants)))
+        staging = result.out.parent / f".{result.out.name}.variants-staging"
+        if study.options["keep_results"] and staging.is_dir():
+            for d in sorted(staging.iterdir()):
+                for f in sorted(p for p in d.rglob("*") if p.is_file()):
+                    rf.copy(f, f"variants/{d.name}/{f.relative_to(d).as_posix()}")
+            if kept:
+                rf.write_json("variants/failed.json", {f"{i:04d}": r for i, r in kept.items()})
         rf.commit()
+        shutil.rmtree(staging, ignore_errors=True)
 
 
 def best_design_toml(study: Study, v: Variant) -> str:

@@ -61,6 +61,8 @@ STUDY = {
     "tol": Key("float", 0.01, "optimize: relative convergence tolerance", check=_positive),
     "max_evaluations": Key("int", 200, "optimize, Nelder-Mead: designs evaluated at most",
                            check=_atleast(1)),
+    "keep_results": Key("bool", False, "also write each successful variant's full results "
+                        "folder (the design run's, with report.html) to variants/NNNN/"),
     "through": Key("str", "synthesis", "last stage run per variant",
                    choices=("mesh", "modes", "placement", "synthesis")),
 }

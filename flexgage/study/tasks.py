@@ -25,7 +25,7 @@ import numpy as np
 from . import columns
 from .executors import one_thread
 
-__all__ = ["TaskResult", "run_stage", "fragment", "StageCodeMismatch"]
+__all__ = ["TaskResult", "run_stage", "fragment", "StageCodeMismatch", "write_variant_results"]
 
 
 class StageCodeMismatch(RuntimeError):
@@ -179,3 +179,24 @@ def _run(stage: str, key: str, inputs: dict[str, Any], upstream: dict[str, str],
     value, rec = obtain(st, inputs, up, up.keys, cache)  # the design run's one path
     need = {n: up[n] for n in _COLUMNS_NEED.get(stage, ()) if n in up.keys}
     return fragment(stage, value, need), rec.status == "cached"
+
+
+def write_variant_results(design: Any, out: str, cache_root: str, through: str) -> str:
+    """Write one variant's full results folder with the design run
+    (:func:`flexgage.pipeline.run_design` on the shared cache: the study's stages are hits,
+    the report is drawn). Returns "" or the one-line reason it could not be written."""
+    from ..pipeline import run_design
+
+    log = logging.getLogger("flexgage")
+    level = log.level
+    log.setLevel(logging.ERROR)
+    try:
+        with warnings.catch_warnings(), one_thread():
+            warnings.simplefilter("ignore")
+            run_design(design, out, quiet=True, cache_dir=cache_root,
+                       stop_after="report" if through == "synthesis" else through)
+        return ""
+    except _user_errors() as exc:
+        return (str(exc).splitlines() or [type(exc).__name__])[0]
+    finally:
+        log.setLevel(level)

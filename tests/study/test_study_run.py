@@ -76,6 +76,7 @@ def test_failing_variant_in_the_middle_is_a_row_with_its_reason(strip, capsys):
 [study]
 kind = "grid"
 through = "modes"
+keep_results = true
 [parameters."modes.count"]
 values = [3, 400, 4]
 """)
@@ -90,6 +91,11 @@ values = [3, 400, 4]
     assert rows[0]["f3_hz"] == pytest.approx(rows[2]["f3_hz"], rel=1e-9) and rows[1]["f1_hz"] is None
     assert "3 variants (1 failed)" in capsys.readouterr().out
     assert "400 modes requested" in (out / "study.html").read_text()
+    # keep_results: the design run's folder of each successful variant
+    assert sorted(p.name for p in (out / "variants").iterdir()) == ["0000", "0002"]
+    modes = json.loads((out / "variants" / "0002" / "modes.json").read_text())
+    assert modes["frequencies_hz"] == [rows[2][f"f{k}_hz"] for k in (1, 2, 3, 4)]
+    assert (out / "variants" / "0000" / "report.html").is_file()
 
 
 def test_latin_hypercube_rows_follow_the_plate_scaling_laws(strip):
