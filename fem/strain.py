@@ -1,16 +1,18 @@
 """Surface strains of shell elements and their geometry (for maps, placement and ModalData).
 
 Strains are returned in each element's *sheet frame* (:func:`fem.shell.sheet_frames`,
-DESIGN.md "Units, frames, conventions"): x' = projection of the model x axis onto the facet
+docs/architecture.md "Units, frames and conventions"): x' = projection of the model x axis onto the facet
 (of y if x is normal to the facet), top = +normal side. At a point of the mid-surface
 
     eps_top    = eps_m + (t/2) kappa,
     eps_bottom = eps_m - (t/2) kappa,
 
 with eps_m = (eps_x, eps_y, gamma_xy) the membrane strain (Allman field of
-:mod:`fem.membrane`) and kappa the curvature of the DKT/DKQ field (:mod:`fem.plate`).
+:mod:`fem.membrane`) and kappa the curvature of the DKT/DKQ field (:mod:`fem.plate`). With a
+section offset the mid-surface lies at ``node + offset e3``: its DOFs are the node's carried
+over the rigid arm (:func:`fem.beam.offset_transform`), as in the stiffness.
 
-Bottom-surface frame: DESIGN.md measures a gage angle counter-clockwise about the *outward*
+Bottom-surface frame: docs/architecture.md measures a gage angle counter-clockwise about the *outward*
 normal of the chosen surface. For the bottom surface that normal is -e3, so its right-handed
 in-plane frame is (x', -y'): by default (``bottom_frame="outward"``) the bottom shear strain
 is reported in that frame, i.e. with the sign of gamma_xy flipped, so that
@@ -25,6 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .assembly import shell_properties
+from .beam import offset_transform
 from .errors import FemError
 from .membrane import membrane_field
 from .model import Model
@@ -167,6 +170,10 @@ def surface_strain(
         ne = len(sel)
         Ct = (Bm + half * Bk).reshape(ne, P * 3, 6 * nn)
         Cb = (Bm - half * Bk).reshape(ne, P * 3, 6 * nn)
+        zo = tab.offset[sel]
+        if np.any(zo != 0):  # offset mid-surface: strains of the node-plane DOFs carried over
+            T = offset_transform(np.broadcast_to((zo[:, None] * R[:, 2])[:, None, :], (ne, nn, 3)))
+            Ct, Cb = Ct @ T, Cb @ T
         for m0 in range(0, m, _CHUNK):  # bounded memory for many modes
             m1 = min(m, m0 + _CHUNK)
             Ue = U[conn, :, m0:m1].reshape(ne, 6 * nn, m1 - m0)  # (e, 6nn, mc)

@@ -23,7 +23,8 @@ import tomllib
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..design import MATERIAL, SCHEMA, SECTION, Design, design_from_dict
+from ..design import Design, design_from_mapping
+from ..schema import MATERIAL, SCHEMA, SECTION
 from ..errors import DesignError
 
 __all__ = ["DesignKey", "design_key", "variant_tables", "variant_design", "base_tables",
@@ -164,6 +165,6 @@ def variant_design(base_design: Design, base: dict[str, Any],
     DesignError
         A value the schema refuses; the message names the key.
     """
-    d = design_from_dict(variant_tables(base, values), base_design.path)
+    d = design_from_mapping(variant_tables(base, values), base_design.path)
     d.base_dir = base_design.base_dir
     return d

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from ..design import _show
+from ..schema import _show
 from ..outputs import png_bytes
 from . import analysis, figures
 from .optimize import history

@@ -237,7 +237,7 @@ def _write(result: StudyResult, study: Study, engine: Engine, variants: list[Var
 
 def best_design_toml(study: Study, v: Variant) -> str:
     """The best design as a runnable design file (defaults filled in)."""
-    from ..design import _show
+    from ..schema import _show
 
     head = [f"# The best design of the optimization in {study.path.name if study.path else 'the study'}",
             f"# ({study.options['sense']} {study.options['objective']}; variant {v.index}):"]

@@ -30,7 +30,8 @@ from typing import Any
 
 import numpy as np
 
-from ..design import Design, Key, _atleast, _nonneg, _positive, _show, _table
+from ..design import Design
+from ..schema import Key, _atleast, _nonneg, _positive, _show, _table
 from ..errors import DesignError
 from . import sampling
 from .columns import check_expression
@@ -481,15 +482,10 @@ def _check_points(study: Study) -> None:
 def schema_markdown() -> str:
     """The key tables of ``docs/studies.md`` (generated from the schema; a test checks that
     the document contains them verbatim)."""
-    from ..design import _KIND_TEXT
+    from ..schema import key_table
 
     def table(head: str, keys: dict[str, Key]) -> list[str]:
-        out = [f"#### {head}\n", "| key | type | default | meaning |", "|---|---|---|---|"]
-        for k, key in keys.items():
-            d = "(none)" if key.default in (None, "") else f"`{_show(key.default)}`"
-            allowed = (" Allowed: " + ", ".join(f"`{c}`" for c in key.choices) + ".") if key.choices else ""
-            out.append(f"| `{k}` | {_KIND_TEXT[key.kind]} | {d} | {key.doc}.{allowed} |")
-        return out + [""]
+        return key_table(head, keys, blank=(None, ""))
 
     lines = table("`[study]`", STUDY)
     lines += ["#### `[parameters.\"KEY\"]` of a grid\n",

@@ -31,8 +31,8 @@ from .riccati import periodic_h2_riccati
 from .system import PeriodicSS
 from .uncertain import ClosedLoopLFT, UncertainPeriodicSS, close_uncertain_loop
 
-__all__ = ["gc_analysis", "gc_synthesis_step", "reconstruct_controller", "periodic_gcsyn",
-           "GCResult", "balance_plant", "gcsyn_full"]
+__all__ = ["gc_analysis", "gc_synthesis_step", "reconstruct_controller", "GCResult",
+           "balance_plant", "gcsyn_full"]
 
 log = logging.getLogger(__name__)
 
@@ -387,6 +387,9 @@ class GCResult:
     total : float             guaranteed bound on the worst-case ℓ2 semi-norm
     history : list[dict]      one entry per convex step: step, iteration, rms, total, time, sizes
     analysis : dict           Theorem 5 analysis of the final (reconstructed) closed loop
+    F : dict                  final scalings {"AB": [...], "CD": [...]} (balanced coordinates)
+    continuation : list[dict] steps of a range continuation (:mod:`.continuation`), else None
+    fraction : float          fraction of the plant's uncertainty ranges certified (1.0)
     """
 
     K: PeriodicSS
@@ -396,6 +399,9 @@ class GCResult:
     history: list = field(default_factory=list)
     analysis: dict | None = None
     K0: PeriodicSS | None = None
+    F: dict | None = None
+    continuation: list | None = None
+    fraction: float = 1.0
 
 
 def balance_plant(Pu: UncertainPeriodicSS, K0: PeriodicSS) -> UncertainPeriodicSS:
@@ -440,6 +446,20 @@ def balance_plant(Pu: UncertainPeriodicSS, K0: PeriodicSS) -> UncertainPeriodicS
                                Pu.input_names, Pu.delta_names)
 
 
+def _block_scaling(tau, blocks) -> np.ndarray:
+    """diag(τ_i I_m(i)) from one τ or one per uncertainty block (None: I)."""
+    nd = int(sum(blocks))
+    if tau is None:
+        return np.eye(nd)
+    t = np.asarray(tau, dtype=float).reshape(-1)
+    if t.size == 1:
+        t = np.repeat(t, len(blocks))
+    if t.size != len(blocks) or np.any(~np.isfinite(t)) or np.any(t <= 0):
+        raise SynthesisError(f"initial_scaling: one positive value or one per uncertainty "
+                             f"({len(blocks)}), got {np.asarray(tau).tolist()!r}")
+    return np.diag(np.repeat(t, blocks))
+
+
 def _fixed_from(Pu: UncertainPeriodicSS, sol: dict) -> dict:
     nz31 = sol["D31_nonzero"]
     return {"Y": [np.asarray(y) for y in sol["Y"]],
@@ -457,39 +477,9 @@ def _rec(history, step, it, res, extra=None):
              entry["total"], np.array2string(np.asarray(entry["rms"]), precision=4), entry["time_s"])
 
 
-def periodic_gcsyn(Pu: UncertainPeriodicSS, nmeas: int | None = None, ncon: int | None = None,
-                   L=None, R=None, K0: PeriodicSS | None = None, max_iter: int = 10,
-                   rtol: float = 1e-3, eps: float = 1e-8, tau_grid=None, balance: bool = True,
-                   initial_analysis: bool = True) -> tuple:
-    """Guaranteed-cost periodic output-feedback synthesis, steps 1–6 of Conway & Horowitz.
-
-    1. initial controller K0 (default: the periodic H2-optimal design of the nominal plant
-       by periodic Riccati equations, :func:`periodic_h2_riccati`);
-    2. initial scalings F^AB, F^CD from Theorem 5 with K0 inside the loop (if that analysis is
-       infeasible — K0 not robust for any scaling — the scalings are initialized by a line
-       search over F = τ·I in step 3 instead; ``initial_analysis=False`` goes to the line
-       search directly);
-    3. synthesis with the scalings fixed; 4. synthesis with Y_k (and B̂, D̂ where D³¹ ≠ 0)
-       fixed, scalings free; 5. stop when the guaranteed cost improved by less than ``rtol``
-       (relative) over one 3–4 cycle or after ``max_iter`` cycles; 6. reconstruct K by (12)–(13).
-
-    Returns
-    -------
-    K : PeriodicSS
-    CL : ClosedLoopLFT
-    cost : (nzL,) guaranteed worst-case RMS of each weighted performance output
-    history : list of dict (one per convex step; ``rms`` per output after every step)
-    """
-    if nmeas is not None and nmeas != Pu.nmeas or ncon is not None and ncon != Pu.ncon:
-        raise SynthesisError(f"periodic_gcsyn: plant declares nmeas={Pu.nmeas}, ncon={Pu.ncon}")
-    res = gcsyn_full(Pu, L=L, R=R, K0=K0, max_iter=max_iter, rtol=rtol, eps=eps, tau_grid=tau_grid,
-                     balance=balance, initial_analysis=initial_analysis)
-    return res.K, res.CL, res.cost, res.history
-
-
 def gcsyn_full(Pu: UncertainPeriodicSS, L=None, R=None, K0=None, max_iter=10, rtol=1e-3,
                eps=1e-8, tau_grid=None, balance: bool = True,
-               initial_analysis: bool = True) -> GCResult:
+               initial_analysis: bool = True, initial_scaling=None) -> GCResult:
     """:func:`periodic_gcsyn` returning the full :class:`GCResult`.
 
     ``initial_analysis=False`` skips step 2 (the Theorem 5 analysis of K0) and initializes
@@ -529,10 +519,11 @@ def gcsyn_full(Pu: UncertainPeriodicSS, L=None, R=None, K0=None, max_iter=10, rt
         if F is None:
             best = None
             # balanced coordinates make tau ~ 1 natural; stop at the first feasible value
+            base = _block_scaling(initial_scaling, Pu.blocks)
             for tau in (tau_grid if tau_grid is not None else (1.0, 0.1, 10.0, 0.01, 100.0, 1e-3, 1e3)):
                 if best is not None:
                     break
-                Ft = {"AB": [tau * np.eye(Pu.nd)] * Pu.N, "CD": [tau * np.eye(Pu.nd)] * Pu.N}
+                Ft = {"AB": [tau * base] * Pu.N, "CD": [tau * base] * Pu.N}
                 try:
                     s = gc_synthesis_step(Pu, Lw, Rw, F_fixed=Ft, eps=eps)
                 except SynthesisError as exc:
@@ -545,12 +536,14 @@ def gcsyn_full(Pu: UncertainPeriodicSS, L=None, R=None, K0=None, max_iter=10, rt
                                      "initial scaling F = tau*I (uncertainty too large?)")
             F, first_s3 = best
             first_s3["tau"] = float(F["AB"][0][0, 0])
+            first_s3["initial_scaling"] = np.diag(F["AB"][0]).tolist()
         sol = None
         prev = np.inf
         for it in range(1, max_iter + 1):
             if it == 1 and first_s3 is not None:   # the line search already solved this step 3
                 s3 = first_s3
-                _rec(history, 3, it, s3, {"initial_scaling_tau": s3["tau"]})
+                _rec(history, 3, it, s3, {"initial_scaling_tau": s3["tau"],
+                                          "initial_scaling": s3["initial_scaling"]})
             else:
                 s3 = gc_synthesis_step(Pu, Lw, Rw, F_fixed=F, eps=eps)
                 _rec(history, 3, it, s3)
@@ -576,5 +569,6 @@ def gcsyn_full(Pu: UncertainPeriodicSS, L=None, R=None, K0=None, max_iter=10, rt
                              f"plant (spectral radius {nominal.spectral_radius():.6g})")
     history.append({"step": 6, "iteration": len(history), "total_time_s": time.perf_counter() - t_start,
                     "controller_spectral_radius": float(nominal.spectral_radius())})
+    F_final = {"AB": sol.get("F_AB"), "CD": sol.get("F_CD")} if Pu.nd else None
     return GCResult(K=K, CL=cl, cost=np.asarray(sol["rms"]), total=float(sol["total"]),
-                    history=history, K0=K0)
+                    history=history, K0=K0, F=F_final)

@@ -103,7 +103,7 @@ GRID    6               2.      1.      0.1
 CQUAD4  11      1       1       2       5       4
 CTRIA3  12      1       2       3       6
 CTRIA3  13      1       2       6       5
-PSHELL  1       7       .076
+PSHELL  1       7       .076    7
 MAT1    7       1.93+5          .29     8.-9
 SPC1    1       123456  1       THRU    4
 ENDDATA
@@ -294,5 +294,22 @@ def test_mesh_comments_and_blank_space_change_nothing(seeds, tmp_path, name, com
         with _alarm():
             m = read(p)
         _same(ref, m)
+
+    run()
+
+
+def test_mesh_corrupted_bdf_through_the_fast_path(seeds, tmp_path, monkeypatch):
+    """The same corruptions read by the vectorized GRID/CQUAD4/CTRIA3 path of large decks."""
+    import meshes.nastran.tokens as tokens
+
+    monkeypatch.setattr(tokens, "FAST_MIN_LINES", 0)
+
+    @settings(**SETTINGS)
+    @given(_mutated(["p.bdf"]))
+    def run(case):
+        name, kind, rnd = case
+        p = tmp_path / "fuzz_fast.bdf"
+        p.write_bytes(_mutate(seeds[name], kind, rnd))
+        _read_or_mesh_error(p)
 
     run()
