@@ -13,6 +13,9 @@ cache (every task a hit), the cost per variant of a resumed study. Then whether 
 tables are byte-identical. ``uptime`` is printed before and after: the reference machine
 is shared, so absolute times are noisy and the ratios of one run are what counts.
 
+The serial run is held to one CPU (the placement stage would otherwise use a thread per
+CPU in its tasks): the speedup is that of the executor over one core.
+
 ``--quick`` runs the coarse SMALL mesh of the app tests with 8 variants (a smoke test).
 Targets (issue 12): speedup >= 1.8 on 2 cores, overhead < 0.2 s per variant.
 """
@@ -25,6 +28,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 # this folder holds scripts named like the packages (benchmarks/synthesis.py): keep it off
@@ -65,6 +69,21 @@ def _uptime() -> str:
         return "uptime unavailable"
 
 
+@contextmanager
+def _one_cpu(pin: bool):
+    """The serial baseline on one CPU: the placement stage sizes its thread pool by the
+    CPUs the process may use, so an unpinned serial run would use both cores in its
+    placement tasks and the speedup would not measure the executor."""
+    saved = os.sched_getaffinity(0) if pin and hasattr(os, "sched_getaffinity") else None
+    if saved is not None:
+        os.sched_setaffinity(0, {min(saved)})
+    try:
+        yield
+    finally:
+        if saved is not None:
+            os.sched_setaffinity(0, saved)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("design", nargs="?", default=None,
@@ -89,19 +108,21 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.executors.split(","):
             out = Path(tmp) / name
-            t0 = time.perf_counter()
-            res = run_study(design, study, out, executor=name,
-                            workers=None if name == "serial" else args.workers, quiet=True)
-            wall = time.perf_counter() - t0
-            t0 = time.perf_counter()
-            again = run_study(design, study, out, executor=name,
-                              workers=None if name == "serial" else args.workers, quiet=True)
-            warm = time.perf_counter() - t0
+            print(f"\n{name}: load before {_uptime()}", flush=True)
+            with _one_cpu(name == "serial"):
+                t0 = time.perf_counter()
+                res = run_study(design, study, out, executor=name,
+                                workers=None if name == "serial" else args.workers, quiet=True)
+                wall = time.perf_counter() - t0
+                t0 = time.perf_counter()
+                again = run_study(design, study, out, executor=name,
+                                  workers=None if name == "serial" else args.workers, quiet=True)
+                warm = time.perf_counter() - t0
             results[name] = (res, wall, again, warm, (out / "study.csv").read_bytes(),
                              (out / "study.parquet").read_bytes())
             task_s = sum(s["seconds"] for s in res.counts["stages"].values())
             w = 1 if name == "serial" else args.workers
-            print(f"\n{name}: {res.executor}")
+            print(f"{name}: {res.executor}")
             print(f"  wall {wall:8.1f} s  (summed task time {task_s:.1f} s)  "
                   f"failed variants {len(res.failed)}, internal errors {len(res.errors)}")
             for stage, c in res.counts["stages"].items():
@@ -116,6 +137,7 @@ def main(argv=None) -> int:
             print(f"  rerun on the full cache: {warm:.1f} s, engine {again.engine_seconds:.1f} s = "
                   f"{again.engine_seconds / n:.3f} s per variant ({again.counts['reused']} tasks "
                   f"reused, {again.counts['computed']} computed)")
+            print(f"{name}: load after {_uptime()}", flush=True)
     base = results.get("serial")
     if base:
         print()
