@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..figures import _polys
-from ..outputs import figure
+from ..serialize import figure
 
 __all__ = ["PERCENTILES", "numeric", "response_figure", "histogram_figure", "sobol_figure",
            "gage_map_figure", "convergence_figure", "label"]

@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import __version__
 from ..schema import _show
-from ..outputs import png_bytes
+from ..serialize import png_bytes
 from . import analysis, figures
 from .optimize import history
 

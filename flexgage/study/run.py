@@ -195,7 +195,7 @@ def _mesh_arrays(engine: Engine, variants: list[Variant]) -> tuple | None:
 
 def _write(result: StudyResult, study: Study, engine: Engine, variants: list[Variant],
            kept: dict[int, str]) -> None:
-    from ..outputs import json_text
+    from ..serialize import json_text
     from .report import render_study_html, study_analysis
     from .table import csv_text, write_parquet
 
