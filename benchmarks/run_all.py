@@ -16,14 +16,16 @@ placement_map             batched exact LQG map                            per-c
                                                                            ``solve_continuous_are``
 synthesis                 Riccati H-infinity with gamma iteration          slycot ``hinfsyn``
 synthesis_textbook        exact H-infinity norm (level sets)               slycot ``linfnorm``
-assembly_scaling,         assembly, deck readers, mesh I/O, the design      (no peer: absolute)
-deck_read, meshes_io,     run cold and cached, periodic design
-design_run, periodic,
-periodic_range
+third_party_decks         ``flexgage modes`` on CalculiX / Nastran decks   their published results
+assembly_scaling,         assembly, deck readers, mesh I/O, the design     (no peer: absolute)
+deck_read, meshes_io,     run cold and cached, periodic design, study
+design_run, periodic,     executors
+periodic_range, sweep
 ========================  ===============================================  ======================
 
 ``--quick`` runs small sizes of every benchmark (a few minutes on the 2-core machine) and
-skips the long periodic-range continuation; without it the sizes are those the issues'
+skips the long periodic-range continuation and the third-party decks (they need CalculiX's
+test decks installed); without it the sizes are those the issues'
 targets name (several tens of minutes). The markdown starts with the summary table (one row
 per figure: flexgage, peer, ratio, load), then every benchmark's own printed output.
 """
@@ -167,6 +169,10 @@ BENCHES = [
           ["--scale", "0.2", "--max-iter", "1"], [], _rows_periodic, json=True),
     Bench("periodic_range", "periodic design: largest certified range (long)", None, [],
           _rows_lines([r"largest certified", r"certified"]), json=True),
+    Bench("sweep", "design studies: serial / process / dask executors", ["--quick"], [],
+          _rows_lines([r"speedup", r"identical"])),
+    Bench("third_party_decks", "third-party decks (CalculiX tests, Nastran) vs their published results",
+          None, [], _rows_lines([r"solved", r"wrong"]), json=True),
 ]
 
 

@@ -40,7 +40,10 @@ All give the same eigenvalues to round-off and the same counts
 
 from __future__ import annotations
 
+import glob
 import os
+import site
+import sys
 from typing import NamedTuple
 
 import numpy as np
@@ -70,6 +73,15 @@ def _cholmod():
 
 
 def _pardiso():
+    if "PYPARDISO_MKL_RT" not in os.environ:
+        # pypardiso looks for MKL's runtime with a recursive glob of sys.prefix/lib* (every
+        # site-packages file) at import and again for every solver: 2-3 s CPU each here.  The
+        # mkl wheel puts it in <prefix>/lib: point pypardiso at it.
+        for base in (sys.prefix, site.USER_BASE or ""):
+            hits = sorted(glob.glob(os.path.join(base, "lib", "libmkl_rt.so*")), key=len)
+            if hits:
+                os.environ["PYPARDISO_MKL_RT"] = hits[0]
+                break
     try:
         import pypardiso
     except (ImportError, OSError):  # OSError: the MKL runtime did not load
