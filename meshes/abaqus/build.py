@@ -7,7 +7,7 @@ import numpy as np
 
 from ..errors import MeshError
 from ..ids import IdIndex
-from ..mesh import Mesh
+from ..mesh import SHELL_KINDS, Mesh
 from ..cards import BeamSectionCard
 from ..sections import SectionError, abaqus_section
 from ..split import split_elements
@@ -51,6 +51,7 @@ def build_mesh(st: DeckState) -> Mesh:
     if dup.size:
         raise MeshError(f"{src}: node id(s) {sorted(set(nid[dup].tolist()))[:10]} defined twice")
     _element_index(st)  # ids unique over all (parent) elements
+    n_deck_nodes = len(nid)
     nid, coords, nodes = _split(st, nid, coords, nodes)
     elements = _Elements(st)
     resolve_discrete(deck, st.discrete, st.discrete_props, st.elsets, nodes, st.units, st.length)
@@ -89,6 +90,7 @@ def build_mesh(st: DeckState) -> Mesh:
     _boundaries(st)
     _canonical_names(st, nodes)
     _beam_sections(st, regions, cells, coords, elsets)
+    _nodal_thickness(st, regions, cells, nodes, node_sets, n_deck_nodes)
     _transforms(st, node_sets, coords)
     if st.skipped:
         st.notes.append("cards that do not change the modes of the *FREQUENCY step, skipped: "
@@ -205,6 +207,59 @@ def _canonical_names(st: DeckState, nodes: IdIndex) -> None:
             if b.target.upper() not in nsets.names:
                 raise MeshError(f"{src}: *BOUNDARY on undefined node set {b.target!r}")
             b.target = nsets.names[b.target.upper()]
+
+
+def _nodal_thickness(st: DeckState, regions: dict, cells: dict, nodes: IdIndex, node_sets: dict,
+                     n_deck_nodes: int) -> None:
+    """``*SHELL SECTION, NODAL THICKNESS``: each shell cell's thickness is the mean of its nodes'
+    ``*NODAL THICKNESS`` (centre nodes made by the splitter have none), its bending scaled by
+    ``mean(t^3) / mean(t)^3``. A ``*NODAL THICKNESS`` without such a section is refused: Abaqus
+    and CalculiX 2.20 ignore it then, CalculiX up to 2.1x applied it (its test ``shellf``)."""
+    if not st.nodal_thickness:
+        if st.nodal_thickness_sections:
+            sec = st.deck.shell_sections[st.nodal_thickness_sections[0]]
+            raise MeshError(f"{st.src}: *SHELL SECTION on {sec.elset!r} has NODAL THICKNESS but the deck has no "
+                            "*NODAL THICKNESS")
+        return
+    if not st.nodal_thickness_sections:
+        raise MeshError(f"{st.nodal_thickness[0][2]}: *NODAL THICKNESS without NODAL THICKNESS on a *SHELL SECTION: "
+                        "Abaqus and CalculiX 2.20 ignore it, CalculiX up to 2.1x applied it - add the parameter to "
+                        "the *SHELL SECTION (or remove the card)")
+    t_node = np.full(len(nodes.ids), np.nan)
+    names = {k.upper(): v for k, v in node_sets.items()}
+    for target, t, where in st.nodal_thickness:
+        if target.upper() in names:
+            t_node[names[target.upper()]] = t
+        elif target.lstrip("+-").isdigit():
+            row = nodes.find(np.array([int(target)]))
+            if row[0] < 0:
+                raise MeshError(f"{where}: *NODAL THICKNESS on undefined node {target}")
+            t_node[row] = t
+        else:
+            raise MeshError(f"{where}: *NODAL THICKNESS on undefined node set {target!r}")
+    for i in st.nodal_thickness_sections:
+        sec = st.deck.shell_sections[i]
+        t_el, bend = [], []
+        for kind in SHELL_KINDS:
+            idx = regions.get(sec.elset, {}).get(kind)
+            if idx is None or not len(idx):
+                continue
+            conn = cells[kind][np.asarray(idx, dtype=np.int64)]
+            tt = t_node[conn]
+            missing = np.isnan(tt) & (conn < n_deck_nodes)
+            if missing.any():
+                raise MeshError(f"{st.src}: *SHELL SECTION, NODAL THICKNESS on {sec.elset!r}: node "
+                                f"{int(nodes.ids[conn[missing][0]])} has no *NODAL THICKNESS")
+            mean = np.nanmean(tt, axis=1)
+            t_el.append(mean)
+            bend.append(np.nanmean(tt**3, axis=1) / mean**3)
+        if not t_el:
+            raise MeshError(f"{st.src}: *SHELL SECTION, NODAL THICKNESS on {sec.elset!r}: no shell elements")
+        sec.element_thickness = np.concatenate(t_el)
+        sec.thickness = float(sec.element_thickness.mean())
+        sec.bending_ratio = np.concatenate(bend)
+    st.notes.append(f"*NODAL THICKNESS: element thicknesses of {len(st.nodal_thickness_sections)} *SHELL SECTION(s) "
+                    "from their nodes (mean; bending by the mean of t^3)")
 
 
 def _split(st: DeckState, nid: np.ndarray, coords: np.ndarray, nodes: IdIndex):

@@ -58,25 +58,42 @@ def density(st: DeckState, card: Card) -> None:
 
 
 def shell_section(st: DeckState, card: Card) -> None:
-    """``*SHELL SECTION, ELSET=, MATERIAL= [, OFFSET=]``: thickness line."""
+    """``*SHELL SECTION, ELSET=, MATERIAL= [, OFFSET=] [, NODAL THICKNESS]``: thickness line (with
+    ``NODAL THICKNESS`` the element thicknesses come from ``*NODAL THICKNESS``)."""
     bad = set(card.params) - {"ELSET", "MATERIAL", "OFFSET", "SECTION INTEGRATION", "ORIENTATION",
-                              "POISSON", "TEMPERATURE", "DENSITY"}
+                              "POISSON", "TEMPERATURE", "DENSITY", "NODAL THICKNESS"}
     if bad:
         raise MeshError(f"{card.where()}: *SHELL SECTION parameter(s) {sorted(bad)} not supported "
-                        "(composite, nodal thickness)")
+                        "(composite)")
     if "ORIENTATION" in card.params:
         st.note_skip("*SHELL SECTION ORIENTATION= (no effect on isotropic materials)")
     if "ELSET" not in card.params or "MATERIAL" not in card.params:
         raise MeshError(f"{card.where()}: *SHELL SECTION needs ELSET= and MATERIAL=")
-    if len(card.data) < 1:
+    nodal = "NODAL THICKNESS" in card.params
+    if len(card.data) < 1 and not nodal:
         raise MeshError(f"{card.where()}: *SHELL SECTION: missing thickness line")
-    toks = [t for t in card.data[0] if t]
-    t = to_float(toks[0], card, 0, "thickness") * st.length
+    toks = [t for t in card.data[0] if t] if card.data else []
+    t = to_float(toks[0], card, 0, "thickness") * st.length if toks else np.nan
+    if nodal:
+        st.nodal_thickness_sections.append(len(st.deck.shell_sections))
     off_text = card.params.get("OFFSET", "0")
     off = float(off_text) if isnum(off_text) else {"SNEG": -0.5, "SPOS": 0.5}.get(off_text.upper())
     if off is None:
         raise MeshError(f"{card.where()}: *SHELL SECTION OFFSET={card.params['OFFSET']!r} not understood")
     st.deck.shell_sections.append(ShellSectionCard(card.params["ELSET"], card.params["MATERIAL"], t, off))
+
+
+def nodal_thickness(st: DeckState, card: Card) -> None:
+    """``*NODAL THICKNESS``: ``node or node set, thickness`` lines (used by the ``*SHELL SECTION``s
+    with ``NODAL THICKNESS``)."""
+    for i, row in enumerate(card.data):
+        toks = [t for t in row if t]
+        if len(toks) != 2:
+            raise MeshError(f"{card.where(i)}: *NODAL THICKNESS: expected 'node or node set, thickness'")
+        t = to_float(toks[1], card, i, "thickness")
+        if not t > 0:
+            raise MeshError(f"{card.where(i)}: *NODAL THICKNESS: thickness must be > 0")
+        st.nodal_thickness.append((toks[0], t * st.length, card.where(i)))
 
 
 def material_option(st: DeckState, card: Card) -> None:
@@ -182,5 +199,5 @@ def transform(st: DeckState, card: Card) -> None:
 
 HANDLERS = {"MATERIAL": material, "ELASTIC": elastic, "DENSITY": density, "SHELL SECTION": shell_section,
             "BEAM SECTION": beam_section, "BEAM GENERAL SECTION": beam_general_section,
-            "ORIENTATION": orientation, "TRANSFORM": transform,
+            "ORIENTATION": orientation, "TRANSFORM": transform, "NODAL THICKNESS": nodal_thickness,
             **{name: material_option for name in _SKIPPED_MATERIAL}}

@@ -68,6 +68,10 @@ class DeckState:
     boundaries: list[tuple[Any, int, str]] = field(default_factory=list)
     beam_sections: list[dict] = field(default_factory=list)
     transforms: list[dict] = field(default_factory=list)
+    #: ``*NODAL THICKNESS`` lines (node id or set name, thickness in deck units, where) and the
+    #: ``*SHELL SECTION, NODAL THICKNESS`` sections (index into deck.shell_sections)
+    nodal_thickness: list[tuple[str, float, str]] = field(default_factory=list)
+    nodal_thickness_sections: list[int] = field(default_factory=list)
     skipped: dict[str, int] = field(default_factory=dict)
 
     def note_skip(self, what: str) -> None:

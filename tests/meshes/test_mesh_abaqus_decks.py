@@ -176,3 +176,36 @@ def test_vectorized_tables_read_what_the_line_by_line_path_reads(tmp_path, monke
             read(tmp_path / "d.inp")
     (tmp_path / "d.inp").write_text(base + "1, 1, 2, 3, +4\n")
     assert read(tmp_path / "d.inp").cells["quad4"].tolist() == [[0, 1, 2, 3]]
+
+
+def _nodal(tmp_path, name, taper, parameter=True):
+    """plate_s8r.inp with *NODAL THICKNESS t(x) = 0.5 mm (1 - taper x / 0.06) on every node."""
+    text = (DECKS / "plate_s8r.inp").read_text()
+    nodes = re.findall(r"^(\d+), ([-\d.e]+), [-\d.e]+, [-\d.e]+$", text.split("*ELEMENT")[0], re.M)
+    lines = "\n".join(f"{n}, {0.0005 * (1 - taper * float(x) / 0.06):.9g}" for n, x in nodes)
+    sec = "*SHELL SECTION, ELSET=SHEET, MATERIAL=AISI304"
+    text = text.replace(sec, f"*NODAL THICKNESS\n{lines}\n{sec}" + (", NODAL THICKNESS" if parameter else ""))
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_nodal_thickness_with_the_section_parameter_agrees_with_ccx(tmp_path):
+    """A plate tapered from 0.5 to 0.25 mm by *NODAL THICKNESS (section parameter NODAL
+    THICKNESS, as Abaqus and ccx 2.20 need): within 2 % of ccx; uniform nodal thicknesses equal
+    the section's own thickness to round-off."""
+    deck = _nodal(tmp_path, "taper.inp", 0.5)
+    ma, mesh = _solve(deck)
+    assert any(s.startswith("*NODAL THICKNESS: element thicknesses") for s in mesh.info["notes"])
+    (tmp_path / "ccx").mkdir()
+    np.testing.assert_allclose(ma.frequencies_hz, _ccx(deck, tmp_path / "ccx"), rtol=0.02)
+    flat, _ = _solve(_nodal(tmp_path, "flat.inp", 0.0))
+    ref, _ = _solve(DECKS / "plate_s8r.inp")
+    np.testing.assert_allclose(flat.frequencies_hz, ref.frequencies_hz, rtol=1e-10)
+    assert abs(ma.frequencies_hz[0] / ref.frequencies_hz[0] - 1) > 0.03  # the taper matters
+
+
+def test_nodal_thickness_without_the_section_parameter_is_refused(tmp_path):
+    """CalculiX up to 2.1x applied it (its test deck shellf), Abaqus and ccx 2.20 do not: refused."""
+    with pytest.raises(MeshError, match=r"taper.inp:\d+: \*NODAL THICKNESS without NODAL THICKNESS on a \*SHELL"):
+        read(_nodal(tmp_path, "taper.inp", 0.5, parameter=False))
