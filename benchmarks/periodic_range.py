@@ -10,7 +10,10 @@ the reconstructed controller on the plant rebuilt at that range, and by the Mont
 analysis (``--samples``) of the design.
 
     nice python benchmarks/periodic_range.py [--max-range 0.10] [--fractions 0.2,0.3,...]
-        [--max-iter 2] [--json out.json]
+        [--max-iter 2] [--common] [--json out.json]
+
+``--common``: one δ moves both frequencies together (a temperature or modulus shift)
+instead of one independent δ per mode.
 
 Long: one continuation step is a 3–4 cycle (two LMI solves, ~40 s on a quiet 2-core
 machine, several hundred under load); progress is logged per step.
@@ -41,6 +44,8 @@ def main() -> None:
     ap.add_argument("--max-splits", type=int, default=1)
     ap.add_argument("--samples", type=int, default=400)
     ap.add_argument("--gage", default="1075:bottom:10")
+    ap.add_argument("--common", action="store_true",
+                    help="one δ for both modes (frequencies move together, e.g. temperature)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(name)s %(message)s")
@@ -60,9 +65,12 @@ def main() -> None:
     cont = Continuation(fractions=tuple(float(f) for f in args.fractions.split(",")),
                         max_iter=args.max_iter, max_splits=args.max_splits, strict=False)
     d = track_following_from_modal(modal, gage=gage, freq_uncertainty=args.max_range,
-                                   continuation=cont, n_samples=args.samples)
+                                   continuation=cont, n_samples=args.samples,
+                                   common_uncertainty=args.common)
     out = {k: v for k, v in d.to_dict().items() if k != "history"}
     out["certified_range"] = args.max_range * d.certified_fraction
+    out["common_uncertainty"] = bool(args.common)
+    out["max_iter_per_step"] = args.max_iter
     # independent check: Theorem 5 analysis of the reconstructed controller on the plant
     # rebuilt at the certified range (d.plant is that plant, conditioned coordinates)
     CL = close_uncertain_loop(d.plant, d.result.K)

@@ -189,7 +189,8 @@ def _refactor_uncertainty(P: PeriodicSS, blocks) -> PeriodicSS:
 
 def track_following_plant(modal, gage=None, *, rate_hz: float = 50e3, pes_divisor: int = 2,
                           modes=None, n_modes: int = 2, freq_uncertainty: float | list = 0.02,
-                          microactuator=True, vcm=None, **plant_kw):
+                          microactuator=True, vcm=None, common_uncertainty: bool = False,
+                          **plant_kw):
     """Uncertain multi-rate periodic plant from ``ModalData``.
 
     Parameters
@@ -206,6 +207,10 @@ def track_following_plant(modal, gage=None, *, rate_hz: float = 50e3, pes_diviso
         Relative natural-frequency uncertainty ε_i of every kept mode (0 = certain).
     microactuator : bool or synthesis.plant.Microactuator
         Add the dual-stage microactuator (RPES measured at the fast rate).
+    common_uncertainty : bool
+        One δ for all kept modes (ω_i(1 + ε_i δ), e.g. a temperature or modulus shift that
+        moves every frequency together; one repeated-scalar block of multiplicity rank ΔA)
+        instead of one independent δ_i per mode (default).
 
     Returns
     -------
@@ -240,13 +245,13 @@ def track_following_plant(modal, gage=None, *, rate_hz: float = 50e3, pes_diviso
     Pd, info = build(np.ones(sub.n_modes))
     A0 = np.asarray(Pd.A)
     dA, Bl, Cl, blocks = [], [], [], []
-    for i in range(sub.n_modes):
-        if eps[i] == 0:
-            continue
+    uncertain = [i for i in range(sub.n_modes) if eps[i] > 0]
+    groups = [uncertain] if common_uncertainty and uncertain else [[i] for i in uncertain]
+    for g in groups:
         s = np.ones(sub.n_modes)
-        s[i] = 1 + eps[i]
+        s[g] = 1 + eps[g]
         Ap = np.asarray(build(s)[0].A)
-        s[i] = 1 - eps[i]
+        s[g] = 1 - eps[g]
         Am = np.asarray(build(s)[0].A)
         dA.append((Ap + Am) / 2 - A0)
         U, sv, Vt = np.linalg.svd((Ap - Am) / 2)
@@ -283,7 +288,7 @@ def track_following_plant(modal, gage=None, *, rate_hz: float = 50e3, pes_diviso
     P = PeriodicSS([Abar], [Bf], [Cf], [Df], 1.0 / rate_hz)
     div = [pes_divisor if name == "pes_meas" else 1 for name in y_names]
     P = apply_output_sampling(P, sampling_operator(div), slice(nd + len(iz), None))
-    dnames = [f"omega_mode{int(modes[i]) + 1}" for i in range(sub.n_modes) if eps[i] > 0]
+    dnames = ["omega_" + "_".join(f"mode{int(modes[i]) + 1}" for i in g) for g in groups]
     ri = nd + len(iz)
     Pphys = PeriodicSS(P.A, P.B, [np.vstack([c[:ri], c[ri:] / ys[:, None]]) for c in P.C],
                        [np.vstack([d[:ri], d[ri:] / ys[:, None]]) for d in P.D], P.dt)

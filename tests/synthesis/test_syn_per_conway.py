@@ -128,6 +128,25 @@ def test_track_following_continuation_rebuilds_the_plant_per_range():
     assert not np.allclose(P3.sample(None).A[0], P6.scaled_uncertainty(0.5).sample(None).A[0])
 
 
+def test_track_following_common_uncertainty_is_one_delta_for_all_modes():
+    """``common_uncertainty=True``: one repeated scalar δ moves both frequencies together
+    (ω_i(1 + ε δ)); its vertices and centre are the independent plant's with δ_1 = δ_2 (the
+    modes are decoupled blocks of the ZOH plant, so the two affine LFTs agree there exactly)."""
+    from synthesis.periodic.track_following import track_following_plant
+    from synthesis.plant import VCM
+    kw = dict(n_modes=2, vcm=VCM(resonance_wn2=None), freq_uncertainty=0.05)
+    Pc, bc = track_following_plant(small_modal(), (2, "top", 30.0), common_uncertainty=True, **kw)
+    Pi, bi = track_following_plant(small_modal(), (2, "top", 30.0), **kw)
+    assert Pc.blocks == [4] and Pi.blocks == [2, 2]
+    assert Pc.delta_names == ["omega_mode1_mode2"] and Pi.delta_names == ["omega_mode1", "omega_mode2"]
+    Qc, Qi = bc["physical_plant"], bi["physical_plant"]
+    for a in (-1.0, 0.0, 0.6, 1.0):
+        Ac, Ai = Qc.sample([a]).A[0], Qi.sample([a, a]).A[0]
+        assert np.allclose(Ac, Ai, rtol=0, atol=1e-12 * np.abs(Ai).max())
+    # and not the independent plant at opposite δ
+    assert not np.allclose(Qc.sample([1.0]).A[0], Qi.sample([1.0, -1.0]).A[0])
+
+
 def test_track_following_errors():
     from synthesis.periodic.track_following import track_following_plant
     with pytest.raises(SynthesisError, match="freq_uncertainty"):
