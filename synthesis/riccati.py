@@ -31,7 +31,7 @@ import scipy.linalg as sla
 
 from .errors import SynthesisError
 
-__all__ = ["solve_care", "solve_dare", "care_residual", "dare_residual", "ric"]
+__all__ = ["solve_care", "solve_dare", "care_residual", "dare_residual", "ric", "ric_basis"]
 
 
 def _mats(A, B, Q, R, S):
@@ -80,8 +80,53 @@ def _solve_scaled(solver, A, B, Q, R, S, name: str) -> np.ndarray:
     try:
         X = c * solver(A, Bs, Q / c, Rs / c, s=Ss / c)
     except (np.linalg.LinAlgError, ValueError) as exc:
-        raise SynthesisError(f"{name}: no stabilizing solution ({exc})") from None
+        if solver is not sla.solve_discrete_are:
+            raise SynthesisError(f"{name}: no stabilizing solution ({exc})") from None
+        # SciPy refuses pencils with eigenvalues within ~sqrt(eps) of the unit circle, which
+        # stable but very lightly damped *uncontrollable* modes (disturbance generators of a
+        # servo plant) produce; the ordered QZ of the same pencil is still accurate there,
+        # and the caller checks the residual and the closed loop
+        X = _dare_pencil(A, Bs, Q / c, Rs / c, Ss / c)
+        if X is None:
+            raise SynthesisError(f"{name}: no stabilizing solution ({exc})") from None
+        X = c * X
     return (X + X.T) / 2
+
+
+def _dare_pencil(A, B, Q, R, S):
+    """Stabilizing DARE solution from the ordered QZ of the extended symplectic pencil
+    ``[[A, 0, B], [-Q, I, -S], [S', 0, R]] - λ [[I, 0, 0], [0, A', 0], [0, -B', 0]]`` (Van
+    Dooren 1981), without SciPy's unit-circle guard (None if the stable subspace is not n)."""
+    n, m = B.shape
+    Z0 = np.zeros
+    M = np.block([[A, Z0((n, n)), B], [-Q, np.eye(n), -S], [S.T, Z0((m, n)), R]])
+    N = np.block([[np.eye(n), Z0((n, n)), Z0((n, m))], [Z0((n, n)), A.T, Z0((n, m))],
+                  [Z0((m, n)), -B.T, Z0((m, m))]])
+    try:
+        _, _, alpha, beta, _, Zq = sla.ordqz(M, N, sort="iuc", output="real")
+        if int(np.sum(np.abs(alpha) < np.abs(beta))) != n:
+            return None
+        U1, U2 = Zq[:n, :n], Zq[n:2 * n, :n]
+    except (ValueError, np.linalg.LinAlgError):
+        # QZ reordering can fail on badly scaled pencils; with A - B R^-1 S' invertible the
+        # symplectic matrix of the DARE has an ordinary (and reliably reorderable) Schur form
+        try:
+            RiS = np.linalg.solve(R, S.T)
+            As = A - B @ RiS
+            Qs = Q - S @ RiS
+            G = B @ np.linalg.solve(R, B.T)
+            Ait = np.linalg.inv(As).T
+            Zs = np.block([[As + G @ Ait @ Qs, -G @ Ait], [-Ait @ Qs, Ait]])
+            _, U, sdim = sla.schur(Zs, output="real", sort="iuc")
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        if sdim != n:
+            return None
+        U1, U2 = U[:n, :n], U[n:, :n]
+    try:
+        return np.linalg.solve(U1.T, U2.T).T
+    except np.linalg.LinAlgError:
+        return None
 
 
 def solve_care(A, B, Q, R, S=None, *, rtol: float = 1e-7, name: str = "CARE") -> np.ndarray:
@@ -156,15 +201,14 @@ def _check(name, X, Acl, dt, res, rtol):
         raise SynthesisError(f"{name}: solution is not stabilizing (closed-loop eigenvalue {ev[bad][0]:.4g})")
 
 
-def ric(H: np.ndarray, *, tol: float = 1e-9) -> tuple[np.ndarray | None, str]:
-    """``X = Ric(H)`` for a real Hamiltonian matrix ``H`` (2n x 2n).
-
-    The stable invariant subspace ``[X1; X2]`` comes from a real Schur form ordered with the
-    left-half-plane eigenvalues first, and ``X = X2 X1^-1`` (Zhou, Doyle & Glover, sec. 13.1).
+def ric_basis(H: np.ndarray, *, tol: float = 1e-9) -> tuple[tuple[np.ndarray, np.ndarray] | None, str]:
+    """Orthonormal basis ``[X1; X2]`` of the stable invariant subspace of a real Hamiltonian
+    matrix ``H`` (2n x 2n), from a real Schur form ordered with the left-half-plane
+    eigenvalues first (Zhou, Doyle & Glover, sec. 13.1); ``Ric(H) = X2 X1^-1``.
 
     Returns
     -------
-    X : (n, n) array or None
+    basis : (X1, X2) of (n, n) arrays, or None
         None if ``H`` is not in dom(Ric).
     reason : str
         Why ``H`` is not in dom(Ric) (eigenvalues on the imaginary axis, singular ``X1``), or "".
@@ -175,10 +219,9 @@ def ric(H: np.ndarray, *, tol: float = 1e-9) -> tuple[np.ndarray | None, str]:
         T, U, sdim = sla.schur(H, output="real", sort=lambda re, im: re < 0.0, check_finite=False)
     except (ValueError, np.linalg.LinAlgError) as exc:
         return None, f"Schur form failed ({exc})"
-    # eigenvalues from the quasi-triangular form
-    ev = sla.eigvals(T[:n, :n]) if sdim == n else None
     if sdim != n:
         return None, f"{sdim} stable eigenvalues instead of {n} (eigenvalues on the imaginary axis)"
+    ev = sla.eigvals(T[:n, :n])
     mag = np.abs(ev)
     if np.any((-ev.real <= tol * mag) | (mag <= 1e-14 * scale)):
         return None, "eigenvalues on the imaginary axis"
@@ -189,5 +232,23 @@ def ric(H: np.ndarray, *, tol: float = 1e-9) -> tuple[np.ndarray | None, str]:
         return None, "X1 is singular"
     if np.min(np.abs(np.diag(lu[0]))) < 1e-13:
         return None, "X1 is singular"
-    X = sla.lu_solve(lu, X2.T, trans=1).T  # X2 X1^-1
+    return (X1, X2), ""
+
+
+def ric(H: np.ndarray, *, tol: float = 1e-9) -> tuple[np.ndarray | None, str]:
+    """``X = Ric(H)`` for a real Hamiltonian matrix ``H`` (2n x 2n), ``X = X2 X1^-1`` from
+    :func:`ric_basis`.
+
+    Returns
+    -------
+    X : (n, n) array or None
+        None if ``H`` is not in dom(Ric).
+    reason : str
+        Why ``H`` is not in dom(Ric), or "".
+    """
+    basis, why = ric_basis(H, tol=tol)
+    if basis is None:
+        return None, why
+    X1, X2 = basis
+    X = sla.solve(X1.T, X2.T, check_finite=False).T  # X2 X1^-1
     return (X + X.T) / 2, ""
