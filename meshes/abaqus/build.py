@@ -11,7 +11,7 @@ from ..mesh import SHELL_KINDS, Mesh
 from ..cards import BeamSectionCard
 from ..sections import SectionError, abaqus_section
 from ..split import split_elements
-from .discrete import NORMAL_TOL_DEG, check_normals, resolve_discrete
+from .discrete import NORMAL_TOL_DEG, check_normals, resolve_discrete, resolve_distributing
 from .state import CELL_NODES, DeckState, ElementBlock
 
 __all__ = ["build_mesh"]
@@ -92,6 +92,10 @@ def build_mesh(st: DeckState) -> Mesh:
     _beam_sections(st, regions, cells, coords, elsets)
     _nodal_thickness(st, regions, cells, nodes, node_sets, n_deck_nodes)
     _transforms(st, node_sets, coords)
+    if st.distributing or any(v[0] == "DCOUP3D" for v in st.discrete.values()):
+        n_c = resolve_distributing(deck, st.distributing, st.discrete, elsets, node_sets, nodes)
+        st.notes.append(f"{n_c} *DISTRIBUTING COUPLING(s): the reference node's translations are the weighted mean "
+                        "of its nodes' (CalculiX; rotations not coupled)")
     if st.skipped:
         st.notes.append("cards that do not change the modes of the *FREQUENCY step, skipped: "
                         + ", ".join(f"{k} x{v}" if v > 1 else k for k, v in sorted(st.skipped.items())))

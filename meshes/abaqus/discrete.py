@@ -15,14 +15,16 @@ import numpy as np
 
 from ..errors import MeshError
 from ..ids import IdIndex
+from ..cards import LinearConstraintCard
 from ..mesh import DeckCards
 from .tokens import Card, to_float, to_int
 
 __all__ = ["MassCard", "SpringCard", "RigidBodyCard", "AbaqusDeckCards", "DISCRETE_TYPES",
-           "DISCRETE_UNITS", "NORMAL_TOL_DEG", "resolve_discrete", "check_normals", "HANDLERS"]
+           "DISCRETE_UNITS", "NORMAL_TOL_DEG", "resolve_discrete", "resolve_distributing", "check_normals",
+           "HANDLERS"]
 
 #: discrete element types -> number of nodes
-DISCRETE_TYPES = {"MASS": 1, "SPRING1": 1, "SPRING2": 2}
+DISCRETE_TYPES = {"MASS": 1, "SPRING1": 1, "SPRING2": 2, "DCOUP3D": 1}
 #: mass (kg per deck unit), translational stiffness (N/m per deck unit) and rotational
 #: stiffness (N m/rad per deck unit) factors of the unit systems.
 DISCRETE_UNITS = {"m": (1.0, 1.0, 1.0), "mm": (1e3, 1e3, 1e-3)}
@@ -131,10 +133,83 @@ def resolve_discrete(deck: AbaqusDeckCards, discrete: dict, props: list, elsets,
             f = fkr if on_rot[0] else fk
             deck.springs.append(SpringCard(enodes[0], dofs[0], enodes[1] if len(enodes) > 1 else None,
                                            dofs[1] if len(dofs) > 1 else None, k * f, card.where()))
-    missing = [e for e in discrete if e not in assigned]
+    missing = [e for e in discrete if e not in assigned and discrete[e][0] != "DCOUP3D"]
     if missing:
         et, _, where = discrete[missing[0]]
         raise MeshError(f"{where}: {et} element {missing[0]} has no *{'MASS' if et == 'MASS' else 'SPRING'}")
+
+
+def resolve_distributing(deck: AbaqusDeckCards, couplings: list, discrete: dict, elsets, node_sets: dict,
+                         nodes: IdIndex) -> int:
+    """CalculiX's ``*DISTRIBUTING COUPLING`` (a DCOUP3D element's node is the reference node):
+    for each direction d, ``(sum w_i) u_ref,d = sum w_i u_i,d`` over the listed nodes - the
+    weighted mean of their translations, wherever the reference node lies (CalculiX manual,
+    *DISTRIBUTING COUPLING; rotations are not coupled). Written as linear constraints with the
+    first node dependent (CalculiX's order), so a ``*BOUNDARY`` on the reference node acts on
+    the mean. Returns the number of couplings."""
+    used: dict[int, str] = {}
+    names = {k.upper(): v for k, v in node_sets.items()}
+    for card, elset, rows in couplings:
+        ids = elsets.get(elset)
+        if ids is None:
+            raise MeshError(f"{card.where()}: *DISTRIBUTING COUPLING: undefined element set {elset!r}")
+        ids = list(dict.fromkeys(ids))
+        if len(ids) != 1 or ids[0] not in discrete or discrete[ids[0]][0] != "DCOUP3D":
+            raise MeshError(f"{card.where()}: *DISTRIBUTING COUPLING: the set {elset!r} must hold exactly one "
+                            "DCOUP3D element")
+        e = ids[0]
+        if e in used:
+            raise MeshError(f"{card.where()}: DCOUP3D element {e} already used by the coupling at {used[e]}")
+        used[e] = card.where()
+        ref = discrete[e][1][0]
+        if ref not in nodes:
+            raise MeshError(f"{discrete[e][2]}: DCOUP3D element {e} refers to undefined node {ref}")
+        weight: dict[int, float] = {}
+        for target, w, k in rows:
+            if target.upper() in names:
+                members = nodes.ids[names[target.upper()]].tolist()
+            elif target.lstrip("+-").isdigit() and int(target) in nodes:
+                members = [int(target)]
+            else:
+                raise MeshError(f"{card.where(k)}: *DISTRIBUTING COUPLING: undefined node or node set {target!r}")
+            for n_ in members:
+                weight[n_] = weight.get(n_, 0.0) + w
+        if ref in weight:
+            raise MeshError(f"{card.where()}: *DISTRIBUTING COUPLING: the reference node {ref} is one of its nodes")
+        framed = [n_ for n_ in [ref, *weight] if n_ in deck.node_frames]
+        if framed:
+            raise MeshError(f"{card.where()}: *DISTRIBUTING COUPLING on node {framed[0]} with a *TRANSFORM "
+                            "frame is not supported")
+        first, *rest = weight.items()
+        total = sum(weight.values())
+        for d in range(3):  # u_first = (total u_ref - sum_rest w u) / w_first
+            deck.constraints.append(LinearConstraintCard(
+                (first[0], d), [(ref, d, total / first[1]), *[(n_, d, -w / first[1]) for n_, w in rest]],
+                card.where()))
+    unused = [e for e, v in discrete.items() if v[0] == "DCOUP3D" and e not in used]
+    if unused:
+        raise MeshError(f"{discrete[unused[0]][2]}: DCOUP3D element {unused[0]} has no *DISTRIBUTING COUPLING")
+    return len(couplings)
+
+
+def distributing_coupling(st, card: Card) -> None:
+    """``*DISTRIBUTING COUPLING, ELSET=``: ``node or node set, weight`` lines (weights > 0)."""
+    bad = set(card.params) - {"ELSET"}
+    if bad or not card.params.get("ELSET"):
+        raise MeshError(f"{card.where()}: *DISTRIBUTING COUPLING needs ELSET= (of one DCOUP3D element) and "
+                        "nothing else")
+    rows = []
+    for k, row in enumerate(card.data):
+        toks = [t for t in row if t]
+        if len(toks) != 2:
+            raise MeshError(f"{card.where(k)}: *DISTRIBUTING COUPLING: expected 'node or node set, weight'")
+        w = to_float(toks[1], card, k, "weight")
+        if not w > 0:
+            raise MeshError(f"{card.where(k)}: *DISTRIBUTING COUPLING: weights must be > 0")
+        rows.append((toks[0], w, k))
+    if not rows:
+        raise MeshError(f"{card.where()}: *DISTRIBUTING COUPLING without nodes")
+    st.distributing.append((card, card.params["ELSET"], rows))
 
 
 def check_normals(normals: list, element_of, coords: np.ndarray, nodes: IdIndex) -> None:
@@ -262,4 +337,4 @@ def rigid_body(st, card: Card) -> None:
 
 
 HANDLERS = {"MASS": mass_or_spring, "SPRING": mass_or_spring, "EQUATION": equation, "NORMAL": normal,
-            "RIGID BODY": rigid_body}
+            "RIGID BODY": rigid_body, "DISTRIBUTING COUPLING": distributing_coupling}

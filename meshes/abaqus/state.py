@@ -71,6 +71,8 @@ class DeckState:
     #: ``*NODAL THICKNESS`` lines (node id or set name, thickness in deck units, where) and the
     #: ``*SHELL SECTION, NODAL THICKNESS`` sections (index into deck.shell_sections)
     nodal_thickness: list[tuple[str, float, str]] = field(default_factory=list)
+    #: ``*DISTRIBUTING COUPLING`` cards: (card, elset, [(node or set, weight, data row)])
+    distributing: list[tuple[Any, str, list]] = field(default_factory=list)
     nodal_thickness_sections: list[int] = field(default_factory=list)
     skipped: dict[str, int] = field(default_factory=dict)
 

@@ -29,9 +29,10 @@ _QUIET = ("NODE FILE", "EL FILE", "NODE PRINT", "EL PRINT", "OUTPUT", "NODE OUTP
 _REFUSED = {
     "TIE": "tied surfaces are not supported (merge the meshes or use *EQUATION)",
     "CONTACT PAIR": "contact is not supported", "SURFACE INTERACTION": "contact is not supported",
-    "BUCKLE": "buckling steps are not supported", "COUPLING": "*COUPLING is not supported",
+    "BUCKLE": "buckling steps are not supported",
+    "COUPLING": "*COUPLING is not supported (a distributing coupling: CalculiX's *DISTRIBUTING COUPLING with a "
+                "DCOUP3D element)",
     "KINEMATIC COUPLING": "*KINEMATIC COUPLING is not supported (use *RIGID BODY)",
-    "DISTRIBUTING COUPLING": "*DISTRIBUTING COUPLING is not supported",
     "MPC": "*MPC is not supported (use *EQUATION or *RIGID BODY)",
     "PART": "parts and instances are not supported: write a flat input file (the assembly flattened)",
     "INSTANCE": "parts and instances are not supported: write a flat input file (the assembly flattened)",

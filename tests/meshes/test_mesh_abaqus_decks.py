@@ -209,3 +209,23 @@ def test_nodal_thickness_without_the_section_parameter_is_refused(tmp_path):
     """CalculiX up to 2.1x applied it (its test deck shellf), Abaqus and ccx 2.20 do not: refused."""
     with pytest.raises(MeshError, match=r"taper.inp:\d+: \*NODAL THICKNESS without NODAL THICKNESS on a \*SHELL"):
         read(_nodal(tmp_path, "taper.inp", 0.5, parameter=False))
+
+
+def test_distributing_coupling_agrees_with_ccx(tmp_path):
+    """CalculiX's *DISTRIBUTING COUPLING (DCOUP3D reference node, weights): the S8R strip with
+    the mean tip translation held by a *BOUNDARY on the reference node - a clamped / (mean-)
+    pinned strip, first mode (3.9266 / 1.8751)^2 = 4.385 x the cantilever's (within 3 %: plate
+    effects) - against ccx within 2 %."""
+    text = (DECKS / "plate_s8r.inp").read_text()
+    text = text.replace("*NSET, NSET=CLAMP", "*NODE\n9999, 0.07, 0.02, 0.01\n*ELEMENT, TYPE=DCOUP3D, ELSET=DC\n"
+                        "9001, 9999\n*NSET, NSET=CLAMP", 1)
+    text = text.replace("*BOUNDARY\nCLAMP, 1, 6", "*DISTRIBUTING COUPLING, ELSET=DC\nTIP, 1.\n*BOUNDARY\nCLAMP, 1, 6\n"
+                        "9999, 1, 3", 1)
+    deck = tmp_path / "dcoup.inp"
+    deck.write_text(text)
+    ma, mesh = _solve(deck)
+    assert any("1 *DISTRIBUTING COUPLING(s)" in s for s in mesh.info["notes"])
+    (tmp_path / "ccx").mkdir()
+    np.testing.assert_allclose(ma.frequencies_hz, _ccx(deck, tmp_path / "ccx"), rtol=0.02)
+    free, _ = _solve(DECKS / "plate_s8r.inp")
+    assert ma.frequencies_hz[0] / free.frequencies_hz[0] == pytest.approx((3.9266 / 1.8751) ** 2, rel=0.03)
