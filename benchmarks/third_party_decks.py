@@ -49,7 +49,10 @@ MYS = "https://github.com/MystranSolver/MYSTRAN_Validation/blob/{commit}/decks/{
 #: the corpus: every deck, where it comes from, what its code published, what flexgage should do
 DECKS: list[dict] = [
     {"id": "ccx/boxprofile", "root": "ccx", "file": "boxprofile.inp", "ref": "dat.ref", "tol": 0.02,
-     "expect": "solve", "about": "B32R cantilever, *BEAM GENERAL SECTION SECTION=BOX, static + frequency steps"},
+     "expect": "solve", "about": "B32R cantilever, *BEAM GENERAL SECTION SECTION=BOX, static + frequency steps",
+     "note": "mode 5 (torsion): flexgage 400.6 Hz = Bredt's closed form (J = 3 * 47^3 mm^4, 400.2 Hz); ccx 2.11 "
+             "and 2.20 give 462.6/463.0 (their BOX-section expansion); bending: ccx 2.11 31.66, 2.20 32.47, "
+             "flexgage 32.13 = Euler-Bernoulli 32.12 Hz"},
     {"id": "ccx/simplebeampipe3", "root": "ccx", "file": "simplebeampipe3.inp", "ref": "dat.ref", "tol": 0.02,
      "expect": "solve", "about": "B32R cantilever, *BEAM GENERAL SECTION SECTION=PIPE"},
     {"id": "ccx/uprofile", "root": "ccx", "file": "uprofile.inp", "ref": "dat.ref", "tol": 0.02,
@@ -177,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
             counts[cls] += 1
             rows.append({"id": deck["id"], "class": cls, "detail": detail, "seconds": round(dt, 2),
                          "expect": deck["expect"], "about": deck["about"],
-                         "source": deck.get("source", CCX_SRC.format(name=deck["file"]))})
+                         "source": deck.get("source", CCX_SRC.format(name=deck["file"])), "note": deck.get("note", "")})
             print(f"{deck['id']:28s} {cls:8s} {dt:6.1f} s  {detail}", flush=True)
     n = len(DECKS)
     print(f"\n{counts['solved']} solved / {counts['refused']} refused / {counts['gap']} gap (refused, should "
