@@ -89,8 +89,9 @@ class MultiModelResult(NamedTuple):
     history : list of float
         Worst-case cost after each iteration.
     info : dict
-        ``iterations``, ``halvings``, ``converged``, ``solver`` and the grid peaks
-        ``s_peak``, ``disk_alpha`` per plant.
+        ``iterations``, ``halvings``, ``converged``, ``solver``, ``fallbacks`` (steps solved
+        only with a trust region or by SCS), ``solver_failures`` (the messages of the attempts
+        that failed) and the grid peaks ``s_peak``, ``disk_alpha`` per plant.
     """
 
     K: ct.StateSpace
@@ -259,6 +260,7 @@ def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost:
         Bound on ``|T_i|``.
     integral : bool, optional
         Keep ``Y(1) = 0`` (integral action); default: when ``K0`` has a pole at ``z = 1``.
+        Channels of ``K0`` with a finite DC gain keep it finite (``X_j(1) = 0``).
     extra_poles : sequence of complex
         Further basis poles (``|z| < 1``; one of each conjugate pair): the result's order is
         ``K0``'s plus their number (with conjugates). They raise the order, not fix poles —
@@ -329,6 +331,14 @@ def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost:
     if integral is None:
         integral = bool(n) and bool(np.any(np.abs(np.linalg.eigvals(np.asarray(K0.A, float)) - 1.0) < 1e-9))
     y1 = (np.linalg.solve(np.eye(n) - Ab, b)[:, 0] if n else np.zeros(0)) if integral else None
+    # with integral action (Y(1) = 0) a channel of K0 with finite DC gain has X_j(1) = 0; kept
+    # so (a linear equality), else that actuator would integrate too (in a dual-stage loop the
+    # microactuator then fights the VCM at DC: a closed-loop pole creeps to z = 1)
+    finite_dc = []
+    if integral:
+        x1 = dx0 + Cx0 @ y1
+        scale_x = np.abs(dx0) + np.abs(Cx0) @ np.abs(y1)
+        finite_dc = [j for j in range(p) if abs(x1[j]) <= 1e-6 * max(scale_x[j], 1e-300)]
 
     def evaluate(theta):
         v = v0 + E @ theta
@@ -376,15 +386,21 @@ def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost:
         return {"s": max(np.max(np.abs(Si)) for Si in S), "d": max(np.max(np.abs(Si - 0.5)) for Si in S),
                 "t": max(np.max(np.abs(1.0 - Si)) for Si in S)}
 
-    def solve_step(bounds):
+    def solve_step(bounds, radius=None, solver_name=solver):
         Tdir = directions(P)
         d = cp.Variable(Tdir.shape[1])
         th = theta + Tdir @ d
         t = cp.Variable()
-        cons = []
+        # trust region: ‖d‖ is the RMS relative change of P and Y over the grid (directions())
+        cons = [] if radius is None else [cp.norm(d, 2) <= radius]
         if integral:
             ny1 = float(np.linalg.norm(y1 @ Tdir[:n]))  # row scaled: basis poles near z = 1 make y1 large
             cons.append((1.0 + y1 @ th[:n]) / ny1 == 0)
+            for j in finite_dc:   # X_j(1) = d_x[j] + C_x[j] y1 = 0
+                row = np.zeros(nth)
+                row[n + j] = 1.0
+                row[n + p + j * n:n + p + (j + 1) * n] = y1
+                cons.append(row @ th / float(np.linalg.norm(row @ Tdir)) == 0)
         Yr = 1.0 + EY_r @ th
         Yi = EY_i @ th
         for i in range(nP):
@@ -415,21 +431,23 @@ def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost:
             cons.append(cp.sum(g) <= t)
         prob = cp.Problem(cp.Minimize(t), cons)
         if verbose:
-            data_, _, _ = prob.get_problem_data(solver)
+            data_, _, _ = prob.get_problem_data(solver_name)
             A_, b_ = data_["A"], data_["b"]
             print(f"multimodel_syn: |A| max {abs(A_).max():.3g} min {abs(A_.data[A_.data != 0]).min():.3g}, "
                   f"|b| max {abs(b_).max():.3g}")
         try:
-            prob.solve(solver=solver, verbose=verbose)
+            prob.solve(solver=solver_name, verbose=verbose)
         except cp.error.SolverError as exc:
-            status[0] = f"solver error ({exc})"
+            status[0] = f"{solver_name}: solver error ({exc})"
             return None
-        status[0] = prob.status
+        status[0] = f"{solver_name}: {prob.status}"
         if prob.status not in ("optimal", "optimal_inaccurate") or d.value is None:
             return None
         return Tdir @ d.value
 
     status = [""]
+    failures: list[str] = []
+    fallbacks = 0
     for it in range(1, max_iter + 1):
         # bounds the current point violates are tightened step by step (a phase 1 that keeps
         # every step feasible): 5 % below the current peak, or at the current peak
@@ -437,7 +455,16 @@ def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost:
         step = None
         for shrink in (0.95, 1.0 + 1e-6):
             bounds = {k: (None if targets[k] is None else max(targets[k], shrink * pk[k])) for k in targets}
-            step = solve_step(bounds)
+            # the interior-point solver without, then with trust regions (large problems stall
+            # far from θ_c where the inner approximation is loose); the first-order SCS last.
+            # Every step is judged afterwards on the exact grid figures and by stability, so
+            # an inaccurate solution costs optimality only.
+            for radius, name in ((None, solver), (1.0, solver), (0.25, solver), (1.0, "SCS")):
+                step = solve_step(bounds, radius, name)
+                if step is not None:
+                    fallbacks += (radius, name) != (None, solver)
+                    break
+                failures.append(f"iteration {it}: {status[0]}")
             if step is not None or all(targets[k] is None or pk[k] <= targets[k] for k in targets):
                 break
         if step is None:
@@ -470,7 +497,7 @@ def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost:
     K = _controller(Ab, b, cy, dx, Cx, dt, list(K0.output_labels))
     S = [v[:, 0] / Pi for Pi in P]
     info = dict(iterations=it, halvings=halvings, converged=converged, solver=solver,
-                integral=integral,
+                integral=integral, finite_dc_channels=finite_dc, fallbacks=fallbacks, solver_failures=failures,
                 s_peak=np.array([np.max(np.abs(Si)) for Si in S]),
                 disk_alpha=np.array([1.0 / np.max(np.abs(Si - 0.5)) for Si in S]))
     return MultiModelResult(K, J, J0, history, info)

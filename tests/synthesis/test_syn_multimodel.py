@@ -63,3 +63,22 @@ def test_multimodel_refuses_an_initial_controller_that_does_not_stabilize():
     om = 2 * math.pi * np.linspace(10.0, 9000.0, 50)
     with pytest.raises(SynthesisError, match="does not stabilize"):
         multimodel_syn(plants, K0, om, [np.ones(50)])
+
+
+def test_multimodel_falls_back_when_the_cone_solver_fails():
+    """A cone solver that cannot take the problem (HiGHS: no second-order cones) leaves every
+    step to the fallbacks (trust regions, then SCS); each accepted step is still judged on the
+    exact grid figures and by the closed-loop eigenvalues, so the bounds hold plant by plant."""
+    plants = [_plant(f) for f in (2700.0, 3300.0)]
+    K0 = _initial_controller()
+    om = 2 * math.pi * np.concatenate([np.logspace(0, 3, 80)[:-1], np.linspace(1000.0, 10000.0, 300)])
+    W = ct.ss(ct.c2d(ct.tf([1.0], [1 / (2 * math.pi * 200), 1.0]), T, "zoh"))
+    phi = np.abs(frequency_response(W, om)[:, 0, 0]) ** 2 * np.gradient(om * T) / math.pi
+    s_max = 10 ** (6 / 20)
+    res = multimodel_syn(plants, K0, om, [phi, phi], s_max=s_max, disk_alpha=0.5, max_iter=2,
+                         solver="HIGHS")
+    assert res.info["fallbacks"] >= 1
+    assert any("HIGHS" in m for m in res.info["solver_failures"])
+    assert res.cost.max() < res.cost_initial.max()
+    for c in check_multimodel(plants, res.K):
+        assert c.stable and c.s_peak <= s_max * (1 + 2e-3) and c.disk_alpha >= 0.5 * (1 - 2e-3)
