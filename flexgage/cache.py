@@ -29,6 +29,11 @@ Guarantees
   (``flexgage cache prune``) removes leftovers of dead writers, invalid entries and, on
   request, entries by age, count per stage or total size. An entry is removed by renaming
   it away first, so a concurrent reader gets a miss, never half an entry.
+- **Entries in use are kept.** A :class:`Cache` holds a shared ``flock`` on the
+  ``entry.json`` of every entry it served or wrote until :meth:`Cache.close` (a run's
+  published files are copied from its entries at the end of the run); a prune takes an
+  exclusive lock without waiting and keeps an entry it cannot lock (reported as in use). An
+  entry being pruned cannot be leased: a miss.
 
 The root is ``--cache DIR``, else ``$FLEXGAGE_CACHE``, else ``<results>/.flexgage-cache``
 (:func:`cache_root`); one root can be shared by many results folders, processes and
@@ -49,6 +54,7 @@ True
 from __future__ import annotations
 
 import errno
+import fcntl
 import hashlib
 import json
 import logging
@@ -220,6 +226,42 @@ class Cache:
         self.root = Path(root)
         #: Why the last :meth:`get` was a miss (None after a hit or a plain absence).
         self.last_miss: str | None = None
+        #: Entry folder -> open descriptor of its entry.json holding a shared flock.
+        self._leases: dict[Path, int] = {}
+        #: Entries the last :meth:`prune` kept because another process uses them.
+        self.in_use: list[Path] = []
+
+    def __enter__(self) -> Cache:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Release the leases on the entries this cache served or wrote."""
+        for d in list(self._leases):
+            self._release(d)
+
+    def _lease(self, d: Path) -> bool:
+        """Hold a shared lock on ``d``'s entry.json; False if it is being pruned."""
+        if d in self._leases:
+            return True
+        try:
+            fd = os.open(d / _META, os.O_RDONLY | os.O_CLOEXEC)
+        except OSError:
+            return True  # no entry.json: check() names the problem
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            return False
+        self._leases[d] = fd
+        return True
+
+    def _release(self, d: Path) -> None:
+        fd = self._leases.pop(d, None)
+        if fd is not None:
+            os.close(fd)  # closing the descriptor drops its lock
 
     def __repr__(self) -> str:
         return f"Cache({str(self.root)!r})"
@@ -274,8 +316,10 @@ class Cache:
         d = self._dir(stage, key)
         if not d.is_dir():
             return None
-        problem = self.check(d, stage, key)
+        problem = None if self._lease(d) else "it is being removed by a cache prune"
+        problem = problem or self.check(d, stage, key)
         if problem is not None:
+            self._release(d)
             self.last_miss = problem
             log.warning("cache: %s entry %s is not used: %s; recomputing", stage, key[:12], problem)
             return None
@@ -334,7 +378,9 @@ class Cache:
                 f.write(json.dumps(meta, indent=1, sort_keys=True) + "\n")
                 f.flush()
                 os.fsync(f.fileno())
-            return self._publish(tmp, final, stage, key)
+            entry = self._publish(tmp, final, stage, key)
+            self._lease(entry)
+            return entry
         except OSError as exc:
             raise _named(exc, final) from None
         finally:
@@ -349,9 +395,10 @@ class Cache:
             except OSError as exc:
                 if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST, errno.EISDIR, errno.ENOTDIR):
                     raise
-            if self.check(final, stage, key) is None:
+            if self._lease(final) and self.check(final, stage, key) is None:
                 return final  # another writer was first with an equally valid entry
-            _remove_tree(final)  # invalid: move it aside, then retry
+            self._release(final)
+            _remove_tree(final)  # invalid or being pruned: move it aside, then retry
         raise OSError(errno.EBUSY, "could not publish the cache entry (concurrent writers)",
                       str(final))
 
@@ -408,7 +455,8 @@ class Cache:
         Always removed: leftovers of dead writers and invalid entries. Then, if given:
         entries unused for more than ``older_than_s`` seconds; all but the ``keep`` most
         recently used entries of every stage; the least recently used entries until the
-        total is at most ``max_bytes``; with ``everything``, every entry.
+        total is at most ``max_bytes``; with ``everything``, every entry. An entry another
+        process holds (a running flexgage) is kept and listed in :attr:`in_use`.
         """
         for name, v in (("keep", keep), ("older_than_s", older_than_s), ("max_bytes", max_bytes)):
             if v is not None and v < 0:
@@ -439,10 +487,34 @@ class Cache:
                 total += e.size
                 if total > max_bytes:
                     doomed.append(e.path)
-        if not dry_run:
-            for p in doomed:
-                _remove_tree(p)
-        return doomed
+        self.in_use = []
+        if dry_run:
+            return doomed
+        removed = []
+        for p in doomed:
+            if self._remove_unused(p):
+                removed.append(p)
+            else:
+                self.in_use.append(p)
+        return removed
+
+    def _remove_unused(self, d: Path) -> bool:
+        """Remove entry (or leftover) ``d`` unless another process holds a lease on it."""
+        self._release(d)  # this cache's own lease does not keep it
+        try:
+            fd = os.open(d / _META, os.O_RDONLY | os.O_CLOEXEC)
+        except OSError:
+            _remove_tree(d)  # no entry.json (a leftover, a damaged entry): nobody leases it
+            return True
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                return False
+            _remove_tree(d)  # renamed away under the lock: a later reader finds nothing
+            return True
+        finally:
+            os.close(fd)
 
 
 def _size(p: Path) -> int:

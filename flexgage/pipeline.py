@@ -107,12 +107,11 @@ def obtain(stage: Stage, inputs: Mapping[str, Any], upstream: Mapping[str, Any],
     """
     prog = progress or Progress(stage.name, quiet=True)
     key = stage_key(stage, inputs, upstream_keys)
-    entry = None if force else cache.get(stage.name, key)
-    log.debug("%s: input hash %s, cache %s", stage.name, key[:16],
-              "ignored (--force)" if force else ("hit" if entry else "miss"))
     t0 = time.perf_counter()
-    if entry is not None:
-        value = stage.load(entry)
+    value = None if force else cache.fetch(stage.name, key, stage.load)
+    log.debug("%s: input hash %s, cache %s", stage.name, key[:16],
+              "ignored (--force)" if force else ("miss" if value is None else "hit"))
+    if value is not None:
         prog.message(f"cached ({key[:12]})")
         return value, StageRecord(stage.name, "cached", key, time.perf_counter() - t0)
     ups = {n: upstream.get(n) for n in stage.upstream}
@@ -125,6 +124,7 @@ def obtain(stage: Stage, inputs: Mapping[str, Any], upstream: Mapping[str, Any],
         if measure_memory:
             peak = tracemalloc.get_traced_memory()[1] / 2**20
             tracemalloc.stop()
+    # stored and loaded back; the entry is leased by ``cache``, so no prune removes it now
     value = stage.load(cache.put(stage.name, key, lambda d: stage.save(fresh, d)))
     rec = StageRecord(stage.name, "ran", key, time.perf_counter() - t0, peak)
     prog.done(f"{rec.seconds:.1f} s")
@@ -159,7 +159,14 @@ def run_design(
     stream = stream if stream is not None else sys.stderr
     outp = check_output_dir(output_dir(design, out), force)
     tasks = plan(design, stop_after)  # resolves every stage's inputs: cheap checks first
-    cache = Cache(cache_root(outp, cache_dir))
+    with Cache(cache_root(outp, cache_dir)) as cache:  # leases its entries until the end
+        return _run(design, outp, tasks, cache, force=force, cache_only=cache_only,
+                    quiet=quiet, stream=stream, measure_memory=measure_memory)
+
+
+def _run(design: Design, outp: Path, tasks: list[Any], cache: Cache, *, force: bool,
+         cache_only: bool, quiet: bool, stream: TextIO, measure_memory: bool) -> RunResult:
+    """The loop of :func:`run_design` over the planned ``tasks``, then the results folder."""
     records: list[StageRecord] = []
     values: dict[str, Any] = {}
     keys: dict[str, str] = {}

@@ -84,4 +84,7 @@ def run(args: argparse.Namespace) -> int:
         for p in removed:
             print(f"{verb} {p.name}", file=sys.stdout)
         print(f"cache {root}: {verb} {len(removed)} folder(s)", file=sys.stdout)
+        if cache.in_use:
+            print(f"cache {root}: kept {len(cache.in_use)} entr{'y' if len(cache.in_use) == 1 else 'ies'}"
+                  " in use by a running flexgage", file=sys.stdout)
     return 0

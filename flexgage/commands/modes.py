@@ -51,10 +51,33 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-sturm", action="store_true", help="skip the Sturm-sequence check")
     parser.add_argument("--out", default=None, help="results folder (design mode only)")
     parser.add_argument("--force", action="store_true", help="ignore the stage cache (design mode only)")
+    parser.add_argument("--cache", default=None, metavar="DIR",
+                        help="stage cache root (design mode only; default: $FLEXGAGE_CACHE, "
+                             "else OUT/.flexgage-cache)")
+
+
+#: Options of the deck mode with their defaults, and those of the design mode.
+_DECK_ONLY = {"units": "m", "thickness": None, "material": None, "clamp": None, "mass": None,
+              "n": None, "f_max": None, "zeta": 0.0, "json": None, "modal": None,
+              "overwrite": False, "no_sturm": False}
+_DESIGN_ONLY = {"out": None, "force": False, "cache": None}
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.input is None or str(args.input).lower().endswith(".toml"):
+    from flexgage.errors import DesignError
+
+    design_mode = args.input is None or str(args.input).lower().endswith(".toml")
+    unused = _DECK_ONLY if design_mode else _DESIGN_ONLY
+    given = [_flag(k) for k, default in unused.items() if getattr(args, k) != default]
+    if given:  # an option the chosen mode does not read is an error, not silence
+        what = "a design file (.toml)" if design_mode else f"a deck or mesh ({args.input})"
+        raise DesignError(f"flexgage modes on {what} does not use {', '.join(given)} "
+                          f"(options of the {'deck' if design_mode else 'design'} mode)")
+    if design_mode:
         from .run import execute
 
         args.design = args.input

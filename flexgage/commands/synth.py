@@ -51,7 +51,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gage", action="append", default=[], metavar="ELEMENT:SURFACE:THETA",
                         help="strain gage fed back: element id, top|bottom, angle in degrees "
                              "(repeatable; none: PES only)")
-    parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    parser.add_argument("--out", required=True, metavar="DIR",
+                        help="output folder: new, empty or flexgage's (see --overwrite)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="also write into a folder flexgage did not create, or replace "
+                             "edited results (files flexgage did not write are never touched)")
     parser.add_argument("--modes", type=integer(1), default=None, metavar="N",
                         help="keep the first N modes of the modal data")
     types = {"float": float, "optfloat": float, "int": int, "str": str}
@@ -98,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
 
     from fem import load_modal
     from flexgage.errors import DesignError
-    from flexgage.outputs import ResultsFolder
+    from flexgage.outputs import ResultsFolder, check_output_dir
     from flexgage.serialize import png_bytes
     from flexgage.progress import Progress
     from flexgage.stages.base import DesignView
@@ -106,6 +110,8 @@ def run(args: argparse.Namespace) -> int:
     from flexgage.stages.synthesis import STAGE, synthesize
     from synthesis.plant import Gage
 
+    check_output_dir(args.out, args.overwrite, "--overwrite")  # refused before any work
+    inputs = [Path(args.modal), Path(args.modal).with_suffix(".json")]  # never replaced
     gages = [Gage.parse(g) for g in args.gage]
     design = _design(args, use_gages=bool(gages))
     spec = STAGE.inputs(DesignView(design, STAGE.reads, STAGE.name))
@@ -120,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
     with tempfile.TemporaryDirectory() as tmp:  # the cached form, as the design run sees it
         STAGE.save(value, Path(tmp))
         value = STAGE.load(Path(tmp))
-        with ResultsFolder(args.out) as rf:
+        with ResultsFolder(args.out, force=args.overwrite, inputs=inputs,
+                           option="--overwrite") as rf:
             value.write_results(rf)
             for name, fig, _ in synthesis_figures(value):
                 rf.write_bytes(f"{name}.png", png_bytes(fig, dpi=design["output"]["dpi"]))

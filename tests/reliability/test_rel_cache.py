@@ -149,6 +149,44 @@ def test_rel_prune_and_info(tmp_path):
         c.prune(keep=-1)
 
 
+def test_rel_prune_keeps_entries_in_use(tmp_path):
+    """A run (another Cache) holding an entry keeps it through a prune; once the run has
+    ended, the prune removes it. The pruner's own leases do not keep its entries."""
+    run, pruner = Cache(tmp_path), Cache(tmp_path)
+    e = run.put("modes", KEY, _writer)
+    other = pruner.put("mesh", KEY, _writer)
+    assert pruner.prune(everything=True) == [other] and pruner.in_use == [e]
+    assert e.is_dir() and run.fetch("modes", KEY, lambda d: (d / "modes.json").read_text())
+    assert pruner.prune(everything=True, dry_run=True) == [e]  # a dry run lists it
+    run.close()
+    assert pruner.prune(everything=True) == [e] and pruner.in_use == [] and not e.exists()
+
+
+def test_rel_entry_being_pruned_is_a_miss(tmp_path, caplog):
+    """While a prune holds an entry (exclusive lock), a reader gets a miss, not a torn
+    entry; a file vanishing during the load is a miss as well."""
+    import fcntl
+
+    c = Cache(tmp_path)
+    e = c.put("modes", KEY, _writer)
+    c.close()
+    fd = os.open(e / "entry.json", os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        with caplog.at_level(logging.WARNING, logger="flexgage.cache"):
+            assert Cache(tmp_path).get("modes", KEY) is None
+        assert "being removed by a cache prune" in caplog.text
+    finally:
+        os.close(fd)
+
+    def vanish(d: Path) -> str:
+        (d / "modes.json").unlink()  # what a prune by an older flexgage (or rm) does
+        return (d / "modes.json").read_text()
+
+    c2 = Cache(tmp_path)
+    assert c2.fetch("modes", KEY, vanish) is None and "vanished" in c2.last_miss
+
+
 _HAMMER = r"""
 import sys, time, numpy as np
 from pathlib import Path
@@ -181,6 +219,7 @@ for r in range(rounds):
         assert got in (key, None), (got, key)
     if me == 1 and r % 7 == 3:
         c.prune(everything=True)
+    c.close()  # a run ends: its leases go, the other process may prune its entries
 print(hits, puts, misses)
 """
 
@@ -212,6 +251,12 @@ def test_rel_cache_command(tmp_path, capsys, monkeypatch):
         c.put("modes", f"{i:02d}" * 32, lambda d: (d / "a.json").write_text("{}"))
     bad = c.put("mesh", KEY, _writer)
     (bad / "placement.csv").write_text("element,cost\n7,0\n")
+    code, out, _ = cli(["cache", "prune", "--cache", c.root, "--all", "--dry-run"], capsys)
+    assert code == 0 and "would remove 4 folder(s)" in out
+    code, out, _ = cli(["cache", "prune", "--cache", c.root, "--keep", "0"], capsys)
+    assert code == 0 and "removed 0 folder(s)" in out  # c, a "run", still holds all four
+    assert "kept 4 entries in use by a running flexgage" in out
+    c.close()  # the "run" holding them ends
     code, out, _ = cli(["cache", "info", "--cache", c.root], capsys)
     assert code == 0 and "4 entries" in out and "modes" in out
     assert f"invalid: {bad.name}: placement.csv changed since it was written" in out

@@ -105,3 +105,65 @@ def test_rel_modes_signal_during_the_solve_leaves_no_file(tmp_path, monkeypatch,
     code = cli(["modes", DECK, "--json", tmp_path / "f.json", "--modal", tmp_path / "m.npz"],
                capsys)[0]
     assert code == 143 and list(tmp_path.iterdir()) == []
+
+
+def test_rel_modes_options_of_the_other_mode_are_refused(tmp_path, capsys):
+    """``--out/--force/--cache`` do nothing on a deck, ``--json/--n/...`` nothing on a design:
+    refused naming them, before any work (they were silently ignored)."""
+    one_line_error(*cli(["modes", DECK, "--out", tmp_path / "r", "--cache", tmp_path], capsys)[::2],
+                   "does not use --out, --cache", "design")
+    design = tmp_path / "d.toml"
+    design.write_text("[modes]\ncount = 4\n")
+    one_line_error(*cli(["modes", design, "--json", tmp_path / "f.json", "--n", "3"], capsys)[::2],
+                   "does not use --n, --json", "deck")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.toml"]
+
+
+def _synth(modal, out, *extra):
+    return ["synth", modal, "--gage", "1:top:0", "--method", "h2", "--arm-length", "0.02",
+            "--out", out, *extra]
+
+
+def test_rel_synth_output_rules(tmp_path, modal, capsys):
+    """``synth`` writes through the results folder like ``place``: an unmarked non-empty
+    folder is refused before any work, foreign files are never touched (not even with
+    --overwrite), flexgage's own files are replaced by a rerun, the modal data is an input."""
+    out = tmp_path / "S"
+    out.mkdir()
+    (out / "controller.mat").write_bytes(b"my own controller")
+    one_line_error(*cli(_synth(modal, out), capsys)[::2],
+                   "is not empty and is not a flexgage results folder", "--overwrite")
+    one_line_error(*cli(_synth(modal, out, "--overwrite"), capsys)[::2],
+                   "controller.mat exists and was not written by flexgage")
+    assert [p.name for p in out.iterdir()] == ["controller.mat"]
+    assert cli(_synth(modal, tmp_path / "T"), capsys)[0] == 0
+    (tmp_path / "T" / "notes.txt").write_text("mine")
+    assert cli(_synth(modal, tmp_path / "T"), capsys)[0] == 0
+    names = {p.name for p in (tmp_path / "T").iterdir()}
+    assert {"notes.txt", "manifest.json", "controller.mat", "synthesis.json"} <= names
+    # the modal data inside --out is the command's input: refused, not replaced
+    own = tmp_path / "T" / "modal.npz"
+    own.write_bytes(modal.read_bytes())
+    assert cli(_synth(own, tmp_path / "T"), capsys)[0] == 0 and own.read_bytes() == modal.read_bytes()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_rel_synth_signal_leaves_nothing(tmp_path, modal, monkeypatch, capsys, sig):
+    from flexgage import figures
+
+    real = figures.synthesis_figures
+
+    def drawn(*a, **k):  # the signal arrives while the figures are written
+        for item in real(*a, **k):
+            yield item
+            os.kill(os.getpid(), sig)
+
+    out = tmp_path / "S"
+    assert cli(_synth(modal, out), capsys)[0] == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    monkeypatch.setattr(figures, "synthesis_figures", drawn)
+    assert cli(_synth(modal, out), capsys)[0] == (130 if sig == signal.SIGINT else 143)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    code = cli(_synth(modal, tmp_path / "new"), capsys)[0]
+    assert code != 0 and not (tmp_path / "new").exists()
+    assert [p.name for p in tmp_path.rglob("*") if ".tmp" in p.name] == []
