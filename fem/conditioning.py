@@ -21,7 +21,15 @@ import numpy as np
 
 from .errors import FemError
 
-__all__ = ["MAX_SPREAD", "bending_spread", "check_conditioning"]
+__all__ = ["DENSITY_RANGE", "MAX_SPREAD", "MODULUS_RANGE", "bending_spread", "check_conditioning",
+           "check_materials"]
+
+#: Physically possible Young's moduli, Pa: soft elastomers (~1e5) to diamond (1.2e12), with
+#: a decade of margin. Outside it a value is in other units (a mm-tonne-s deck read as SI).
+MODULUS_RANGE = (1e3, 1e13)
+#: Physically possible densities of solids, kg/m^3: aerogels (~1) to osmium (22,600), with
+#: margin. A mm-tonne-s density (7.9e-9 t/mm^3) read as SI falls far below it.
+DENSITY_RANGE = (1e-1, 1e5)
 
 #: Largest stiffness spread a modal analysis is attempted with (float64 eps = 2.2e-16, and
 #: shift-invert Lanczos needs about four digits of the soft part's stiffness left).
@@ -34,6 +42,39 @@ def bending_spread(t: np.ndarray, E: np.ndarray, nu: np.ndarray, h: np.ndarray) 
     bending = E * t**3 / (12.0 * (1.0 - nu**2) * h**2)
     scales = np.concatenate([membrane, bending])
     return float(scales.max() / scales.min())
+
+
+def check_materials(model) -> None:
+    """Refuse materials no solid has: E outside :data:`MODULUS_RANGE`, rho outside
+    :data:`DENSITY_RANGE` (SI), nu outside (-1, 0.5).
+
+    A density of 1e-300 gave a singular shifted stiffness after warnings; a deck in mm-tonne-s
+    read as SI gives moduli of ~2e5 "Pa". Both name the material and the region here.
+
+    Parameters
+    ----------
+    model : fem.Model
+        Its shell and beam sections' materials are checked (SI units).
+
+    Raises
+    ------
+    FemError
+        Names the material, the region, the value, the range and the likely cause.
+    """
+    sections = [("shell region", r, s) for r, s in model.shell_sections.items()]
+    sections += [("beam set", r, s) for r, s in getattr(model, "beam_sections", {}).items()]
+    for what, region, sec in sections:
+        m = sec.material
+        for key, value, (lo, hi), unit in (("Young's modulus E", m.E, MODULUS_RANGE, "Pa"),
+                                           ("density rho", m.rho, DENSITY_RANGE, "kg/m^3")):
+            if not (np.isfinite(value) and lo <= value <= hi):
+                raise FemError(
+                    f"material {m.name!r} ({what} {region!r}): {key} = {value:.4g} {unit} is "
+                    f"outside what solids have [{lo:.0e}, {hi:.0e}] {unit}; check the value "
+                    "and the units of the file (a mm-tonne-s deck needs --units / geometry.units)")
+        if not (np.isfinite(m.nu) and -1.0 < m.nu < 0.5):
+            raise FemError(f"material {m.name!r} ({what} {region!r}): Poisson's ratio nu = "
+                           f"{m.nu:.4g} is outside (-1, 0.5)")
 
 
 def check_conditioning(model) -> None:

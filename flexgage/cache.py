@@ -62,13 +62,14 @@ import os
 import shutil
 import socket
 import time
-import uuid
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
 from meshes.files import named_oserror as _named
+
+from .tempnames import leftover_is_dead, remove_tree, tmp_name
 
 __all__ = ["CACHE_DIR", "CACHE_ENV", "Cache", "EntryInfo", "cache_root"]
 
@@ -80,11 +81,7 @@ CACHE_DIR = ".flexgage-cache"
 CACHE_ENV = "FLEXGAGE_CACHE"
 #: Version of the ``entry.json`` layout; entries of another format are misses.
 FORMAT = 2
-#: A temporary folder of a writer on another machine is considered dead after this, s.
-FOREIGN_TMP_AGE = 24 * 3600.0
-
 _META = "entry.json"
-_HOST = socket.gethostname().replace("-", "_") or "host"
 
 T = TypeVar("T")
 
@@ -139,62 +136,6 @@ def _files(folder: Path) -> dict[str, Path]:
         if rel != _META:
             out[rel] = p
     return out
-
-
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # exists, owned by someone else
-        return True
-    except OSError:
-        return True
-    return True
-
-
-def _tmp_name(final: str, kind: str = "tmp") -> str:
-    return f".{final}.{kind}-{_HOST}-{os.getpid()}-{uuid.uuid4().hex[:12]}"
-
-
-def leftover_is_dead(path: Path, now: float | None = None) -> bool:
-    """Whether a temporary folder ``.NAME.tmp-HOST-PID-UUID`` (or the older ``.NAME.tmp-PID``)
-    belongs to a writer that no longer runs: same host and the process is gone, or another
-    host and untouched for :data:`FOREIGN_TMP_AGE`.
-
-    >>> leftover_is_dead(Path(f".x.tmp-{_HOST}-{os.getpid()}-abc"))
-    False
-    """
-    name = path.name
-    kind = next((k for k in (".tmp-", ".trash-", ".old-") if k in name), None)
-    if kind is None:
-        return False
-    tail = name.rsplit(kind, 1)[1].split("-")
-    if len(tail) == 1 and tail[0].isdigit():  # legacy ``.NAME.tmp-PID``: this host
-        host, pid = _HOST, int(tail[0])
-    elif len(tail) >= 2 and tail[1].isdigit():
-        host, pid = tail[0], int(tail[1])
-    else:
-        return False
-    if host == _HOST:
-        return pid != os.getpid() and not _pid_alive(pid)
-    try:
-        age = (now if now is not None else time.time()) - path.lstat().st_mtime
-    except OSError:
-        return False
-    return age > FOREIGN_TMP_AGE
-
-
-def _remove_tree(path: Path) -> None:
-    """Remove ``path`` by renaming it to a unique trash name first, then deleting it."""
-    trash = path.parent / _tmp_name(path.name.lstrip("."), "trash")
-    try:
-        os.rename(path, trash)
-    except FileNotFoundError:
-        return
-    except OSError:
-        trash = path
-    shutil.rmtree(trash, ignore_errors=True)
 
 
 @dataclass(frozen=True)
@@ -366,7 +307,7 @@ class Cache:
             self.root.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise _named(exc, self.root) from None
-        tmp = self.root / _tmp_name(final.name)
+        tmp = self.root / tmp_name(final.name)
         try:
             tmp.mkdir()
             write(tmp)
@@ -398,7 +339,7 @@ class Cache:
             if self._lease(final) and self.check(final, stage, key) is None:
                 return final  # another writer was first with an equally valid entry
             self._release(final)
-            _remove_tree(final)  # invalid or being pruned: move it aside, then retry
+            remove_tree(final)  # invalid or being pruned: move it aside, then retry
         raise OSError(errno.EBUSY, "could not publish the cache entry (concurrent writers)",
                       str(final))
 
@@ -504,14 +445,14 @@ class Cache:
         try:
             fd = os.open(d / _META, os.O_RDONLY | os.O_CLOEXEC)
         except OSError:
-            _remove_tree(d)  # no entry.json (a leftover, a damaged entry): nobody leases it
+            remove_tree(d)  # no entry.json (a leftover, a damaged entry): nobody leases it
             return True
         try:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
                 return False
-            _remove_tree(d)  # renamed away under the lock: a later reader finds nothing
+            remove_tree(d)  # renamed away under the lock: a later reader finds nothing
             return True
         finally:
             os.close(fd)

@@ -37,9 +37,10 @@ from typing import Any, Self
 
 from meshes.files import named_oserror as _named
 
-from .cache import CACHE_DIR, _tmp_name, leftover_is_dead
+from .cache import CACHE_DIR
 from .errors import DesignError
 from .serialize import json_text, png_bytes
+from .tempnames import leftover_is_dead, tmp_name
 
 __all__ = [
     "CACHE_DIR",
@@ -295,9 +296,9 @@ class ResultsFolder:
         self.inputs = {Path(p).expanduser().absolute().resolve() for p in inputs}
         remove_leftovers(self.out)
         if self.out.is_dir():
-            self.tmp = self.out / _tmp_name(INNER_TMP.lstrip("."))
+            self.tmp = self.out / tmp_name(INNER_TMP.lstrip("."))
         else:
-            self.tmp = self.out.parent / _tmp_name(self.out.name)
+            self.tmp = self.out.parent / tmp_name(self.out.name)
         self._committed = False
 
     # -- context manager ---------------------------------------------------------------
@@ -461,7 +462,7 @@ class ResultsFolder:
 
     @staticmethod
     def _write_atomic(path: Path, text: str) -> None:
-        tmp = path.parent / _tmp_name(path.name)
+        tmp = path.parent / tmp_name(path.name)
         try:
             with open(tmp, "w", encoding="utf-8") as f:
                 f.write(text)

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flexgage.cache import Cache, cache_root, leftover_is_dead
+from flexgage.cache import Cache, cache_root
+from flexgage.tempnames import leftover_is_dead
 
 KEY = "3f" * 32
 
@@ -114,7 +115,7 @@ def test_rel_temp_names_are_unique_and_dead_ones_pruned(tmp_path):
     # leftovers: a dead local writer (old and new naming), a live one, a foreign host's
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], check=False,
                           capture_output=True, text=True).stdout.strip()
-    from flexgage.cache import _HOST
+    from flexgage.tempnames import HOST as _HOST
 
     names = [f".modes-x.tmp-{dead}", f".modes-x.tmp-{_HOST}-{dead}-abc",
              f".modes-x.tmp-{_HOST}-{os.getpid()}-live", ".modes-x.tmp-otherhost-1-abc"]

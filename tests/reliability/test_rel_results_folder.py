@@ -142,7 +142,7 @@ def test_rel_not_a_folder_and_interrupted_commit(tmp_path):
 
 def test_rel_dead_temporary_folders_are_removed(tmp_path):
     """``.R.tmp-PID`` of a run killed by SIGKILL/SIGTERM (older and current naming) go."""
-    from flexgage.cache import _HOST
+    from flexgage.tempnames import HOST as _HOST
 
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], check=False,
                           capture_output=True, text=True).stdout.strip()
