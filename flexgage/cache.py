@@ -183,6 +183,15 @@ class Cache:
         for d in list(self._leases):
             self._release(d)
 
+    def __del__(self) -> None:  # a Cache dropped without close(): no descriptor leaks
+        leases = getattr(self, "_leases", {})
+        for fd in leases.values():
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        leases.clear()
+
     def _lease(self, d: Path) -> bool:
         """Hold a shared lock on ``d``'s entry.json; False if it is being pruned."""
         if d in self._leases:

@@ -163,6 +163,22 @@ def test_rel_prune_keeps_entries_in_use(tmp_path):
     assert pruner.prune(everything=True) == [e] and pruner.in_use == [] and not e.exists()
 
 
+def test_rel_dropped_cache_releases_its_leases(tmp_path):
+    """A Cache that goes out of scope (a study worker's per-task cache) holds no descriptor
+    and no lock any more: 300 tasks do not exhaust the process's files."""
+    def task(i: int) -> None:
+        c = Cache(tmp_path)
+        c.put("modes", f"{i % 7:02d}" * 32, lambda d: (d / "a.json").write_text("{}"))
+        assert c.get("modes", f"{i % 7:02d}" * 32)
+
+    before = len(os.listdir("/proc/self/fd"))
+    for i in range(300):
+        task(i)
+    assert len(os.listdir("/proc/self/fd")) <= before + 2
+    pruner = Cache(tmp_path)
+    assert len(pruner.prune(everything=True)) == 7 and pruner.in_use == []
+
+
 def test_rel_entry_being_pruned_is_a_miss(tmp_path, caplog):
     """While a prune holds an entry (exclusive lock), a reader gets a miss, not a torn
     entry; a file vanishing during the load is a miss as well."""
