@@ -246,16 +246,12 @@ def design_from_mapping(raw: dict[str, Any], path: str | Path | None = None,
     data["materials"] = {}
     for name, m in mats.items():
         data["materials"][name] = _table(f"materials.{name}", MATERIAL, m)
-    used = {s["material"] for s in geo["sections"].values()}
-    for name in data["materials"]:  # a table nothing reads is an error, not silence
+    for name in data["materials"]:  # the generator never reads them: an error, not silence
         if geo["kind"] != "file":
             raise DesignError(
                 f'materials.{name}: [materials] tables are only read with geometry.kind = "file"; '
                 "the suspension generator's material is geometry.suspension.youngs_modulus, "
                 "poisson_ratio and density")
-        if name not in used:
-            raise DesignError(f"materials.{name} is not used by any geometry.sections.*.material; "
-                              "remove it or name it in a section")
     for r, s in geo["sections"].items():
         if s["material"] not in data["materials"]:
             allowed = ", ".join(sorted(data["materials"])) or "none defined"

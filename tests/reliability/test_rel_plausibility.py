@@ -51,7 +51,8 @@ def test_rel_materials_the_geometry_does_not_use(tmp_path):
     with pytest.raises(DesignError, match=r"materials.steel: \[materials\] tables are only read "
                                           r"with geometry.kind = \"file\".*youngs_modulus"):
         load_design(d)
+    # with a file geometry a table no section names is a spare, as in a materials library
     raw = {"geometry": {"kind": "file", "file": str(DECK)},
-           "materials": {"alu": {"E": 7e10, "nu": 0.33, "rho": 2700.0}}}
-    with pytest.raises(DesignError, match="materials.alu is not used by any geometry.sections"):
-        design_from_mapping(raw, "test")
+           "materials": {"alu": {"E": 7e10, "nu": 0.33, "rho": 2700.0}},
+           "placement": {"enabled": False}, "synthesis": {"enabled": False}}
+    assert design_from_mapping(raw, "test")["materials"]["alu"]["rho"] == 2700.0
