@@ -202,9 +202,11 @@ class Cache:
             return True  # no entry.json: check() names the problem
         try:
             fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
-        except OSError:
+        except OSError as exc:
             os.close(fd)
-            return False
+            # held exclusively: a prune is removing it; no locks on this filesystem: usable,
+            # unprotected (the behaviour without leases)
+            return exc.errno not in (errno.EWOULDBLOCK, errno.EAGAIN)
         self._leases[d] = fd
         return True
 
@@ -459,8 +461,10 @@ class Cache:
         try:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                return False
+            except OSError as exc:
+                if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
+                    return False  # a running flexgage holds it
+                # no locks on this filesystem: removed unprotected (renamed away first)
             remove_tree(d)  # renamed away under the lock: a later reader finds nothing
             return True
         finally:

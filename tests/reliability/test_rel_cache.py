@@ -179,6 +179,22 @@ def test_rel_dropped_cache_releases_its_leases(tmp_path):
     assert len(pruner.prune(everything=True)) == 7 and pruner.in_use == []
 
 
+def test_rel_filesystem_without_locks(tmp_path, monkeypatch):
+    """A shared filesystem without flock (ENOLCK): entries are served and pruned as before
+    the leases, never all misses."""
+    import errno
+    import fcntl
+
+    def no_locks(fd, op):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    c = Cache(tmp_path)
+    e = c.put("modes", KEY, _writer)
+    assert c.get("modes", KEY) == e and Cache(tmp_path).get("modes", KEY) == e
+    assert Cache(tmp_path).prune(everything=True) == [e] and not e.exists()
+
+
 def test_rel_entry_being_pruned_is_a_miss(tmp_path, caplog):
     """While a prune holds an entry (exclusive lock), a reader gets a miss, not a torn
     entry; a file vanishing during the load is a miss as well."""
