@@ -133,6 +133,10 @@ def check_output_dir(out: str | os.PathLike, force: bool = False, option: str = 
     manifest = read_manifest(p)
     if manifest is None:
         foreign = _foreign(p)
+        if foreign and force and (p / MANIFEST).exists():  # always written: refused now, not
+            raise DesignError(                            # after the computation
+                f"{p / MANIFEST} exists and was not written by flexgage; move it away "
+                "(flexgage never overwrites files it did not write)")
         if foreign and not force:
             raise DesignError(
                 f"output folder {p} is not empty and is not a flexgage results folder (no "
