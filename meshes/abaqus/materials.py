@@ -41,7 +41,7 @@ def elastic(st: DeckState, card: Card) -> None:
     """``*ELASTIC`` (isotropic): ``E, nu``."""
     toks = _material_line(st, card)
     typ = card.params.get("TYPE", "ISOTROPIC").upper()
-    if typ != "ISOTROPIC":
+    if not (typ.startswith("ISO") and "ISOTROPIC".startswith(typ)):  # CalculiX also takes TYPE=ISO
         raise MeshError(f"{card.where()}: *ELASTIC, TYPE={typ} is not supported (isotropic only)")
     if len(toks) not in (2, 3):
         raise MeshError(f"{card.where(0)}: *ELASTIC: expected 'E, nu'")
@@ -58,25 +58,42 @@ def density(st: DeckState, card: Card) -> None:
 
 
 def shell_section(st: DeckState, card: Card) -> None:
-    """``*SHELL SECTION, ELSET=, MATERIAL= [, OFFSET=]``: thickness line."""
+    """``*SHELL SECTION, ELSET=, MATERIAL= [, OFFSET=] [, NODAL THICKNESS]``: thickness line (with
+    ``NODAL THICKNESS`` the element thicknesses come from ``*NODAL THICKNESS``)."""
     bad = set(card.params) - {"ELSET", "MATERIAL", "OFFSET", "SECTION INTEGRATION", "ORIENTATION",
-                              "POISSON", "TEMPERATURE", "DENSITY"}
+                              "POISSON", "TEMPERATURE", "DENSITY", "NODAL THICKNESS"}
     if bad:
         raise MeshError(f"{card.where()}: *SHELL SECTION parameter(s) {sorted(bad)} not supported "
-                        "(composite, nodal thickness)")
+                        "(composite)")
     if "ORIENTATION" in card.params:
         st.note_skip("*SHELL SECTION ORIENTATION= (no effect on isotropic materials)")
     if "ELSET" not in card.params or "MATERIAL" not in card.params:
         raise MeshError(f"{card.where()}: *SHELL SECTION needs ELSET= and MATERIAL=")
-    if len(card.data) < 1:
+    nodal = "NODAL THICKNESS" in card.params
+    if len(card.data) < 1 and not nodal:
         raise MeshError(f"{card.where()}: *SHELL SECTION: missing thickness line")
-    toks = [t for t in card.data[0] if t]
-    t = to_float(toks[0], card, 0, "thickness") * st.length
+    toks = [t for t in card.data[0] if t] if card.data else []
+    t = to_float(toks[0], card, 0, "thickness") * st.length if toks else np.nan
+    if nodal:
+        st.nodal_thickness_sections.append(len(st.deck.shell_sections))
     off_text = card.params.get("OFFSET", "0")
     off = float(off_text) if isnum(off_text) else {"SNEG": -0.5, "SPOS": 0.5}.get(off_text.upper())
     if off is None:
         raise MeshError(f"{card.where()}: *SHELL SECTION OFFSET={card.params['OFFSET']!r} not understood")
     st.deck.shell_sections.append(ShellSectionCard(card.params["ELSET"], card.params["MATERIAL"], t, off))
+
+
+def nodal_thickness(st: DeckState, card: Card) -> None:
+    """``*NODAL THICKNESS``: ``node or node set, thickness`` lines (used by the ``*SHELL SECTION``s
+    with ``NODAL THICKNESS``)."""
+    for i, row in enumerate(card.data):
+        toks = [t for t in row if t]
+        if len(toks) != 2:
+            raise MeshError(f"{card.where(i)}: *NODAL THICKNESS: expected 'node or node set, thickness'")
+        t = to_float(toks[1], card, i, "thickness")
+        if not t > 0:
+            raise MeshError(f"{card.where(i)}: *NODAL THICKNESS: thickness must be > 0")
+        st.nodal_thickness.append((toks[0], t * st.length, card.where(i)))
 
 
 def material_option(st: DeckState, card: Card) -> None:
@@ -95,7 +112,8 @@ def beam_section(st: DeckState, card: Card) -> None:
 
 def beam_general_section(st: DeckState, card: Card) -> None:
     """``*BEAM GENERAL SECTION, ELSET=, SECTION=GENERAL [, DENSITY=]``: ``A, I11, I12, I22, J``
-    (or a shape's dimensions), then n1, then ``E, G``."""
+    (or a shape's dimensions), then n1, then ``E, G``; or, as CalculiX writes it, ``MATERIAL=``
+    instead of the ``E, G`` line (e.g. ``SECTION=BOX`` or ``PIPE``)."""
     _beam(st, card, general=True)
 
 
@@ -130,9 +148,15 @@ def _beam(st: DeckState, card: Card, general: bool) -> None:
         if not np.linalg.norm(n1) > 0:
             raise MeshError(f"{card.where(1)}: *{card.name}: n1 is a zero vector")
     rec = {"elset": card.params["ELSET"], "shape": shape, "dims": vals, "n1": n1, "where": card.where()}
+    if general and card.params.get("MATERIAL") and len(rows) < 3:
+        general = False  # CalculiX's form: the material's E, nu, rho instead of an 'E, G' line
+    elif general and card.params.get("MATERIAL"):
+        raise MeshError(f"{card.where(2)}: *BEAM GENERAL SECTION with MATERIAL= and an 'E, G' line: give "
+                        "one of them")
     if general:
         if len(rows) < 3 or len(rows[2]) < 2:
-            raise MeshError(f"{card.where()}: *BEAM GENERAL SECTION: expected 'E, G' on the third data line")
+            raise MeshError(f"{card.where()}: *BEAM GENERAL SECTION: expected 'E, G' on the third data line "
+                            "(or MATERIAL= as CalculiX writes it)")
         E, G = (to_float(t, card, 2, "E/G") for t in rows[2][:2])
         if not (E > 0 and G > 0):
             raise MeshError(f"{card.where(2)}: *BEAM GENERAL SECTION: E and G must be > 0")
@@ -175,5 +199,5 @@ def transform(st: DeckState, card: Card) -> None:
 
 HANDLERS = {"MATERIAL": material, "ELASTIC": elastic, "DENSITY": density, "SHELL SECTION": shell_section,
             "BEAM SECTION": beam_section, "BEAM GENERAL SECTION": beam_general_section,
-            "ORIENTATION": orientation, "TRANSFORM": transform,
+            "ORIENTATION": orientation, "TRANSFORM": transform, "NODAL THICKNESS": nodal_thickness,
             **{name: material_option for name in _SKIPPED_MATERIAL}}
