@@ -21,8 +21,8 @@ import numpy as np
 
 from .errors import FemError
 
-__all__ = ["DENSITY_RANGE", "MAX_SPREAD", "MODULUS_RANGE", "bending_spread", "check_conditioning",
-           "check_materials"]
+__all__ = ["DENSITY_RANGE", "MAX_SPREAD", "MODULUS_RANGE", "SPEED2_RANGE", "bending_spread",
+           "check_conditioning", "check_materials", "material_problem"]
 
 #: Physically possible Young's moduli, Pa: soft elastomers (~1e5) to diamond (1.2e12), with
 #: a decade of margin. Outside it a value is in other units (a mm-tonne-s deck read as SI).
@@ -30,6 +30,9 @@ MODULUS_RANGE = (1e3, 1e13)
 #: Physically possible densities of solids, kg/m^3: aerogels (~1) to osmium (22,600), with
 #: margin. A mm-tonne-s density (7.9e-9 t/mm^3) read as SI falls far below it.
 DENSITY_RANGE = (1e-1, 1e5)
+#: Squared bar-wave speeds E / rho of solids in any consistent unit system from micrometres to
+#: metres (SI: rubber ~1e3 m^2/s^2 to diamond ~3e8; x 1e12 in um-based units), with margin.
+SPEED2_RANGE = (1e-3, 1e24)
 
 #: Largest stiffness spread a modal analysis is attempted with (float64 eps = 2.2e-16, and
 #: shift-invert Lanczos needs about four digits of the soft part's stiffness left).
@@ -44,37 +47,60 @@ def bending_spread(t: np.ndarray, E: np.ndarray, nu: np.ndarray, h: np.ndarray) 
     return float(scales.max() / scales.min())
 
 
-def check_materials(model) -> None:
-    """Refuse materials no solid has: E outside :data:`MODULUS_RANGE`, rho outside
-    :data:`DENSITY_RANGE` (SI), nu outside (-1, 0.5).
+def material_problem(model, si: bool = False) -> str | None:
+    """What no solid could be in a model's materials, or None.
 
-    A density of 1e-300 gave a singular shifted stiffness after warnings; a deck in mm-tonne-s
-    read as SI gives moduli of ~2e5 "Pa". Both name the material and the region here.
+    Always (any consistent unit system: the frequencies do not depend on it): E finite and > 0,
+    rho finite and >= 0 (0: massless, a deck's masses elsewhere), nu in (-1, 0.5), and the
+    squared bar-wave speed ``E / rho`` within :data:`SPEED2_RANGE` -- a density of 1e-300 next to E = 2e11 overflows it (a singular shifted
+    stiffness after warnings otherwise). With ``si``: E within :data:`MODULUS_RANGE` Pa and rho
+    within :data:`DENSITY_RANGE` kg/m^3 (a mm-tonne-s deck read as SI gives E ~ 2e5 "Pa").
 
     Parameters
     ----------
     model : fem.Model
-        Its shell and beam sections' materials are checked (SI units).
+        Its shell and beam sections' materials are checked.
+    si : bool
+        The model claims SI units (a flexgage design run, modal data written for placement).
 
-    Raises
-    ------
-    FemError
-        Names the material, the region, the value, the range and the likely cause.
+    Returns
+    -------
+    str or None
+        One line naming the material, the region, the value, the range and the likely cause.
     """
     sections = [("shell region", r, s) for r, s in model.shell_sections.items()]
     sections += [("beam set", r, s) for r, s in getattr(model, "beam_sections", {}).items()]
     for what, region, sec in sections:
         m = sec.material
-        for key, value, (lo, hi), unit in (("Young's modulus E", m.E, MODULUS_RANGE, "Pa"),
-                                           ("density rho", m.rho, DENSITY_RANGE, "kg/m^3")):
-            if not (np.isfinite(value) and lo <= value <= hi):
-                raise FemError(
-                    f"material {m.name!r} ({what} {region!r}): {key} = {value:.4g} {unit} is "
-                    f"outside what solids have [{lo:.0e}, {hi:.0e}] {unit}; check the value "
-                    "and the units of the file (a mm-tonne-s deck needs --units / geometry.units)")
+        where = f"material {m.name!r} ({what} {region!r})"
+        if not (np.isfinite(m.E) and m.E > 0):
+            return f"{where}: Young's modulus E = {m.E:.4g} must be finite and > 0"
+        if not (np.isfinite(m.rho) and m.rho >= 0):
+            return f"{where}: density rho = {m.rho:.4g} must be finite and >= 0"
         if not (np.isfinite(m.nu) and -1.0 < m.nu < 0.5):
-            raise FemError(f"material {m.name!r} ({what} {region!r}): Poisson's ratio nu = "
-                           f"{m.nu:.4g} is outside (-1, 0.5)")
+            return f"{where}: Poisson's ratio nu = {m.nu:.4g} is outside (-1, 0.5)"
+        with np.errstate(over="ignore", under="ignore", divide="ignore"):
+            c2 = float(np.float64(m.E) / np.float64(m.rho)) if m.rho > 0 else None
+        # rho = 0: massless (a deck's beams carrying concentrated masses), no wave speed
+        if c2 is not None and not (np.isfinite(c2) and SPEED2_RANGE[0] <= c2 <= SPEED2_RANGE[1]):
+            return (f"{where}: E / rho = {c2:.4g} (Young's modulus E = {m.E:.4g}, density rho = "
+                    f"{m.rho:.4g}) is no solid's in any unit system [{SPEED2_RANGE[0]:.0e}, "
+                    f"{SPEED2_RANGE[1]:.0e}]; check the density and the modulus")
+        if si:
+            for key, value, (lo, hi), unit in (("Young's modulus E", m.E, MODULUS_RANGE, "Pa"),
+                                               ("density rho", m.rho, DENSITY_RANGE, "kg/m^3")):
+                if not lo <= value <= hi and not (value == 0 and key.startswith("density")):
+                    return (f"{where}: {key} = {value:.4g} {unit} is outside what solids have "
+                            f"[{lo:.0e}, {hi:.0e}] {unit}; check the value and the units of the "
+                            "file (a mm-tonne-s deck needs --units / geometry.units)")
+    return None
+
+
+def check_materials(model, si: bool = False) -> None:
+    """Raise :class:`FemError` with :func:`material_problem`'s line, if any."""
+    problem = material_problem(model, si)
+    if problem is not None:
+        raise FemError(problem)
 
 
 def check_conditioning(model) -> None:

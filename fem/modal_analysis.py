@@ -309,7 +309,7 @@ def modal_analysis(model: Model, n: int | None = None, f_max: float | None = Non
     require_memory(modal_bytes(n_dof, n or DEFAULT_MODES_ESTIMATE),
                    f"the modal analysis of {model.mesh.n_nodes:,} nodes ({n_dof:,} DOFs)",
                    "use a coarser mesh (larger element sizes)")
-    check_materials(model)  # rho = 1e-300, a mm deck read as SI: named, not a singular solve
+    check_materials(model)  # rho = 1e-300: named, not a singular solve (any unit system)
     check_conditioning(model)  # a 1 nm hinge: refused with the reason, not minutes of solve
     system = assemble(model)
     t1 = time.perf_counter()

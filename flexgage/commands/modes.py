@@ -112,6 +112,13 @@ def solve_deck(args: argparse.Namespace) -> int:
     model, n_deck, band, notes = model_from_file(path, args.units, thickness=args.thickness,
                                                  material=args.material, clamp=args.clamp, mass=args.mass)
     t_read = time.perf_counter() - t0
+    from fem.conditioning import material_problem
+
+    unlike_si = material_problem(model, si=True)
+    if unlike_si is not None and modal_out is not None:  # modal data is SI: strains, centroids
+        raise DesignError(f"{unlike_si}; --modal data is in SI units")
+    if unlike_si is not None:  # frequencies do not depend on a consistent unit system
+        notes.append(f"{unlike_si} (the frequencies hold in any consistent unit system)")
     n = args.n if args.n is not None else n_deck
     f_max = args.f_max if args.f_max is not None else (band[1] if band else None)
     f_min = band[0] if band and band[0] is not None and args.f_max is None else None

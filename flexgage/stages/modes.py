@@ -22,6 +22,7 @@ import fem
 import meshes
 from fem import classify_modes, load_modal, save_modal
 from fem.damping import Rayleigh
+from fem.conditioning import check_materials
 from fem.file_model import model_from_mesh
 from fem.modal_analysis import modal_analysis
 
@@ -102,6 +103,7 @@ def build_model(model_inputs: Mapping[str, Any] | None, mv: MeshValue) -> fem.Mo
 def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> ModesValue:
     mv: MeshValue = upstream["mesh"]
     model = build_model(inputs.get("model"), mv)
+    check_materials(model, si=True)  # a design run is SI: a mm-tonne-s deck read as m is named
     d = inputs["damping"]
     if "rayleigh" in d:
         damping: Any = Rayleigh(alpha=d["rayleigh"][0], beta=d["rayleigh"][1])

@@ -4,38 +4,71 @@ without a word. Both are refused with one line naming the key."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
-from rel_helpers import SMALL
+from rel_helpers import SMALL, cli, one_line_error
 
 import meshes
-from fem.conditioning import DENSITY_RANGE, MODULUS_RANGE
+from fem.conditioning import DENSITY_RANGE, MODULUS_RANGE, check_materials, material_problem
 from fem.deck import model_from_deck
 from fem.errors import FemError
 from fem.modal_analysis import modal_analysis
 from flexgage.design import design_from_mapping, load_design
 from flexgage.errors import DesignError
+from flexgage.pipeline import run_design
 
 DECK = Path(__file__).resolve().parents[2] / "meshes" / "data" / "cantilever_plate.inp"
 
 
-@pytest.mark.parametrize("card, value, fragment", [
-    ("*DENSITY\n8000.0", "*DENSITY\n1e-300", "density rho = 1e-300 kg/m^3"),
-    ("*DENSITY\n8000.0", "*DENSITY\n8e-09", "density rho = 8e-09 kg/m^3"),  # mm-t-s read as SI
-    ("200000000000.0, 0.3", "2e+20, 0.3", "Young's modulus E = 2e+20 Pa"),
-])
-def test_rel_implausible_material_refused_before_the_solve(tmp_path, card, value, fragment):
+def _deck(tmp_path, card, value):
     text = DECK.read_text()
     assert card in text
     p = tmp_path / "plate.inp"
     p.write_text(text.replace(card, value))
-    model, n = model_from_deck(meshes.read(p))
+    return p
+
+
+def test_rel_impossible_material_refused_before_the_solve(tmp_path):
+    """rho = 1e-300 is no solid in any unit system (E / rho overflows): named, not solved."""
+    model, n = model_from_deck(meshes.read(_deck(tmp_path, "*DENSITY\n8000.0", "*DENSITY\n1e-300")))
     with pytest.raises(FemError) as e:
         modal_analysis(model, n=n)
     msg = str(e.value)
-    assert fragment in msg and "material 'steel' (shell region 'plate')" in msg, msg
-    assert "units" in msg
+    assert "density rho = 1e-300" in msg and "material 'steel' (shell region 'plate')" in msg, msg
+
+
+@pytest.mark.parametrize("card, value, fragment", [
+    ("*DENSITY\n8000.0", "*DENSITY\n8e-09", "density rho = 8e-09 kg/m^3"),  # mm-t-s read as SI
+    ("200000000000.0, 0.3", "2e+20, 0.3", "Young's modulus E = 2e+20 Pa"),
+])
+def test_rel_unlike_si_material_refused_where_si_is_claimed(tmp_path, capsys, card, value, fragment):
+    """A design run and ``--modal`` data are SI: a material no solid has in SI is refused there;
+    the library solves it (frequencies hold in any consistent unit system: an inch-lbf-s
+    Nastran deck read as given is right, tests/meshes/test_mesh_nastran_decks.py)."""
+    p = _deck(tmp_path, card, value)
+    model, n = model_from_deck(meshes.read(p))
+    assert material_problem(model) is None
+    msg = material_problem(model, si=True)
+    assert fragment in msg and "material 'steel' (shell region 'plate')" in msg and "units" in msg
+    with pytest.raises(FemError, match="outside what solids have"):
+        check_materials(model, si=True)
+    (tmp_path / "d.toml").write_text('[geometry]\nkind = "file"\nfile = "plate.inp"\n'
+                                     "[placement]\nenabled = false\n[synthesis]\nenabled = false\n")
+    with pytest.raises(FemError, match=re.escape(fragment)):
+        run_design(load_design(tmp_path / "d.toml"), tmp_path / "R", quiet=True)
+    assert not (tmp_path / "R" / "manifest.json").exists()
+    code, _, err = cli(["modes", p, "--modal", tmp_path / "m.npz"], capsys)
+    one_line_error(code, err, fragment, "--modal data is in SI")
+    assert not (tmp_path / "m.npz").exists()
+
+
+def test_rel_unlike_si_material_is_a_note_for_frequencies(tmp_path, capsys):
+    p = _deck(tmp_path, "*DENSITY\n8000.0", "*DENSITY\n8e-09")
+    code, out, err = cli(["modes", p, "--n", "2"], capsys)
+    assert code == 0, err
+    assert "note: material 'steel'" in out and "any consistent unit system" in out, out
 
 
 def test_rel_plausible_ranges_hold_real_materials():
