@@ -61,6 +61,24 @@ def _per_seed(summary: dict) -> dict:
     return dict(sorted(out.items()))
 
 
+def _agreement_text(a: dict) -> str:
+    """``"of 40 printed numbers 31 within 1 %, 36 within 5 %; 3/3 limits met; 2/2 statements
+    equal; 4 errata"``."""
+    return (f"of {a['numbers']} printed numbers {a['within_1pct']} within 1 %, "
+            f"{a['within_5pct']} within 5 %; {a['bounds_met']}/{a['bounds']} limits met; "
+            f"{a['statements_equal']}/{a['statements']} statements equal; "
+            f"{len(a['errata'])} errata")
+
+
+def _per_seed_agreement(results: dict[str, dict]) -> dict:
+    from .. import examples
+
+    out: dict[str, list] = {}
+    for res in results.values():
+        out.setdefault(res.get("seed", res["name"].split("_")[0]), []).extend(res["values"])
+    return {seed: examples.agreement(vals) for seed, vals in sorted(out.items())}
+
+
 def run(args: argparse.Namespace) -> int:
     from .. import examples
 
@@ -72,9 +90,10 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.all:
         out = args.out if args.out is not None else Path("examples")
-        summary = {}
+        summary, results = {}, {}
         for n in names:
             res = examples.run_example(n, Path(out) / n, quick=args.quick)
+            results[n] = res
             errs = [v["rel_error"] for v in res["values"]
                     if v.get("rel_error") is not None and v.get("kind", "seed") == "seed"]
             flat = [e for x in errs for e in (x if isinstance(x, list) else [x])]
@@ -88,9 +107,15 @@ def run(args: argparse.Namespace) -> int:
         print("per seed (values the seed prints; analogues and non-seed values apart):")
         for seed, c in per_seed.items():
             print(f"  {seed:10s} {_counts_text(c)}")
+        agree = _per_seed_agreement(results)
+        print("against the values as printed (seed values; relative error to the printed "
+              "number, whatever the stated tolerance):")
+        for seed, a in agree.items():
+            print(f"  {seed:10s} {_agreement_text(a)}")
         fd, tmp = tempfile.mkstemp(dir=out, prefix=".summary.", suffix=".json")
         with os.fdopen(fd, "w") as fh:
-            json.dump({"examples": summary, "per_seed": per_seed}, fh, indent=2)
+            json.dump({"examples": summary, "per_seed": per_seed, "printed_agreement": agree},
+                      fh, indent=2)
             fh.write("\n")
         os.replace(tmp, Path(out) / "summary.json")
         print(f"wrote {Path(out) / 'summary.json'}")

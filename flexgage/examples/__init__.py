@@ -64,10 +64,10 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from ._records import COUNTED, KINDS, count, plain, value
+from ._records import COUNTED, KINDS, agreement, count, plain, value
 
-__all__ = ["SEEDS", "KINDS", "COUNTED", "count", "example_names", "load_example", "run_example",
-           "plain", "seed_of", "value", "write_report", "write_results"]
+__all__ = ["SEEDS", "KINDS", "COUNTED", "agreement", "count", "example_names", "load_example",
+           "run_example", "plain", "seed_of", "value", "write_report", "write_results"]
 
 #: The seeds (``/work/shared/seeds`` index) an example can belong to.
 SEEDS = {

@@ -13,7 +13,7 @@ import math
 from typing import Any
 
 __all__ = ["KINDS", "COUNTED", "STATUSES", "DEFAULT_TOL", "DEFAULT_APPROX", "value", "count",
-           "plain", "half_unit"]
+           "agreement", "plain", "half_unit"]
 
 #: What a record is.  Only ``seed`` records (a number or statement the seed prints) enter
 #: the reproduced / approximate / missed counts; ``analogue`` records test a seed's claim on
@@ -213,4 +213,55 @@ def count(values: list[dict]) -> dict[str, int]:
         if st is None:  # a record written before the labels existed
             st = "not counted"
         out[st] = out.get(st, 0) + 1
+    return out
+
+
+def _num(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def agreement(values: list[dict]) -> dict[str, Any]:
+    """How close flexgage is to the values *as printed*, whatever the stated tolerance.
+
+    Over the ``seed`` records only: a printed number (or list of numbers, judged by its
+    largest element-wise relative error against the printed value, never the recomputed one)
+    is within 1 %, within 5 % (cumulative) or beyond; a stated limit ("less than 3 ms") is met
+    or not; a printed statement (boolean, name, list of names) is equal or not.  Records with
+    a ``recomputed`` column are the errata and listed by key with their reason.
+
+    Returns
+    -------
+    dict with ``numbers, within_1pct, within_5pct, beyond_5pct, bounds, bounds_met,
+    statements, statements_equal, errata`` (list of ``{"key", "reason"}``).
+
+    >>> agreement([value("a", 1.004, 1.0), value("b", 1.03, 1.0), value("c", 2.0, 1.0),
+    ...            value("d", True, True), value("e", 80.0, 90.0, bound="upper")])["within_5pct"]
+    2
+    """
+    out: dict[str, Any] = {"numbers": 0, "within_1pct": 0, "within_5pct": 0, "beyond_5pct": 0,
+                           "bounds": 0, "bounds_met": 0, "statements": 0, "statements_equal": 0,
+                           "errata": []}
+    for v in values:
+        if v.get("kind", "seed") != "seed" or v.get("published") is None:
+            continue
+        if v.get("recomputed") is not None:
+            out["errata"].append({"key": v["key"], "reason": v.get("recomputed_reason", "")})
+        p, c = v["published"], v["computed"]
+        if v.get("bound"):
+            out["bounds"] += 1
+            out["bounds_met"] += v.get("status") == "reproduced"
+            continue
+        rel = _rel(c, p)
+        if rel is None or not all(_num(e) for e in _flat(p)):
+            out["statements"] += 1
+            out["statements_equal"] += c == p
+            continue
+        e = max((x if math.isfinite(x) else math.inf) for x in _flat(rel))
+        out["numbers"] += 1
+        if e <= 0.01:
+            out["within_1pct"] += 1
+        if e <= 0.05:
+            out["within_5pct"] += 1
+        else:
+            out["beyond_5pct"] += 1
     return out

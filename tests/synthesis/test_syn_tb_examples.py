@@ -60,6 +60,23 @@ def test_labels_published_recomputed_and_kinds():
     assert (c["reproduced"], c["missed"], c["not counted"]) == (1, 1, 1)
 
 
+def test_agreement_counts_against_the_printed_value():
+    """``agreement`` judges the printed value, not the stated tolerance nor the erratum."""
+    value = examples.value
+    vals = [value("a", 1.004, 1.0), value("b", 1.03, 1.0), value("c", 1.2, 1.0, tol=0.25,
+                                                                    tol_reason="loose"),
+            value("d", [1.0, 1.02], [1.0, 1.0]),
+            value("e", 2.0, 1.9, recomputed=2.0, recomputed_reason="typo"),
+            value("f", True, True), value("g", ["4y"], ["5y"]),
+            value("h", 80.0, 90.0, bound="upper"), value("i", 99.0, 90.0, bound="upper"),
+            value("j", 5.0, 1.0, kind="round_trip"), value("k", 3.0, kind="derived")]
+    a = examples.agreement(vals)
+    assert vals[2]["status"] == "reproduced"          # within its stated 25 % ...
+    assert (a["numbers"], a["within_1pct"], a["within_5pct"], a["beyond_5pct"]) == (5, 1, 3, 2)
+    assert (a["bounds"], a["bounds_met"], a["statements"], a["statements_equal"]) == (2, 1, 2, 1)
+    assert a["errata"] == [{"key": "e", "reason": "typo"}]  # e: 5.3 % off its printed 1.9
+
+
 def test_every_example_declares_its_seed():
     for n in examples.example_names():
         assert examples.seed_of(examples.load_example(n)) in examples.SEEDS, n
@@ -94,5 +111,11 @@ def test_cli_example_all(tmp_path, monkeypatch, capsys):
     full = json.loads((tmp_path / "summary.json").read_text())
     assert full["per_seed"]["chen"]["reproduced"] == (summ["chen_rpt"]["counts"]["reproduced"]
                                                       + summ["chen_cnf"]["counts"]["reproduced"])
+    agree = full["printed_agreement"]["chen"]
+    assert agree == examples.agreement(
+        json.loads((tmp_path / "chen_rpt" / "results.json").read_text())["values"]
+        + json.loads((tmp_path / "chen_cnf" / "results.json").read_text())["values"])
+    assert agree["numbers"] >= 8 and agree["within_1pct"] >= 8
     out = capsys.readouterr().out
     assert "per seed" in out and "chen" in out.split("per seed")[1]
+    assert "as printed" in out and "within 1 %" in out
