@@ -8,7 +8,8 @@ The study: hinge thickness (4 values) x rail height (4 values) x VCM effort weig
 Printed per executor: wall time, speedup over serial, the stage tasks (distinct, computed,
 reused: the dedup of the shared stages -- the effort weight shares mesh, modes and
 placement), the summed task time, the executor overhead per variant
-``(wall - sum(task seconds) / workers) / variants`` and, from a second run on the full
+``(wall - sum(task seconds) / workers) / variants``, the CPU time of driver and workers
+(load-independent: what the executor costs in work, not in waiting) and, from a second run on the full
 cache (every task a hit), the cost per variant of a resumed study. Then whether the three
 tables are byte-identical. ``uptime`` is printed before and after: the reference machine
 is shared, so absolute times are noisy and the ratios of one run are what counts.
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -69,6 +71,13 @@ def _uptime() -> str:
         return "uptime unavailable"
 
 
+def _cpu_seconds() -> float:
+    """User + system CPU seconds of this process and of its reaped children (the pool's and
+    a LocalCluster's worker processes are reaped when the executor closes)."""
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 @contextmanager
 def _one_cpu(pin: bool):
     """The serial baseline on one CPU: the placement stage sizes its thread pool by the
@@ -110,10 +119,10 @@ def main(argv=None) -> int:
             out = Path(tmp) / name
             print(f"\n{name}: load before {_uptime()}", flush=True)
             with _one_cpu(name == "serial"):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), _cpu_seconds()
                 res = run_study(design, study, out, executor=name,
                                 workers=None if name == "serial" else args.workers, quiet=True)
-                wall = time.perf_counter() - t0
+                wall, cpu = time.perf_counter() - t0, _cpu_seconds() - c0
                 t0 = time.perf_counter()
                 again = run_study(design, study, out, executor=name,
                                   workers=None if name == "serial" else args.workers, quiet=True)
@@ -134,6 +143,8 @@ def main(argv=None) -> int:
                   f"{wall - eng - res.startup_seconds:.1f} s")
             print(f"  executor overhead per variant: {(eng - task_s / w) / n:6.3f} s "
                   f"(engine time - task time / workers)")
+            print(f"  CPU time (driver + workers) {cpu:.1f} s = {cpu / n:.2f} s per variant; "
+                  f"CPU / wall = {cpu / wall:.2f} cores")
             print(f"  rerun on the full cache: {warm:.1f} s, engine {again.engine_seconds:.1f} s = "
                   f"{again.engine_seconds / n:.3f} s per variant ({again.counts['reused']} tasks "
                   f"reused, {again.counts['computed']} computed)")

@@ -182,9 +182,11 @@ class DaskExecutor(Executor):
             except OSError as exc:
                 raise DesignError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
         else:
-            self.cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
-                                                    processes=True, dashboard_address=None,
-                                                    silence_logs=logging.ERROR)
+            # no dashboard; the scheduler's HTTP server (health routes) on a free port, not
+            # on 8787, which another cluster on the machine may hold (a warning otherwise)
+            self.cluster = distributed.LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR)
             self.client = distributed.Client(self.cluster)
         self.scheduler = scheduler or self.cluster.scheduler_address
         self.workers = len(self.client.scheduler_info().get("workers", {})) or workers
