@@ -26,14 +26,15 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from .cache import Cache, cache_root
-from .design import Design, to_toml
+from .design import Design, canonical_json, sha256_text, to_toml
 from .errors import DesignError
-from .outputs import ResultsFolder, check_output_dir
+from .outputs import JOURNAL, MANIFEST, ResultsFolder, check_output_dir, read_manifest
 from .progress import Progress
 from .stages import NAMES
-from .stages.base import Stage, stage_key
+from .stages.base import Stage, environment_fingerprint, source_fingerprint, stage_key
 
-__all__ = ["STAGES", "RESULTS_READS", "StageRecord", "RunResult", "run_design", "obtain", "output_dir"]
+__all__ = ["STAGES", "RESULTS_READS", "StageRecord", "RunResult", "run_design", "obtain", "output_dir",
+           "results_key"]
 
 log = logging.getLogger("flexgage")
 
@@ -142,12 +143,20 @@ def run_design(
     stream: TextIO | None = None,
     measure_memory: bool = False,
     cache_dir: str | Path | None = None,
+    skip_current: bool = False,
 ) -> RunResult:
     """Run the stages of ``design`` up to ``stop_after`` and write the results folder.
 
     ``force`` recomputes every stage and lets the run write into a folder flexgage did not
     create (never deleting or overwriting a file flexgage did not write). ``cache_dir`` is
     the cache root (``--cache``; default :func:`flexgage.cache.cache_root`).
+
+    ``skip_current`` (the command line's choice): when the results folder already holds
+    exactly the results of this run — its ``run.json`` records the same results key
+    (:func:`results_key`: every stage key, the resolved design, the code of flexgage and the
+    library versions) and every file of its manifest is there, unchanged — nothing is
+    loaded, computed or written; the records say ``cached`` and ``RunResult.values`` is
+    empty (the summary comes from ``run.json``).
 
     Raises
     ------
@@ -159,6 +168,15 @@ def run_design(
     stream = stream if stream is not None else sys.stderr
     outp = check_output_dir(output_dir(design, out), force)
     tasks = plan(design, stop_after)  # resolves every stage's inputs: cheap checks first
+    if skip_current and not force and not cache_only:
+        current = _current_results(design, outp, tasks)
+        if current is not None:
+            if not quiet:
+                for r in current.records:
+                    if r.status == "cached":
+                        Progress(r.name, stream=stream).message(f"cached ({r.key[:12]})")
+                Progress("output", stream=stream).message(f"up to date: {outp}")
+            return current
     cache = Cache(cache_root(outp, cache_dir))
     records: list[StageRecord] = []
     values: dict[str, Any] = {}
@@ -203,6 +221,46 @@ def run_design(
     return RunResult(outp, report_path, records, summary, values)
 
 
+def _planned_stages(tasks) -> list[dict[str, str]]:
+    """``run.json``'s stage list of a run of ``tasks`` in which every runnable stage gets its
+    value (``done``), as :func:`_write_results` records it."""
+    return [{"name": t.name, "status": "done" if t.status == "run" else t.status,
+             "key": t.key, "note": t.note} for t in tasks]
+
+
+def results_key(design: Design, stages: list[dict[str, str]]) -> str:
+    """The key of a whole results folder: SHA-256 of the stage list of ``run.json`` (names,
+    statuses, stage keys), the resolved design (which holds the ``[output]`` options), the
+    source of the flexgage package (writers, report templates) and the library versions."""
+    return sha256_text("flexgage-results-1", canonical_json(stages), resolved_design_toml(design),
+                       source_fingerprint("flexgage"), environment_fingerprint())
+
+
+def _current_results(design: Design, outp: Path, tasks) -> RunResult | None:
+    """The :class:`RunResult` of a results folder that already holds this run's results
+    (see :func:`run_design`, ``skip_current``), else None. The files' hashes were checked
+    against the manifest by :func:`flexgage.outputs.check_output_dir`."""
+    import json
+
+    manifest = read_manifest(outp) if outp.is_dir() else None
+    if not manifest or (outp / JOURNAL).exists() or not (outp / MANIFEST).is_file():
+        return None
+    try:
+        recorded = json.loads((outp / "run.json").read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    stages = _planned_stages(tasks)
+    if (not isinstance(recorded, dict) or recorded.get("stages") != stages
+            or recorded.get("results_key") != results_key(design, stages)
+            or not all((outp / rel).is_file() for rel in manifest)):
+        return None
+    records = [StageRecord(t.name, "cached" if t.status == "run" else t.status, t.key,
+                           note=t.note) for t in tasks]
+    report = outp / "report.html"
+    return RunResult(outp, report if "report.html" in manifest else None, records,
+                     recorded.get("summary") or {})
+
+
 def _summary(design: Design, values: Mapping[str, Any]) -> dict[str, Any]:
     """The headline numbers: mesh size, mode table, best gage, PES σ."""
     s: dict[str, Any] = {"design": design.name}
@@ -242,11 +300,10 @@ def _write_results(design: Design, values: Mapping[str, Any], records: list[Stag
     from .stages import REGISTRY
 
     rf.write_text("design.toml", resolved_design_toml(design))
-    rf.write_json("run.json", {
-        "design": design.name,
-        "stages": [{"name": r.name, "status": _stable_status(r.status), "key": r.key,
-                    "note": r.note} for r in records],
-    })
+    stages = [{"name": r.name, "status": _stable_status(r.status), "key": r.key,
+               "note": r.note} for r in records]
+    rf.write_json("run.json", {"design": design.name, "stages": stages,
+                               "results_key": results_key(design, stages), "summary": summary})
     options = design["output"]
     for name, stage in REGISTRY.items():
         if name in values and stage.publish is not None:

@@ -14,11 +14,21 @@ Modules (all numpy-batched over candidates):
   ``flexgage place`` workflow
 """
 
-from .candidates import Candidates, candidate_set, gage_rows
-from .config import PlacementConfig, load_config, parse_config
-from .errors import PlacementError
-from .lqg import Eigenbasis, LQGResult, lqg_cost, lqg_cost_multi
-from .model import ModalPlant, plant_from_modal
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: Public names and the submodule that defines them. Imported on first access (PEP 562), so
+#: that ``import placement.config`` (the design file's schema) does not load the kernels and
+#: with them fem and scipy.
+_LAZY = {
+    "Candidates": "candidates", "candidate_set": "candidates", "gage_rows": "candidates",
+    "PlacementConfig": "config", "load_config": "config", "parse_config": "config",
+    "PlacementError": "errors",
+    "Eigenbasis": "lqg", "LQGResult": "lqg", "lqg_cost": "lqg", "lqg_cost_multi": "lqg",
+    "ModalPlant": "model", "plant_from_modal": "model",
+}
 
 __all__ = [
     "Candidates",
@@ -35,3 +45,15 @@ __all__ = [
     "parse_config",
     "plant_from_modal",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _LAZY:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

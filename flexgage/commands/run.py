@@ -51,7 +51,7 @@ def execute(args: argparse.Namespace, stop_after: str = "report", cache_only: bo
     quiet = bool(getattr(args, "quiet", False))
     result = run_design(design, args.out, force=bool(getattr(args, "force", False)),
                         stop_after=stop_after, cache_only=cache_only, quiet=quiet,
-                        cache_dir=getattr(args, "cache", None))
+                        cache_dir=getattr(args, "cache", None), skip_current=True)
     if not quiet:
         print(summary_table(result), file=sys.stdout)
     return 0

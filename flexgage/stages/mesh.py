@@ -26,10 +26,7 @@ from typing import Any
 import numpy as np
 
 import meshes
-from fem.modal_data import file_sha256
 from meshes import Mesh, Suspension, SuspensionParameterError, SuspensionParameters
-from meshes.nastran.deckfile import read_deck_text
-from meshes.read import deck_format
 from meshes.suspension import make_parameters
 
 from ..design import Design
@@ -66,6 +63,9 @@ def input_files(path: Path) -> list[Path]:
     does (relative to the including file) — over-approximating (a misspelt include still
     counts), never under-: a changed include must change the key.
     """
+    from meshes.nastran.deckfile import read_deck_text
+    from meshes.read import deck_format
+
     fmt = deck_format(path)
     if fmt == "nastran":
         return list(dict.fromkeys(Path(f) for f in read_deck_text(path).files))
@@ -98,6 +98,8 @@ def _inputs(v: DesignView) -> dict[str, Any]:
         except SuspensionParameterError as exc:
             raise DesignError(f"geometry.suspension: {exc}") from None
         return {"kind": kind, "parameters": params}
+    from fem.modal_data import file_sha256
+
     path = v.path("geometry.file").absolute()
     if not path.is_file():
         raise DesignError(f"geometry.file = {v['geometry.file']!r}: no such file ({path})")

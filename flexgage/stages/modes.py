@@ -14,21 +14,17 @@ import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-
-import fem
-import meshes
-from fem import classify_modes, load_modal, save_modal
-from fem.damping import Rayleigh
-from fem.file_model import model_from_mesh
-from fem.modal_analysis import modal_analysis
 
 from ..errors import DesignError
 from ..outputs import json_text
 from .base import DesignView, Stage
 from .mesh import MeshValue
+
+if TYPE_CHECKING:  # fem is imported where it runs (a cached run needs none of it)
+    import fem
 
 __all__ = ["STAGE", "ModesValue", "build_model"]
 
@@ -74,6 +70,9 @@ def _inputs(v: DesignView) -> dict[str, Any]:
 def build_model(model_inputs: Mapping[str, Any] | None, mv: MeshValue) -> fem.Model:
     """The :class:`fem.Model`: the suspension's, or the mesh file's (:func:`fem.file_model.model_from_mesh`:
     a deck's whole model) with the design's sections and supports where it gives them."""
+    import fem
+    from fem.file_model import model_from_mesh
+
     if mv.suspension is not None:
         return fem.suspension_model(mv.suspension)
     assert model_inputs is not None
@@ -100,6 +99,10 @@ def build_model(model_inputs: Mapping[str, Any] | None, mv: MeshValue) -> fem.Mo
 
 
 def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> ModesValue:
+    from fem import classify_modes
+    from fem.damping import Rayleigh
+    from fem.modal_analysis import modal_analysis
+
     mv: MeshValue = upstream["mesh"]
     model = build_model(inputs.get("model"), mv)
     d = inputs["damping"]
@@ -153,6 +156,8 @@ def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> Mo
 
 
 def _save(value: ModesValue, d: Path) -> None:
+    from fem import save_modal
+
     save_modal(value.modal, d / "modal.npz")
     with open(d / "shapes.npz", "wb") as f:
         np.savez(f, shapes=value.shapes, nodes=value.nodes, conn=value.conn)
@@ -160,6 +165,8 @@ def _save(value: ModesValue, d: Path) -> None:
 
 
 def _load(d: Path) -> ModesValue:
+    from fem import load_modal
+
     modal = load_modal(d / "modal.npz")
     with np.load(d / "shapes.npz", allow_pickle=False) as z:
         shapes, nodes, conn = z["shapes"], z["nodes"], z["conn"]
@@ -169,6 +176,8 @@ def _load(d: Path) -> ModesValue:
 def _publish(value: ModesValue, upstream: Mapping[str, Any], rf, options: Mapping[str, Any]) -> None:
     """``modal.npz``/``.json``, ``modes.json`` and ``modes.vtu`` (mode shapes as point data,
     top-surface strains as cell data, on the mesh of the mesh stage)."""
+    import meshes
+
     for name in ("modal.npz", "modal.json", "modes.json"):
         rf.copy(value.dir / name, name)
     if options["vtu"]:

@@ -27,12 +27,8 @@ from typing import Any
 
 import numpy as np
 
-import meshes
-from placement import report as prep
 from placement.config import OPTIONS as PLACEMENT_OPTIONS
 from placement.config import PlacementConfig, parse_config
-from placement.lqg import Eigenbasis
-from placement.run import _plant, run_placement
 
 from ..schema import SET_BY_THE_RUN
 from ..errors import DesignError
@@ -117,6 +113,9 @@ def _w_for_target(modal, cfg: PlacementConfig, target_nm: float) -> float:
     """``w`` scaled so that sqrt(J_open) = ``target_nm`` (unchanged for a target of 0)."""
     if target_nm <= 0:
         return cfg.w
+    from placement.lqg import Eigenbasis
+    from placement.run import _plant
+
     j0 = float(Eigenbasis.of(_plant(modal, cfg)).J0)
     return cfg.w * (target_nm * 1e-9) ** 2 / j0
 
@@ -143,6 +142,10 @@ def _check_offtrack_observable(modal, shapes: np.ndarray) -> None:
 
 
 def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> PlacementValue:
+    import meshes
+    from placement import report as prep
+    from placement.run import run_placement
+
     modes, mesh_value = upstream["modes"], upstream["mesh"]
     modal = modes.modal
     target = inputs["open_loop_offtrack_nm"]

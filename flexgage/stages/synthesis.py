@@ -28,23 +28,16 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control as ct
 import numpy as np
-
-from synthesis import h2norm, h2syn, hinfsyn, loop_margins, output_rms, pes_sigma
-from synthesis.errors import SynthesisError
-from synthesis.export import mat_bytes, mat_variables
-from synthesis.h2 import closed_loop
-from synthesis.lqg import lqg
-from synthesis.periodic import PeriodicSS
-from synthesis.periodic.track_following import track_following_from_modal
-from synthesis.plant import VCM, Gage, Microactuator, discretize, hdd_plant
 
 from ..figures import freq_response
 from ..outputs import json_text
 from .base import DesignView, Stage
+
+if TYPE_CHECKING:  # the libraries are imported where they run (a cached run needs none)
+    from synthesis.plant import VCM
 
 __all__ = ["STAGE", "SynthesisValue", "synthesize"]
 
@@ -64,6 +57,8 @@ def _ss_arrays(prefix: str, sys) -> dict[str, np.ndarray]:
 
 
 def _ss_from(z, prefix: str, dt: float):
+    import control as ct
+
     return ct.ss(z[f"{prefix}_A"], z[f"{prefix}_B"], z[f"{prefix}_C"], z[f"{prefix}_D"], dt)
 
 
@@ -118,12 +113,16 @@ class SynthesisValue:
         design, a :class:`synthesis.periodic.PeriodicSS`."""
         if self.info.get("periodic"):
             a = self.arrays
+            from synthesis.periodic import PeriodicSS
+
             return PeriodicSS(*(list(a[f"K_{k}"]) for k in "ABCD"), dt=self.info["dt"])
         return self.system("K")
 
     def write_results(self, rf) -> None:
         """``controller.mat`` (:func:`synthesis.export.mat_variables` layout),
         ``controller.json`` and ``synthesis.json``."""
+        from synthesis.export import mat_bytes, mat_variables
+
         rf.write_bytes("controller.mat", mat_bytes(mat_variables(
             self.controller(), self.info["plant"]["units"],
             inputs=self.info["controller_inputs"], outputs=self.info["controller_outputs"],
@@ -142,11 +141,15 @@ def _num(x) -> str:
 
 def _vcm(spec: Mapping[str, Any]) -> VCM:
     """The VCM of Chen et al. (6.4) with the design's limit, weight and disturbance."""
+    from synthesis.plant import VCM
+
     return VCM(u_max=spec["max_control_v"], weight=spec["effort_weight"],
                disturbance=spec["vcm_disturbance"], arm_length=spec["arm_length_m"])
 
 
 def _plant(spec: dict, modal, gages):
+    from synthesis.plant import Gage, Microactuator, discretize, hdd_plant
+
     rate = spec["sample_rate_hz"]
     g_objs = [Gage(int(g["element"]), g["surface"], float(g["theta_deg"]),
                    k_sense=spec["k_sense"], noise=spec["gage_noise"]) for g in gages]
@@ -162,6 +165,10 @@ def _plant(spec: dict, modal, gages):
 
 def _lqg(P, info):
     """LQG of the generalized plant (weights and noise from its C1, D12, B1, D21)."""
+    import control as ct
+
+    from synthesis.lqg import lqg
+
     nw = P.ninputs - info.ncon
     nz = P.noutputs - info.nmeas
     A, B, C, D = (np.asarray(x, float) for x in (P.A, P.B, P.C, P.D))
@@ -225,6 +232,10 @@ def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> "S
 
 
 def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
+    from synthesis import h2norm, h2syn, hinfsyn, loop_margins, output_rms, pes_sigma
+    from synthesis.errors import SynthesisError
+    from synthesis.h2 import closed_loop
+
     method = spec["method"]
     with prog.ticker("building the generalized plant"):
         P, info, g_objs = _plant(spec, modal, gages)
@@ -314,6 +325,8 @@ def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
 def _compute_periodic(sy: dict, modal, gages, prog) -> "SynthesisValue":
     """Conway & Horowitz multi-rate guaranteed-cost design of the suspension
     (:func:`synthesis.periodic.track_following.track_following_from_modal`)."""
+    from synthesis.periodic.track_following import track_following_from_modal
+
     N = int(round(sy["fast_rate_hz"] / sy["sample_rate_hz"]))
     gage = (int(gages[0]["element"]), gages[0]["surface"], float(gages[0]["theta_deg"])) \
         if gages else None

@@ -68,8 +68,9 @@ sys.exit(main(["-q", "run", "--stage", "modes", "--out", sys.argv[1]]))
 
 
 @pytest.mark.parametrize("delete", [
-    "del fem.classify_modes",
-    "import fem.mode_type\ndel fem.classify_modes\ndel fem.mode_type.classify_modes",
+    # fem exports its names lazily (PEP 562): remove the export, or the function itself
+    "fem.__dict__.pop('classify_modes', None)\ndel fem._LAZY['classify_modes']",
+    "import fem.mode_type\nfem.__dict__.pop('classify_modes', None)\ndel fem.mode_type.classify_modes",
 ], ids=["namespace", "everywhere"])
 def test_app_missing_library_function_fails_the_run(tmp_path, delete):
     """A library function the stages need is missing: the run fails with a traceback naming
