@@ -22,7 +22,8 @@ from fem.files import atomic_write
 from .config import CRITERIA
 from .run import PlacementResult
 
-__all__ = ["write_json", "write_figures", "write_vtu", "write_all"]
+__all__ = ["write_json", "write_figures", "figure_data", "figure_pngs", "FIGURE_NAMES", "write_vtu",
+           "write_all"]
 
 
 def _jsonable(obj: Any) -> Any:
@@ -126,86 +127,132 @@ def _triangulation(xy: np.ndarray, size: np.ndarray):
     return tri
 
 
-def write_figures(res: PlacementResult, data, outdir: Path) -> list[Path]:
-    """``placement_map.png``, ``placement_theta.png``, ``sensor_requirement.png``."""
-    import matplotlib
+#: The figures of :func:`figure_pngs`, in order.
+FIGURE_NAMES = ("placement_map", "placement_theta", "sensor_requirement")
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+
+def figure_data(res: PlacementResult, data) -> dict[str, np.ndarray]:
+    """Everything the figures draw besides ``res.summary``: a few arrays of the size of the
+    element count (not the candidate table), so that a design run can store them with its
+    placement result and draw the figures later (:func:`figure_pngs`).
+
+    Returns
+    -------
+    dict of ndarray
+        ``centroid_mm`` (E, 2) element centroids in plan view (mm), ``half_mm`` (E,) half
+        the square root of the element area (mm), ``region`` (E,) region names,
+        ``element`` (Ec,) candidate element indices, ``surfaces`` (S,), ``best_over_angle``
+        (S, Ec) the ranking criterion optimized over the angle, ``theta_deg`` (T,),
+        ``curve_names`` (K,) and ``curves`` (K, T) the criteria versus angle at the best
+        candidate's element and surface.
+    """
+    c = res.candidates
+    m = res.maps[res.rank_by]
+    minimize = CRITERIA[res.rank_by][0] == "min"
+    b = res.summary["best"][0]
+    s0 = c.surfaces.index(b["surface"])
+    e0 = int(np.flatnonzero(c.element == b["element_index"])[0])
+    names = [k for k in ("lqg_exact", "lqg_approx") if k in res.maps] or [res.rank_by]
+    return {
+        "centroid_mm": np.asarray(data.element_centroid[:, :2], float) * 1e3,
+        "half_mm": np.sqrt(np.asarray(data.element_area, float)) * 1e3 / 2,
+        "region": np.asarray(data.element_region, dtype=str),
+        "element": np.asarray(c.element, dtype=np.int64),
+        "surfaces": np.asarray(c.surfaces, dtype=str),
+        "best_over_angle": m.min(axis=2) if minimize else m.max(axis=2),
+        "theta_deg": np.asarray(c.theta_deg, float),
+        "curve_names": np.asarray(names, dtype=str),
+        "curves": np.stack([res.maps[k][s0, e0] for k in names]),
+    }
+
+
+def _png(fig) -> bytes:
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=120, format="png", metadata={"Software": None})
+    return buf.getvalue()
+
+
+def figure_pngs(fd: dict[str, np.ndarray], summary: dict[str, Any]) -> dict[str, bytes]:
+    """The PNG files (by :data:`FIGURE_NAMES`) of :func:`figure_data` and the placement
+    summary (``rank_by``, ``best``, ``requirement``, ``materials``), drawn on Agg canvases.
+    The same arrays give the same bytes (``flexgage place`` and the design run)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.collections import PolyCollection
     from matplotlib.colors import LogNorm
+    from matplotlib.figure import Figure
 
-    outdir = Path(outdir)
-    files = []
-    c = res.candidates
-    rank = res.rank_by
+    def new(figsize, rows: int = 1):
+        fig = Figure(figsize=figsize)
+        FigureCanvasAgg(fig)
+        return fig, fig.subplots(rows, 1, squeeze=False)[:, 0]
+
+    out: dict[str, bytes] = {}
+    rank = summary["rank_by"]
     minimize = CRITERIA[rank][0] == "min"
-    cent = data.element_centroid[:, :2] * 1e3  # mm
-    half = np.sqrt(data.element_area) * 1e3 / 2
+    cent, half, region = fd["centroid_mm"], fd["half_mm"], fd["region"]
+    element, surfaces = fd["element"], [str(x) for x in fd["surfaces"]]
     # -- heatmap per surface -------------------------------------------------------------
-    S = len(c.surfaces)
-    fig, axes = plt.subplots(S, 1, figsize=(9, 2.6 * S + 0.8), squeeze=False)
-    m = res.maps[rank]
-    val_all = m.min(axis=2) if minimize else m.max(axis=2)  # (S, E)
+    S = len(surfaces)
+    fig, axes = new((9, 2.6 * S + 0.8), S)
+    val_all = fd["best_over_angle"]  # (S, Ec)
     pos = val_all[np.isfinite(val_all) & (val_all > 0)]
     norm = LogNorm(vmin=pos.min(), vmax=pos.max()) if pos.size else None
-    best_list = res.summary["best"][:10]
-    tri = _triangulation(cent[c.element], 2 * half[c.element])
-    for s, ax in enumerate(axes[:, 0]):
+    best_list = summary["best"][:10]
+    tri = _triangulation(cent[element], 2 * half[element])
+    cmap = "viridis_r" if minimize else "viridis"
+    for s, ax in enumerate(axes):
         vals = val_all[s]
         if tri is not None:
-            pc = ax.tripcolor(tri, np.clip(vals, norm.vmin, norm.vmax) if norm else vals, cmap="viridis_r" if minimize else "viridis", norm=norm, shading="gouraud")
+            pc = ax.tripcolor(tri, np.clip(vals, norm.vmin, norm.vmax) if norm else vals, cmap=cmap, norm=norm, shading="gouraud")
         else:  # too few candidates for a triangulation: squares of the element area
-            xy = cent[c.element]
-            h = half[c.element][:, None]
+            xy = cent[element]
+            h = half[element][:, None]
             sq = np.stack([xy + np.hstack([-h, -h]), xy + np.hstack([h, -h]), xy + np.hstack([h, h]), xy + np.hstack([-h, h])], axis=1)
-            pc = PolyCollection(sq, array=vals, cmap="viridis_r" if minimize else "viridis", norm=norm, edgecolors="none")
+            pc = PolyCollection(sq, array=vals, cmap=cmap, norm=norm, edgecolors="none")
             ax.add_collection(pc)
-        for r in sorted(set(data.element_region.tolist())):
-            _outline(ax, cent[data.element_region == r], r)
+        for r in sorted(set(region.tolist())):
+            _outline(ax, cent[region == r], r)
         for k, b in enumerate(best_list):
-            if b["surface"] == c.surfaces[s]:
+            if b["surface"] == surfaces[s]:
                 p = cent[b["element_index"]]
                 ax.plot(*p, marker="*", ms=14 if k == 0 else 7, mfc="red" if k == 0 else "orange", mec="k", mew=0.5)
         ax.autoscale_view()
         ax.set_aspect("equal")
         ax.set_xlabel("x along the suspension (mm)")
         ax.set_ylabel("y (mm)")
-        ax.set_title(f"{c.surfaces[s]} surface: best-over-angle {rank} (★ best, ☆ next 9)")
+        ax.set_title(f"{surfaces[s]} surface: best-over-angle {rank} (★ best, ☆ next 9)")
         fig.colorbar(pc, ax=ax, label=_SHORT.get(rank, rank), fraction=0.05, pad=0.02)
     fig.tight_layout()
-    files.append(outdir / "placement_map.png")
-    atomic_write(files[-1], lambda tmp: fig.savefig(tmp, dpi=120, format="png", metadata={"Software": None}))
-    plt.close(fig)
+    out["placement_map"] = _png(fig)
     # -- cost vs theta at the best element (Oldham Fig. 7) ---------------------------------
-    b = res.summary["best"][0]
-    s0 = c.surfaces.index(b["surface"])
-    e0 = int(np.flatnonzero(c.element == b["element_index"])[0])
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for k, style in (("lqg_exact", "-"), ("lqg_approx", "--")):
-        if k in res.maps:
-            ax.semilogy(c.theta_deg, res.maps[k][s0, e0], style, label={"lqg_exact": "exact (Riccati eq. 22)", "lqg_approx": "approximation (eq. 30)"}[k])
-    if not any(k in res.maps for k in ("lqg_exact", "lqg_approx")):
-        ax.plot(c.theta_deg, res.maps[rank][s0, e0], label=rank)
+    b = summary["best"][0]
+    fig, (ax,) = new((7, 4))
+    labels = {"lqg_exact": "exact (Riccati eq. 22)", "lqg_approx": "approximation (eq. 30)"}
+    for name, curve in zip(fd["curve_names"], fd["curves"]):
+        name = str(name)
+        if name in labels:
+            ax.semilogy(fd["theta_deg"], curve, "-" if name == "lqg_exact" else "--", label=labels[name])
+        else:
+            ax.plot(fd["theta_deg"], curve, label=name)
     ax.set_xlabel("gage angle θ from the model x axis (deg)")
     ax.set_ylabel("LQG cost J = off-track estimation variance (m²)")
     ax.set_title(f"Cost vs orientation, element {b['element']} ({b['region']}, {b['surface']})")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    files.append(outdir / "placement_theta.png")
-    atomic_write(files[-1], lambda tmp: fig.savefig(tmp, dpi=120, format="png", metadata={"Software": None}))
-    plt.close(fig)
+    out["placement_theta"] = _png(fig)
     # -- strain per nm off-track per mode ----------------------------------------------------
-    req = res.summary["requirement"]
+    req = summary["requirement"]
     spn = np.asarray(req["strain_per_nm"], dtype=float) * 1e9  # nanostrain per nm
-    fig, ax = plt.subplots(figsize=(7, 4))
-    labels = [f"{i + 1}\n{f / 1e3:.1f} kHz" for i, f in enumerate(req["frequency_hz"])]
+    fig, (ax,) = new((7, 4))
+    labels_ = [f"{i + 1}\n{f / 1e3:.1f} kHz" for i, f in enumerate(req["frequency_hz"])]
     ax.bar(range(spn.size), spn, color="tab:blue")
     ax.set_yscale("log")
-    ax.set_xticks(range(spn.size), labels, fontsize=7)
+    ax.set_xticks(range(spn.size), labels_, fontsize=7)
     for name in ("SCS", "ZnO"):
-        r = res.summary["materials"][name]["resolution"] * 1e9
+        r = summary["materials"][name]["resolution"] * 1e9
         ax.axhline(r, ls="--", lw=1, color="k")
         ax.annotate(f"{name} resolution {r:.2g} nε", (-0.4, r), ha="left", va="bottom", fontsize=7)
     ax.set_xlabel("mode (number, frequency)")
@@ -213,9 +260,17 @@ def write_figures(res: PlacementResult, data, outdir: Path) -> list[Path]:
     ax.set_title(f"Sensor requirement at element {b['element']}, θ = {b['theta_deg']:g}°")
     ax.grid(True, axis="y", which="both", alpha=0.3)
     fig.tight_layout()
-    files.append(outdir / "sensor_requirement.png")
-    atomic_write(files[-1], lambda tmp: fig.savefig(tmp, dpi=120, format="png", metadata={"Software": None}))
-    plt.close(fig)
+    out["sensor_requirement"] = _png(fig)
+    return out
+
+
+def write_figures(res: PlacementResult, data, outdir: Path) -> list[Path]:
+    """``placement_map.png``, ``placement_theta.png``, ``sensor_requirement.png``
+    (:func:`figure_pngs` of :func:`figure_data`)."""
+    files = []
+    for name, png in figure_pngs(figure_data(res, data), res.summary).items():
+        files.append(Path(outdir) / f"{name}.png")
+        atomic_write(files[-1], lambda tmp, png=png: Path(tmp).write_bytes(png))
     return files
 
 

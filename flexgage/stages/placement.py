@@ -6,9 +6,13 @@ Inputs: the resolved :class:`placement.config.PlacementConfig` of the design's
 off-track target. The library evaluates every criterion on every candidate (elements ×
 surfaces × angles), ranks them, selects gages greedily and computes the sensor requirement
 with the gage-resolution tables (Oldham eqs. 39-44). Its writers produce ``placement.csv`` /
-``placement.json`` (with the full candidate table ``placement.parquet``) and the figures
-(:func:`placement.report.write_all`), so the design run and ``flexgage place`` give the same
+``placement.json`` (with the full candidate table ``placement.parquet``,
+:func:`placement.report.write_all`), so the design run and ``flexgage place`` give the same
 files; the VTU carries the per-element fields on the real shell mesh (:func:`meshes.write_vtu`).
+The stage draws no figure: it keeps the few per-element arrays they show
+(:func:`placement.report.figure_data`, ``figure_data.npz``), and the report stage draws them
+with ``flexgage place``'s function (:func:`placement.report.figure_pngs`), once per run and
+not at all in a run or study that stops before the report.
 
 ``placement.open_loop_offtrack_nm`` > 0 scales the disturbance intensity ``w`` so that the
 off-track variance of the flexible modes without any gage (``J_open``, linear in ``w``)
@@ -18,6 +22,7 @@ equals the given σ², which puts the criteria on a physically calibrated scale.
 from __future__ import annotations
 
 import dataclasses
+import io
 import json
 import tempfile
 from collections.abc import Mapping
@@ -41,6 +46,8 @@ READS = ("placement", "synthesis.sample_rate_hz")
 
 #: Files of a placement cache entry that are copied into the results folder.
 FILES = ("placement.parquet", "placement.csv", "placement.json", "placement.vtu")
+#: The arrays the figures are drawn from (:func:`placement.report.figure_data`), in the entry.
+FIGURE_DATA = "figure_data.npz"
 #: Figures of the library's writer, embedded in the report.
 FIGURES = {
     "placement_map": "Placement map: best-over-angle value of the ranking criterion per candidate "
@@ -55,8 +62,9 @@ FIGURES = {
 def config_mapping(v: DesignView) -> dict[str, Any]:
     """The ``placement.toml`` mapping of the design (input of ``parse_config``): the library
     keys of ``[placement]`` that are set (an empty list means "not given"), ``dt`` from
-    ``time`` and ``synthesis.sample_rate_hz``, no VTU (the stage writes it on the mesh)."""
-    raw: dict[str, Any] = {"figures": True, "vtu": False}
+    ``time`` and ``synthesis.sample_rate_hz``, no VTU (the stage writes it on the mesh) and
+    no figures (the report stage draws them from :func:`placement.report.figure_data`)."""
+    raw: dict[str, Any] = {"figures": False, "vtu": False}
     explicit_angles = v["placement.theta_deg"]
     for key in PLACEMENT_OPTIONS:
         if key in SET_BY_THE_RUN or (key == "theta_step_deg" and explicit_angles):
@@ -154,13 +162,15 @@ def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> Pl
         _check_offtrack_observable(modal, modes.shapes)
     cfg = dataclasses.replace(cfg, w=_w_for_target(modal, cfg, target))
     res = run_placement(modal, cfg, progress=lambda d, t: prog.update(d, t, "candidate elements"))
-    with prog.ticker("writing the placement table and figures"), \
-            tempfile.TemporaryDirectory() as tmp:
+    with prog.ticker("writing the placement table"), tempfile.TemporaryDirectory() as tmp:
         t = Path(tmp)
-        written = prep.write_all(res, modal, t)  # what ``flexgage place`` writes
+        written = prep.write_all(res, modal, t)  # what ``flexgage place`` writes, but figures
         fields = prep.cell_fields(res, modal.n_elements)  # ... and the fields on the mesh
         written.append(meshes.write_vtu(mesh_value.mesh, t / "placement.vtu", cell_data=fields))
         files = {f.name: f.read_bytes() for f in written}
+        buf = io.BytesIO()
+        np.savez(buf, **prep.figure_data(res, modal))  # what the figures draw (report stage)
+        files[FIGURE_DATA] = buf.getvalue()
     dp = {"open_loop_offtrack_nm": target, "w_design": inputs["config"]["w"],
           "mode_labels": modes.info["mode_labels"],
           "approx_is_mirror": _mirror_pair(modal, res.summary.get("exact_vs_approx"))}
@@ -192,11 +202,16 @@ def _publish(value: PlacementValue, upstream: Mapping[str, Any], rf, options: Ma
 
 
 def figures(value: PlacementValue):
-    """``(name, png bytes, caption)`` of the library's figures (rendered in the cache entry)."""
+    """``(name, png bytes, caption)`` of the library's figures
+    (:func:`placement.report.figure_pngs`: the same drawing as ``flexgage place``) from the
+    figure data of the cache entry."""
+    from placement.report import figure_pngs
+
+    with np.load(value.dir / FIGURE_DATA, allow_pickle=False) as z:
+        fd = {k: z[k] for k in z.files}
+    pngs = figure_pngs(fd, value.summary)
     for name, caption in FIGURES.items():
-        p = value.dir / f"{name}.png"
-        if p.is_file():
-            yield name, p.read_bytes(), caption
+        yield name, pngs[name], caption
 
 
 def _section(value: PlacementValue) -> dict[str, Any]:

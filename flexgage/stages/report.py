@@ -102,7 +102,7 @@ def _publish(value: FiguresValue, upstream: Mapping[str, Any], rf, options: Mapp
 STAGE = Stage(
     name="report", needs=("mesh",), uses=("modes", "placement", "synthesis"), reads=READS,
     inputs=_inputs, compute=_compute, save=_save, load=_load,
-    code=("flexgage.figures", "flexgage.outputs", "flexgage.stages.placement",
+    code=("flexgage.figures", "flexgage.outputs", "flexgage.stages.placement", "placement.report",
           "flexgage.stages.synthesis"),
     publish=_publish, module=__name__,
 )

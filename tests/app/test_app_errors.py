@@ -149,13 +149,13 @@ def test_app_corrupt_mesh_file(tmp_path, capsys):
 def test_app_infeasible_synthesis(tmp_path, capsys, monkeypatch):
     """A synthesis failure (here: the H-inf gamma iteration finds no feasible gamma) ends
     with the library's one-line message; the modes and placement stay cached."""
-    from flexgage.stages import synthesis as synthesis_stage
+    import synthesis
     from synthesis.errors import SynthesisError
 
     def infeasible(*a, **k):
         raise SynthesisError("hinfsyn: no gamma up to 1e+40 is feasible")
 
-    monkeypatch.setattr(synthesis_stage, "hinfsyn", infeasible)
+    monkeypatch.setattr(synthesis, "hinfsyn", infeasible)  # the stage imports it when it runs
     d = _design(tmp_path, SMALL + '[modes]\ncount = 2\n[placement]\ntheta_step_deg = 45.0\n'
                 '[synthesis]\nmethod = "hinf"\n')
     out = tmp_path / "r"
