@@ -130,6 +130,9 @@ def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[
     data = _select(data, cfg)
     if data.offtrack is None:
         raise PlacementError("the modal data has no 'offtrack' array (head off-track per modal coordinate)")
+    if not np.any(data.offtrack):  # J = 0 for every gage: nothing to rank, no requirement
+        raise PlacementError("the modal data's offtrack is 0 for every mode: no mode moves the head off track, "
+                             "so every gage estimates it exactly (J = 0); check the head point of the model")
     plant = _plant(data, cfg)
     cands = candidate_set(data, cfg.regions, tuple(cfg.surfaces), np.asarray(cfg.theta_deg), cfg.k_sense)
     S, E, T = cands.shape

@@ -80,4 +80,5 @@ def test_app_missing_library_function_fails_the_run(tmp_path, delete):
                        capture_output=True, text=True, timeout=300)
     assert p.returncode not in (0, 2), (p.returncode, p.stderr[-2000:])
     assert "Traceback" in p.stderr and "classify_modes" in p.stderr.splitlines()[-1]
-    assert not out.exists()
+    # the stages import their libraries when they run: the mesh stage may have been cached
+    assert not out.exists() or {q.name for q in out.iterdir()} <= {".flexgage-cache"}
