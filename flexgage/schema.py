@@ -150,6 +150,11 @@ SYNTHESIS = {
                         check=_positive),
     "windage": Key("float", 1e-13, "intensity of each FE disturbance pattern (the lateral head "
                    "force), N^2 s", check=_nonneg),
+    "resonance_scales": Key("floats", [0.75, 1.5], "lqg/h2/hinf: the nominal controller is "
+                            "closed again around plants with every resonance (the suspension's "
+                            "modes and the VCM arm's) at these factors of its frequency: "
+                            "stability and PES σ (Chen et al. sec. 6.3, Fig. 6.4: 75 % and "
+                            "150 %); [] for none", check=_all_positive),
     "vcm_disturbance": Key("float", 1e-8, "intensity of the VCM input disturbance, V^2 s",
                            check=_positive),
     "effort_weight": Key("float", 1e-6, "weight of the VCM voltage in the cost, m/V (1e-6: "

@@ -27,6 +27,7 @@ OPTIONS: dict[str, tuple[str, ...]] = {
     "synthesis.microactuator": ("--microactuator",),
     "synthesis.pes_noise_nm": ("--pes-noise-nm",),
     "synthesis.windage": ("--windage",),
+    "synthesis.resonance_scales": ("--resonance-scales",),
     "synthesis.vcm_disturbance": ("--vcm-disturbance",),
     "synthesis.effort_weight": ("--vcm-weight", "--effort-weight"),
     "synthesis.max_control_v": ("--max-control-v",),
@@ -54,7 +55,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
     parser.add_argument("--modes", type=integer(1), default=None, metavar="N",
                         help="keep the first N modes of the modal data")
-    types = {"float": float, "optfloat": float, "int": int, "str": str}
+    types = {"float": float, "optfloat": float, "floats": float, "int": int, "str": str}
     for dotted, flags in OPTIONS.items():
         table, key = dotted.split(".")
         k = SCHEMA[table][key]
@@ -65,7 +66,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
             default = f"{k.default:g}" if isinstance(k.default, float) else str(k.default)
         text = f"{k.doc}{allowed} (default {default}; design key {dotted})"
         parser.add_argument(*flags, dest=dotted, type=types[k.kind], default=None,
-                            metavar=k.kind.replace("opt", "").upper(),
+                            nargs="*" if k.kind == "floats" else None,
+                            metavar=k.kind.replace("opt", "").rstrip("s").upper(),
                             help=text.replace("%", "%%"))
 
 

@@ -23,6 +23,7 @@ frequency responses for the Bode, sensitivity and PES-spectrum figures.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from collections.abc import Mapping
@@ -45,7 +46,7 @@ __all__ = ["STAGE", "SynthesisValue", "synthesize"]
 _COMMON = ("method", "sample_rate_hz", "use_gages", "vcm", "microactuator", "vcm_disturbance",
            "effort_weight", "max_control_v", "arm_length_m")
 #: ... and those of the LTI methods (lqg, h2, hinf) or of the periodic design.
-_LTI = ("pes_noise_nm", "windage")
+_LTI = ("pes_noise_nm", "windage", "resonance_scales")
 _PERIODIC = ("fast_rate_hz", "uncertain_modes", "freq_uncertainty", "max_iterations",
              "monte_carlo_samples")
 
@@ -147,13 +148,20 @@ def _vcm(spec: Mapping[str, Any]) -> VCM:
                disturbance=spec["vcm_disturbance"], arm_length=spec["arm_length_m"])
 
 
-def _plant(spec: dict, modal, gages):
+def _plant(spec: dict, modal, gages, resonance_scale: float = 1.0):
+    """The generalized plant of ``spec``; ``resonance_scale`` multiplies the frequency of every
+    resonance: the modes of ``modal`` and the VCM arm's (Chen et al. eq. 6.4)."""
     from synthesis.plant import Gage, Microactuator, discretize, hdd_plant
 
     rate = spec["sample_rate_hz"]
     g_objs = [Gage(int(g["element"]), g["surface"], float(g["theta_deg"]),
                    k_sense=spec["k_sense"], noise=spec["gage_noise"]) for g in gages]
     vcm = _vcm(spec)
+    if resonance_scale != 1.0:
+        b = resonance_scale
+        modal = dataclasses.replace(modal, omega=modal.omega * b)
+        vcm = dataclasses.replace(vcm, resonance_2zw=vcm.resonance_2zw * b, resonance_wn2=(
+            None if vcm.resonance_wn2 is None else vcm.resonance_wn2 * b**2))
     ma = Microactuator(model="chen") if spec["microactuator"] == "chen9.2" else None
     pes_rate = rate if rate > 0 else 5e4
     P, info = hdd_plant(modal, g_objs, vcm, ma, pes_noise=(spec["pes_noise_nm"] * 1e-9) ** 2 / pes_rate,
@@ -256,10 +264,8 @@ def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
     Tw = CL  # w -> z
     rms = output_rms(CL)
     dt = float(P.dt or 0.0)
-    eig = np.linalg.eigvals(np.asarray(CL.A)) if CL.nstates else np.zeros(0)
-    stable = bool(np.all(np.abs(eig) < 1) if dt else np.all(eig.real < 0))
+    stable, rho = _closed_loop_stable(CL)
     if not stable or not math.isfinite(s1):
-        rho = float(np.max(np.abs(eig))) if dt else float(np.max(eig.real))
         raise SynthesisError(
             f"synthesis.method = {method!r}: the controller does not stabilize the plant "
             f"(closed-loop {'spectral radius' if dt else 'largest real part of the poles'} "
@@ -288,6 +294,10 @@ def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
             else:
                 _, CL0, _, _ = h2syn(P0, info0.nmeas, info0.ncon)
             figures["pes_sigma_without_gages_nm"] = pes_sigma(CL0, "pes")[0] * 1e9
+    if spec["resonance_scales"]:
+        with prog.ticker("the controller on plants with shifted resonances"):
+            figures["perturbed_resonances"] = [
+                _perturbed(spec, modal, gages, K, b) for b in spec["resonance_scales"]]
     # frequency data for the figures (computed here so the figure stage needs no control)
     f_max = 0.5 / dt if dt else 1e5
     f_hz = np.logspace(1, np.log10(f_max * 0.999), 600)
@@ -320,6 +330,33 @@ def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
     info_out = {"method": method, "dt": dt, "figures": figures, "plant": plant_info,
                 "controller_inputs": list(K.input_labels), "controller_outputs": list(K.output_labels)}
     return SynthesisValue(arrays, json.loads(json_text(info_out)))
+
+
+def _closed_loop_stable(CL) -> tuple[bool, float]:
+    """Whether ``CL`` is stable, and its spectral radius (discrete) or largest real part of
+    the poles (continuous)."""
+    eig = np.linalg.eigvals(np.asarray(CL.A)) if CL.nstates else np.zeros(0)
+    if CL.dt:
+        rho = float(np.max(np.abs(eig))) if eig.size else 0.0
+        return bool(rho < 1), rho
+    rho = float(np.max(eig.real)) if eig.size else -np.inf
+    return bool(rho < 0), rho
+
+
+def _perturbed(spec: dict, modal, gages, K, scale: float) -> dict[str, Any]:
+    """The nominal controller ``K`` on the plant whose resonances are all at ``scale`` times
+    their frequency (:func:`_plant`): stability and the PES σ, nm (None when unstable) —
+    Chen et al.'s robustness check of sec. 6.3 (Fig. 6.4), as figures of merit."""
+    from synthesis import pes_sigma
+    from synthesis.h2 import closed_loop
+
+    P, info, _ = _plant(spec, modal, gages, resonance_scale=scale)
+    CL = closed_loop(P, K, info.nmeas, info.ncon)
+    stable, rho = _closed_loop_stable(CL)
+    sigma = pes_sigma(CL, "pes")[0] * 1e9 if stable else None
+    return {"scale": float(scale), "stable": stable, "pes_sigma_nm": sigma,
+            "pes_3sigma_nm": None if sigma is None else 3 * sigma,
+            "spectral_radius" if CL.dt else "max_pole_real": rho}
 
 
 def _compute_periodic(sy: dict, modal, gages, prog) -> "SynthesisValue":
@@ -410,6 +447,9 @@ def _section(value: SynthesisValue) -> dict[str, Any]:
         rows.append([f"loop {m['loop']}: disk margin",
                      f"{_num(m['disk_gain_margin_db'])} dB / {_num(m['disk_phase_margin_deg'])}°"])
         rows.append([f"loop {m['loop']}: gain crossover (Hz)", m["gain_crossover_hz"]])
+    for r in f.get("perturbed_resonances", []):
+        rows.append([f"PES σ with every resonance at {100 * r['scale']:g} % of its frequency (nm)",
+                     r["pes_sigma_nm"] if r["stable"] else "unstable"])
     if f.get("pes_sigma_without_gages_nm") is not None:
         rows.append(["PES σ with the same method but no gage feedback (nm)",
                      f["pes_sigma_without_gages_nm"]])

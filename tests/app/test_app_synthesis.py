@@ -60,3 +60,33 @@ def test_app_synth_command_is_the_synthesis_stage(small_run, tmp_path):
     for name in ("bode", "sensitivity", "pes"):
         assert (tmp_path / "s" / f"{name}.png").read_bytes() == \
             (out / "figures" / f"{name}.png").read_bytes(), name
+
+
+def test_app_shifted_resonances(small_run):
+    """Chen et al.'s robustness check (sec. 6.3, Fig. 6.4): the nominal controller on plants
+    whose resonances are at 75 % and 150 % of their frequency, in synthesis.json and the
+    report. The shifted plant's poles are exactly the nominal ones times the factor (every
+    pole of the plant is a resonance or the VCM's double integrator), and the factor 1
+    reproduces the nominal PES σ through the other closed-loop route (lft vs h2syn)."""
+    from fem import load_modal
+    from flexgage.stages.synthesis import _perturbed, _plant
+
+    d, res = small_run
+    sv = res.values["synthesis"]
+    rows = sv.figures["perturbed_resonances"]
+    assert [r["scale"] for r in rows] == [0.75, 1.5]
+    for r in rows:
+        assert isinstance(r["stable"], bool) and "spectral_radius" in r
+        assert (r["pes_sigma_nm"] is not None) == r["stable"] == (r["spectral_radius"] < 1)
+    html = (d / "res" / "report.html").read_text()
+    assert "every resonance at 75 % of its frequency" in html
+    spec = dict(sv.info["inputs"], sample_rate_hz=0.0)
+    modal = load_modal(d / "res" / "modal.npz")
+    gages = res.values["placement"].chosen
+    P, _, _ = _plant(spec, modal, gages)
+    P2, _, _ = _plant(spec, modal, gages, resonance_scale=1.3)
+    e1, e2 = (np.sort_complex(np.linalg.eigvals(np.asarray(p.A))) for p in (P, P2))
+    assert np.allclose(e2, 1.3 * e1, rtol=1e-9, atol=1e-9 * np.abs(e1).max())
+    nominal = _perturbed(dict(sv.info["inputs"]), modal, gages, sv.system("K"), 1.0)
+    assert nominal["stable"]
+    assert np.isclose(nominal["pes_sigma_nm"], sv.figures["pes_sigma_nm"], rtol=1e-9)
