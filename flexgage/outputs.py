@@ -19,33 +19,37 @@ Rules (issue 15; what git does with untracked files)
   a full disk or a signal before the commit leaves the folder as it was; leftovers of dead
   runs (also the older ``.NAME.tmp-PID``) are removed by the next run.
 
-Figures are rendered with the Agg canvas (no pyplot state) and saved as PNG without
-metadata, with a fixed SVG hash salt, so that a rerun of the same input produces
-byte-identical files.
+JSON and figures are serialized byte-stably by :mod:`flexgage.serialize`.
 """
 
 from __future__ import annotations
 
 import contextlib
 import hashlib
-import io
 import json
 import os
 import shutil
 import signal
 from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
-import numpy as np
 
 from meshes.files import named_oserror as _named
 
 from .cache import CACHE_DIR, _tmp_name, leftover_is_dead
 from .errors import DesignError
+from .serialize import json_text, png_bytes
 
-__all__ = ["CACHE_DIR", "MANIFEST", "ResultsFolder", "check_output_dir", "read_manifest",
-           "figure", "png_bytes", "json_text"]
+__all__ = [
+    "CACHE_DIR",
+    "MANIFEST",
+    "WRITTEN_BY",
+    "ResultsFolder",
+    "check_output_dir",
+    "check_output_file",
+    "read_manifest",
+]
 
 #: Name of the manifest that marks a folder as flexgage results.
 MANIFEST = "manifest.json"
@@ -55,76 +59,6 @@ JOURNAL = ".flexgage-commit.json"
 INNER_TMP = ".flexgage-tmp"
 #: Names inside a results folder that belong to flexgage without being listed.
 _OWN = (CACHE_DIR, JOURNAL)
-
-#: rcParams that make matplotlib output reproducible and the figures uniform.
-RC = {
-    "svg.hashsalt": "flexgage",
-    "svg.fonttype": "path",
-    "font.size": 9,
-    "axes.titlesize": 10,
-    "axes.grid": True,
-    "grid.alpha": 0.3,
-    "figure.dpi": 100,
-}
-
-
-def json_text(obj: Any) -> str:
-    """Deterministic, human-readable JSON (sorted keys, numpy values converted).
-
-    >>> json_text({"b": np.float64(1.5), "a": np.arange(2)})
-    '{\\n  "a": [\\n    0,\\n    1\\n  ],\\n  "b": 1.5\\n}\\n'
-    """
-    return json.dumps(_finite(obj), indent=2, sort_keys=True, default=_json_default,
-                      allow_nan=False) + "\n"
-
-
-def _finite(obj: Any) -> Any:
-    """NaN/inf -> None (JSON has no such numbers), recursively.
-
-    >>> _finite({"a": [1.0, float("nan")], "b": np.array([np.inf])})
-    {'a': [1.0, None], 'b': [None]}
-    """
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _finite(obj.tolist())
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if np.isfinite(obj) else None
-    return obj
-
-
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"not JSON serializable: {type(obj).__name__}")
-
-
-def figure(width: float = 6.4, height: float = 4.0):
-    """A new matplotlib Figure on an Agg canvas (no pyplot, no global state)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def png_bytes(fig, dpi: int = 100) -> bytes:
-    """Render ``fig`` to PNG bytes deterministically (no Software/date metadata)."""
-    import matplotlib
-
-    buf = io.BytesIO()
-    with matplotlib.rc_context(RC):
-        fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
-    return buf.getvalue()
-
-
 
 def _sha256(path: Path) -> str:
     h = hashlib.sha256()
@@ -180,7 +114,7 @@ def resolve_out(out: str | os.PathLike) -> Path:
     return p.resolve() if p.is_symlink() else p
 
 
-def check_output_dir(out: str | os.PathLike, force: bool = False) -> Path:
+def check_output_dir(out: str | os.PathLike, force: bool = False, option: str = "--force") -> Path:
     """Refuse a results folder that flexgage may not write; returns the resolved folder.
 
     Raises
@@ -202,7 +136,7 @@ def check_output_dir(out: str | os.PathLike, force: bool = False) -> Path:
             raise DesignError(
                 f"output folder {p} is not empty and is not a flexgage results folder (no "
                 f"flexgage {MANIFEST}; it holds {foreign[0]!r}); choose another --out, or "
-                f"--force to add the results to it (none of its files is deleted or overwritten)"
+                f"{option} to add the results to it (none of its files is deleted or overwritten)"
             )
         return p
     if not force:
@@ -210,8 +144,58 @@ def check_output_dir(out: str | os.PathLike, force: bool = False) -> Path:
             f = p / rel
             if f.is_file() and _sha256(f) not in hashes:
                 raise DesignError(
-                    f"{f} was changed after flexgage wrote it; move it away, or --force to "
+                    f"{f} was changed after flexgage wrote it; move it away, or {option} to "
                     f"replace it")
+    return p
+
+
+#: Value of the ``"written_by"`` key that marks a single JSON output (``flexgage modes
+#: --json``, the sidecar of ``--modal``) as flexgage's own, so that a rerun may replace it.
+WRITTEN_BY = "flexgage"
+
+
+def written_by_flexgage(path: Path) -> bool:
+    """Whether ``path`` is a file flexgage wrote: a JSON object with ``"written_by":
+    "flexgage"``, or a ``.npz`` whose JSON sidecar is one."""
+    path = Path(path)
+    probe = path.with_suffix(".json") if path.suffix == ".npz" else path
+    try:
+        with open(probe, "rb") as f:
+            head = f.read(1 << 20)
+        obj = json.loads(head.decode("utf-8-sig"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return False
+    return isinstance(obj, dict) and obj.get("written_by") == WRITTEN_BY
+
+
+def check_output_file(path: str | os.PathLike, overwrite: bool, option: str,
+                      inputs: Iterable[str | os.PathLike] = ()) -> Path:
+    """Refuse to replace a file flexgage did not write (``--json``, ``--modal``).
+
+    Parameters
+    ----------
+    path : path-like
+        The output file (a symbolic link is followed).
+    overwrite : bool
+        ``--overwrite``: replace it anyway (an input of the command never).
+    option : str
+        The option naming the file, for the message (``"--json"``).
+    inputs : iterable of path-like
+        Input files of the command.
+
+    Raises
+    ------
+    DesignError
+        One line naming the option, the file and the way out.
+    """
+    p = resolve_out(path)
+    if p.is_dir():
+        raise DesignError(f"{option} {p}: is a folder; give a file name")
+    if p in {Path(q).expanduser().absolute().resolve() for q in inputs}:
+        raise DesignError(f"{option} {p}: is an input of this command; choose another file")
+    if p.exists() and not overwrite and not written_by_flexgage(p):
+        raise DesignError(f"{option} {p}: exists and was not written by flexgage; choose "
+                          f"another file, or --overwrite to replace it")
     return p
 
 
@@ -277,6 +261,8 @@ class ResultsFolder:
     inputs : iterable of path-like
         Input files of the run (design, mesh); a result that would replace or delete one
         is refused.
+    option : str
+        The command-line option that sets ``force``, named in the refusals.
 
     >>> import tempfile
     >>> root = Path(tempfile.mkdtemp())
@@ -302,8 +288,9 @@ class ResultsFolder:
     """
 
     def __init__(self, out: str | os.PathLike, force: bool = False,
-                 inputs: Iterable[str | os.PathLike] = ()) -> None:
-        self.out = check_output_dir(out, force)
+                 inputs: Iterable[str | os.PathLike] = (), option: str = "--force") -> None:
+        self.option = option
+        self.out = check_output_dir(out, force, option)
         self.force = force
         self.inputs = {Path(p).expanduser().absolute().resolve() for p in inputs}
         remove_leftovers(self.out)
@@ -314,7 +301,7 @@ class ResultsFolder:
         self._committed = False
 
     # -- context manager ---------------------------------------------------------------
-    def __enter__(self) -> "ResultsFolder":
+    def __enter__(self) -> Self:
         try:
             self.tmp.parent.mkdir(parents=True, exist_ok=True)
             self.tmp.mkdir()
@@ -420,7 +407,7 @@ class ResultsFolder:
         with _locked(self.out):
             old = read_manifest(self.out)
             if old is None:
-                check_output_dir(self.out, self.force)  # the one-line refusal, if due
+                check_output_dir(self.out, self.force, self.option)  # the refusal, if due
                 old = {}
             for rel in sorted(new) + [MANIFEST]:
                 target = self.out / rel
@@ -434,7 +421,7 @@ class ResultsFolder:
                 if not self.force and _sha256(target) not in old[rel]:
                     raise DesignError(
                         f"{target} was changed after flexgage wrote it; move it away, or "
-                        f"--force to replace it")
+                        f"{self.option} to replace it")
             if (self.out / MANIFEST).exists() and not old and read_manifest(self.out) is None:
                 raise DesignError(
                     f"{self.out / MANIFEST} exists and was not written by flexgage; move it "

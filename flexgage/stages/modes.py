@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import DesignError
-from ..outputs import json_text
+from ..serialize import json_text
 from .base import DesignView, Stage
 from .mesh import MeshValue
 

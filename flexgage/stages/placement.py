@@ -37,7 +37,7 @@ from placement.config import PlacementConfig, parse_config
 
 from ..schema import SET_BY_THE_RUN
 from ..errors import DesignError
-from ..outputs import json_text
+from ..serialize import json_text
 from .base import DesignView, Stage
 
 __all__ = ["STAGE", "PlacementValue", "config_mapping"]

@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..figures import freq_response
-from ..outputs import json_text
+from ..serialize import json_text
 from .base import DesignView, Stage
 
 if TYPE_CHECKING:  # the libraries are imported where they run (a cached run needs none)
@@ -362,7 +362,7 @@ def _perturbed(spec: dict, modal, gages, K, scale: float) -> dict[str, Any]:
 def _compute_periodic(sy: dict, modal, gages, prog) -> "SynthesisValue":
     """Conway & Horowitz multi-rate guaranteed-cost design of the suspension
     (:func:`synthesis.periodic.track_following.track_following_from_modal`)."""
-    from synthesis.periodic.track_following import track_following_from_modal
+    from synthesis.periodic.track_following import CONTINUATION, track_following_from_modal
 
     N = int(round(sy["fast_rate_hz"] / sy["sample_rate_hz"]))
     gage = (int(gages[0]["element"]), gages[0]["surface"], float(gages[0]["theta_deg"])) \
@@ -372,7 +372,7 @@ def _compute_periodic(sy: dict, modal, gages, prog) -> "SynthesisValue":
         d = track_following_from_modal(modal, gage, rate_hz=sy["fast_rate_hz"], pes_divisor=N,
                n_modes=sy["uncertain_modes"], freq_uncertainty=sy["freq_uncertainty"],
                microactuator=sy["microactuator"] != "none", max_iter=sy["max_iterations"],
-               n_samples=sy["monte_carlo_samples"],
+               n_samples=sy["monte_carlo_samples"], continuation=CONTINUATION,
                vcm=_vcm(sy))
     K = d.K
     arrays = {"K_A": np.stack(K.A), "K_B": np.stack(K.B), "K_C": np.stack(K.C),
