@@ -61,6 +61,7 @@ SPECIAL = {
     "synthesis.sample_rate_hz": 12500.0,
     "synthesis.fast_rate_hz": 75000.0,
     "synthesis.arm_length_m": 0.05,
+    "synthesis.resonance_scales": [0.9],
     "output.dir": "elsewhere",
     "supports.0.dofs": ["uz", "rx", "ry"],
     "supports.0.node_set": "SUPPORT_1",
