@@ -168,8 +168,9 @@ def run_design(
     stream = stream if stream is not None else sys.stderr
     outp = check_output_dir(output_dir(design, out), force)
     tasks = plan(design, stop_after)  # resolves every stage's inputs: cheap checks first
+    cache = Cache(cache_root(outp, cache_dir))
     if skip_current and not force and not cache_only:
-        current = _current_results(design, outp, tasks)
+        current = _current_results(design, outp, tasks, cache)
         if current is not None:
             if not quiet:
                 for r in current.records:
@@ -177,7 +178,6 @@ def run_design(
                         Progress(r.name, stream=stream).message(f"cached ({r.key[:12]})")
                 Progress("output", stream=stream).message(f"up to date: {outp}")
             return current
-    cache = Cache(cache_root(outp, cache_dir))
     records: list[StageRecord] = []
     values: dict[str, Any] = {}
     keys: dict[str, str] = {}
@@ -236,10 +236,12 @@ def results_key(design: Design, stages: list[dict[str, str]]) -> str:
                        source_fingerprint("flexgage"), environment_fingerprint())
 
 
-def _current_results(design: Design, outp: Path, tasks) -> RunResult | None:
+def _current_results(design: Design, outp: Path, tasks, cache: Cache) -> RunResult | None:
     """The :class:`RunResult` of a results folder that already holds this run's results
     (see :func:`run_design`, ``skip_current``), else None. The files' hashes were checked
-    against the manifest by :func:`flexgage.outputs.check_output_dir`."""
+    against the manifest by :func:`flexgage.outputs.check_output_dir`; a cache entry of the
+    run that is present but damaged makes the folder not current either, so that the run
+    recomputes and replaces it (a missing entry does not: the results need none)."""
     import json
 
     manifest = read_manifest(outp) if outp.is_dir() else None
@@ -254,6 +256,10 @@ def _current_results(design: Design, outp: Path, tasks) -> RunResult | None:
             or recorded.get("results_key") != results_key(design, stages)
             or not all((outp / rel).is_file() for rel in manifest)):
         return None
+    for t in tasks:
+        entry = cache._dir(t.name, t.key) if t.status == "run" else None
+        if entry is not None and entry.is_dir() and cache.check(entry, t.name, t.key):
+            return None
     records = [StageRecord(t.name, "cached" if t.status == "run" else t.status, t.key,
                            note=t.note) for t in tasks]
     report = outp / "report.html"
