@@ -304,18 +304,22 @@ _KIND_TEXT = {"int": "integer", "float": "number", "optfloat": "number", "bool":
               "b": "array of numbers or of rows"}
 
 
+def key_table(head: str, keys: dict[str, Key], blank: tuple[Any, ...] = (None,)) -> list[str]:
+    """Markdown lines of one key table: a ``####`` heading ``head``, then key, type, default
+    (``(none)`` for a default in ``blank``) and meaning with the allowed choices."""
+    out = [f"#### {head}\n", "| key | type | default | meaning |", "|---|---|---|---|"]
+    for k, key in keys.items():
+        d = "(none)" if key.default in blank else f"`{_show(key.default)}`"
+        allowed = (" Allowed: " + ", ".join(f"`{c}`" for c in key.choices) + ".") if key.choices else ""
+        out.append(f"| `{k}` | {_KIND_TEXT[key.kind]} | {d} | {key.doc}.{allowed} |")
+    return out + [""]
+
+
 def schema_markdown() -> str:
     """The key tables of ``docs/design-file.md`` (generated from :data:`SCHEMA`; a test
     checks that the document contains them verbatim)."""
     out = []
     for table, keys in SCHEMA.items():
         head = {"materials": "[materials.NAME]", "supports": "[[supports]]"}.get(table, f"[{table}]")
-        out.append(f"#### `{head}`\n")
-        out.append("| key | type | default | meaning |")
-        out.append("|---|---|---|---|")
-        for k, key in keys.items():
-            d = "(none)" if key.default is None else f"`{_show(key.default)}`"
-            allowed = (" Allowed: " + ", ".join(f"`{c}`" for c in key.choices) + ".") if key.choices else ""
-            out.append(f"| `{k}` | {_KIND_TEXT[key.kind]} | {d} | {key.doc}.{allowed} |")
-        out.append("")
+        out += key_table(f"`{head}`", keys)
     return "\n".join(out)
