@@ -8,7 +8,7 @@ sizes (scalar variables, dimension of every LMI). Target: each convex step < 30 
 
 ``--suspension MODAL.npz`` instead times the project's default design
 ``track_following_from_modal(modal, gage=...)`` (e.g. on ``flexgage run --out /tmp/run1``'s
-``modal.npz``; gage ``--gage 1075:bottom:10``). Target: < 2 min (interactive).
+``modal.npz``; gage ``--gage 1093:bottom:10``). Target: < 2 min (interactive).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ def main() -> None:
     ap.add_argument("--max-iter", type=int, default=4)
     ap.add_argument("--json", default=None)
     ap.add_argument("--suspension", default=None, help="modal.npz: time track_following_from_modal instead")
-    ap.add_argument("--gage", default="1075:bottom:10", help="ELEMENT:SURFACE:THETA (or 'none')")
+    ap.add_argument("--gage", default="1093:bottom:10", help="ELEMENT:SURFACE:THETA (or 'none')")
     args = ap.parse_args()
     if args.suspension:
         _suspension(args)

@@ -1,7 +1,7 @@
 """Largest certified frequency-uncertainty range of the bundled suspension (periodic design).
 
 Runs the design run's periodic track-following design
-(:func:`synthesis.periodic.track_following_from_modal`, gage (1075, bottom, 10°), the two
+(:func:`synthesis.periodic.track_following_from_modal`, gage (1093, bottom, 10°), the two
 off-track modes uncertain) along a range continuation up to ``--max-range`` (relative
 frequency uncertainty ±ε on both modes), each step warm-started from the last and every
 range rebuilt from the modal data (``plant_at``). With ``strict=False`` the largest
@@ -40,7 +40,7 @@ def main() -> None:
     ap.add_argument("--max-iter", type=int, default=2, help="3-4 cycles per continuation step")
     ap.add_argument("--max-splits", type=int, default=1)
     ap.add_argument("--samples", type=int, default=400)
-    ap.add_argument("--gage", default="1075:bottom:10")
+    ap.add_argument("--gage", default="1093:bottom:10")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(name)s %(message)s")

@@ -39,7 +39,10 @@ class Mesh:
     node_ids : (N,) int array
         The node numbers of the source file (1-based for most formats), for messages.
     cell_ids : dict[str, (n,) int array]
-        The element numbers of the source file, per kind.
+        The element numbers of the source file, per kind (gmsh's element tags, the decks'
+        element ids); no number is shared by two shell/beam kinds (``meshes.validate``), the
+        facets of a split element share their parent's. Kinds given without ids are numbered on
+        from the largest id given, in ``CELL_KINDS`` order.
     source : str
         File the mesh came from (or a description such as ``"suspension()"``).
     deck : DeckCards or None
@@ -71,9 +74,13 @@ class Mesh:
         self.cells = cells
         if self.node_ids is None:
             self.node_ids = np.arange(1, len(self.nodes) + 1)
-        for kind, conn in self.cells.items():
-            if kind not in self.cell_ids:
-                self.cell_ids[kind] = np.arange(1, len(conn) + 1)
+        # kinds without ids: numbered on from the largest id given, in CELL_KINDS order, so
+        # that an element number is unique across kinds (docs/architecture.md, element_id)
+        start = max((int(np.max(v)) for v in self.cell_ids.values() if len(v)), default=0)
+        for kind in CELL_KINDS:
+            if kind in self.cells and kind not in self.cell_ids:
+                self.cell_ids[kind] = np.arange(start + 1, start + 1 + len(self.cells[kind]))
+                start += len(self.cells[kind])
 
     @property
     def n_nodes(self) -> int:

@@ -32,6 +32,7 @@ import numpy as np
 
 from .errors import MeshError
 from .mesh import CELL_KINDS, Mesh
+from .msh import scan as scan_msh
 from .surface import SURFACE_SUFFIXES, check_open, read_surface
 from .validate import validate
 
@@ -145,8 +146,7 @@ def _read(path: Path, units: str, merge_tolerance: float | None, fix_orientation
         mesh = read_surface(path)
         surface = True
     elif suffix == ".msh":
-        _msh_precheck(path)
-        mesh = _read_meshio(path, "gmsh")
+        mesh = _read_meshio(path, "gmsh", scan_msh(path))
     else:
         mesh = _read_meshio(path, None)
     if not scaled_by_reader and scale != 1.0:
@@ -198,156 +198,6 @@ def deck_format(path: Path) -> str | None:
     return "abaqus" if suffix == ".inp" else "nastran"
 
 
-def _msh_precheck(path: Path) -> None:
-    """Walk the sections of an ASCII gmsh file and reject absurd counts and node tags before
-    meshio allocates or loops over them (a corrupted count could otherwise make the parser run
-    for minutes or allocate gigabytes). Binary files are left to meshio, whose reads are
-    bounded by the file size."""
-    size = path.stat().st_size
-    with open(path, "rb") as f:
-        raw = f.read()
-    if not raw.lstrip().startswith(b"$MeshFormat"):
-        raise MeshError(f"{path}: not a gmsh file (no $MeshFormat header)")
-    lines = raw.split(b"\n")
-    try:
-        version, binary = lines[1].split()[:2]
-        v41 = float(version) >= 4
-        binary = int(binary) != 0
-    except (IndexError, ValueError):
-        raise MeshError(f"{path}: malformed $MeshFormat line") from None
-    tag_limit = max(10_000_000, 100 * size)
-    if binary:
-        _msh_binary_precheck(path, raw, v41, size, tag_limit)
-        return
-
-    def ints(i: int, k: int | None = None) -> list[int]:
-        if i >= len(lines):
-            raise MeshError(f"{path}: file ends inside a section (line {i + 1})")
-        try:
-            vals = [int(t) for t in lines[i].split()[:k]]
-        except ValueError:
-            raise MeshError(f"{path}, line {i + 1}: expected integers, got {lines[i][:60]!r}") from None
-        if any(v < 0 or v > tag_limit for v in vals):
-            raise MeshError(f"{path}, line {i + 1}: count or tag {max(vals)} is out of range")
-        return vals
-
-    def need(i: int, n: int, what: str) -> None:
-        if n > len(lines) - i:
-            raise MeshError(f"{path}, line {i}: {what} declares {n} lines, but the file has only "
-                            f"{len(lines) - i} left")
-
-    tags: dict[int, int] = {}  # node tag -> line number (1-based)
-
-    def node_tag(t: int) -> None:
-        (tag,) = ints(t, 1) or [None]
-        if tag is None:
-            return
-        if tag in tags:
-            raise MeshError(f"{path}, line {t + 1}: node {tag} is defined twice (first on line "
-                            f"{tags[tag]})")
-        tags[tag] = t + 1
-
-    i = 0
-    while i < len(lines):
-        head = lines[i].strip()
-        if head == b"$Nodes":
-            if v41:
-                hdr = ints(i + 1, 4)
-                if len(hdr) < 4:
-                    raise MeshError(f"{path}, line {i + 2}: malformed $Nodes header")
-                j = i + 2
-                for _ in range(hdr[0]):
-                    blk = ints(j, 4)
-                    if len(blk) < 4:
-                        raise MeshError(f"{path}, line {j + 1}: malformed node block header")
-                    need(j + 1, 2 * blk[3], "a node block")
-                    for t in range(j + 1, j + 1 + blk[3]):
-                        node_tag(t)
-                    j += 1 + 2 * blk[3]
-                i = j
-            else:
-                (n,) = ints(i + 1, 1) or [0]
-                need(i + 2, n, "$Nodes")
-                for t in range(i + 2, i + 2 + n):
-                    node_tag(t)
-                i += 2 + n
-            continue
-        if head == b"$Elements":
-            if v41:
-                hdr = ints(i + 1, 4)
-                if len(hdr) < 4:
-                    raise MeshError(f"{path}, line {i + 2}: malformed $Elements header")
-                j = i + 2
-                for _ in range(hdr[0]):
-                    blk = ints(j, 4)
-                    if len(blk) < 4:
-                        raise MeshError(f"{path}, line {j + 1}: malformed element block header")
-                    need(j + 1, blk[3], "an element block")
-                    j += 1 + blk[3]
-                i = j
-            else:
-                (n,) = ints(i + 1, 1) or [0]
-                need(i + 2, n, "$Elements")
-                i += 2 + n
-            continue
-        if head in (b"$PhysicalNames", b"$Entities"):
-            counts = ints(i + 1, 4 if head == b"$Entities" else 1)
-            need(i + 2, sum(counts), head.decode())
-        i += 1
-
-
-def _msh_binary_precheck(path: Path, raw: bytes, v41: bool, size: int, tag_limit: int) -> None:
-    """Counts of a binary gmsh file (little-endian int32 / size_t as written by gmsh)."""
-    def bad(what: str, value: int) -> MeshError:
-        return MeshError(f"{path}: {what} {value} is out of range for a file of {size} bytes")
-
-    for section in (b"$Nodes\n", b"$Elements\n"):
-        at = raw.find(section)
-        if at < 0:
-            continue
-        pos = at + len(section)
-        if not v41:
-            end = raw.find(b"\n", pos)
-            try:
-                n = int(raw[pos:end])
-            except ValueError:
-                raise MeshError(f"{path}: malformed {section.strip().decode()} count") from None
-            if n < 0 or n > size:
-                raise bad(f"{section.strip().decode()} count", n)
-            continue
-        hdr = np.frombuffer(raw, dtype="<u8", count=4, offset=pos) if pos + 32 <= len(raw) else None
-        if hdr is None:
-            raise MeshError(f"{path}: file ends inside {section.strip().decode()}")
-        n_blocks, n_items = int(hdr[0]), int(hdr[1])
-        if n_blocks > size or n_items > size:
-            raise bad(f"{section.strip().decode()} count", max(n_blocks, n_items))
-        if section == b"$Nodes\n" and int(hdr[3]) > tag_limit:
-            raise bad("largest node tag", int(hdr[3]))
-        pos += 32
-        for _ in range(n_blocks):  # block header: 3 x int32, size_t count
-            if pos + 20 > len(raw):
-                raise MeshError(f"{path}: file ends inside {section.strip().decode()}")
-            dim, _tag, third = np.frombuffer(raw, dtype="<i4", count=3, offset=pos)
-            count = int(np.frombuffer(raw, dtype="<u8", count=1, offset=pos + 12)[0])
-            if count > size:
-                raise bad("block size", count)
-            pos += 20
-            if section == b"$Nodes\n":
-                pos += 8 * count + 8 * 3 * count  # tags, then coordinates (non-parametric)
-                if third:
-                    raise MeshError(f"{path}: parametric node blocks are not supported")
-            else:
-                nodes_per = _GMSH_NODES.get(int(third))
-                if nodes_per is None:
-                    return  # unknown element type: meshio reports it
-                pos += 8 * count * (1 + nodes_per)
-
-
-#: nodes per gmsh element type (the types flexgage meets).
-_GMSH_NODES = {1: 2, 2: 3, 3: 4, 4: 4, 5: 8, 6: 6, 7: 5, 8: 3, 9: 6, 10: 9, 11: 10, 15: 1, 16: 8,
-               17: 20, 18: 15, 19: 13}
-
-
 def _scale(mesh: Mesh, units: str) -> None:
     L = UNITS[units]
     F = _FORCE.get(units, 1.0)
@@ -356,7 +206,7 @@ def _scale(mesh: Mesh, units: str) -> None:
         mesh.deck.scale(L, F)
 
 
-def _read_meshio(path: Path, fmt: str | None) -> Mesh:
+def _read_meshio(path: Path, fmt: str | None, element_tags: np.ndarray | None = None) -> Mesh:
     import meshio
 
     src = str(path)
@@ -376,10 +226,15 @@ def _read_meshio(path: Path, fmt: str | None) -> Mesh:
     except Exception as e:  # noqa: BLE001 - any parser failure means a bad or foreign file
         msg = str(e).splitlines()[0][:200] if str(e) else ""
         raise MeshError(f"{src}: cannot read as {what}: {type(e).__name__}: {msg}") from None
-    return _from_meshio(m, src)
+    return _from_meshio(m, src, element_tags)
 
 
-def _from_meshio(m: Any, src: str) -> Mesh:
+def _from_meshio(m: Any, src: str, element_tags: np.ndarray | None = None) -> Mesh:
+    """A :class:`Mesh` of meshio's cells. ``element_tags`` (gmsh's, one per meshio cell in its
+    order: :func:`meshes.msh.scan`) or the ``cell_id`` field of flexgage's own VTU become
+    ``cell_ids``; without either (other formats, or a count that does not match) the cells are
+    numbered 1..E across all kinds in ``CELL_KINDS`` order (noted), so that an element number
+    names one element in every case."""
     pts = np.asarray(m.points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] not in (2, 3):
         raise MeshError(f"{src}: points must be 2-D or 3-D, got shape {pts.shape}")
@@ -392,7 +247,18 @@ def _from_meshio(m: Any, src: str) -> Mesh:
         v = np.asarray(val).ravel()
         if len(v) >= 2:
             names[(int(v[0]), int(v[1]))] = str(name)
+    n_cells = sum(len(b.data) for b in m.cells)
+    gmsh_tags = element_tags is not None
+    if gmsh_tags and len(element_tags) != n_cells:
+        element_tags = gmsh_tags = None
+    own = (m.cell_data or {}).get("cell_id")  # flexgage's VTU (meshes.write_vtu) keeps the numbers
+    if element_tags is None and own is not None and len(own) == len(m.cells):
+        flat = np.concatenate([np.asarray(v).ravel() for v in own]) if len(own) else np.zeros(0)
+        if len(flat) == n_cells and np.isfinite(flat).all() and (flat == np.round(flat)).all():
+            element_tags = flat.astype(np.int64)
     blocks: dict[str, list[np.ndarray]] = {k: [] for k in CELL_KINDS}
+    block_tags: dict[str, list[np.ndarray]] = {k: [] for k in CELL_KINDS}
+    first = 0
     block_phys: dict[str, list[np.ndarray]] = {k: [] for k in CELL_KINDS}
     masks = {k[len("region:"):]: v for k, v in (m.cell_data or {}).items() if k.startswith("region:")}
     block_masks: dict[str, dict[str, list[np.ndarray]]] = {name: {k: [] for k in CELL_KINDS} for name in masks}
@@ -416,6 +282,9 @@ def _from_meshio(m: Any, src: str) -> Mesh:
         if not np.issubdtype(data.dtype, np.integer):
             raise MeshError(f"{src}: non-integer {ctype} connectivity")
         blocks[kind].append(data.astype(np.int64))
+        if element_tags is not None:
+            block_tags[kind].append(element_tags[first:first + len(data)])
+        first += len(block.data)
         if phys is not None:
             tags = np.asarray(phys[bi]).astype(np.int64).ravel()
             if len(tags) != len(data):
@@ -478,9 +347,11 @@ def _from_meshio(m: Any, src: str) -> Mesh:
         for k, c in cells.items():
             if k != "vertex":
                 other[c.ravel()] = True
-        keep = np.unique(v[~other[v]]) if len(v) else v
+        keep, at = np.unique(v[~other[v]], return_index=True) if len(v) else (v, v)
         if len(keep):
             cells["vertex"] = keep.reshape(-1, 1)
+            if element_tags is not None:  # the tag of the first point element on each kept node
+                block_tags["vertex"] = [np.concatenate(block_tags["vertex"])[~other[v]][at]]
         else:
             del cells["vertex"]
         for name in list(regions):
@@ -501,7 +372,27 @@ def _from_meshio(m: Any, src: str) -> Mesh:
     for name, idx in ns.items():
         if len(idx) and (idx.min() < 0 or idx.max() >= len(pts)):
             raise MeshError(f"{src}: node set {name!r} refers to nodes that do not exist")
-    mesh = Mesh(nodes=pts, cells=cells, regions=regions, node_sets=ns, source=src)
+    if element_tags is not None:
+        cell_ids = {k: np.concatenate(block_tags[k]) for k in cells}
+        if gmsh_tags:
+            _unique_tags(cell_ids, src)
+    else:  # Mesh numbers them 1..E across the kinds
+        cell_ids = {}
+        if len(cells) > 1:
+            notes.append(f"the file has no element numbers: cells numbered 1..{sum(map(len, cells.values()))} "
+                         "in the order " + ", ".join(k for k in CELL_KINDS if k in cells))
+    mesh = Mesh(nodes=pts, cells=cells, regions=regions, node_sets=ns, source=src, cell_ids=cell_ids)
     if notes:
         mesh.info["notes"] = notes
     return mesh
+
+
+def _unique_tags(cell_ids: dict[str, np.ndarray], src: str) -> None:
+    """gmsh element tags are unique; a file that repeats one is refused, naming it."""
+    allt = np.concatenate(list(cell_ids.values()))
+    u, counts = np.unique(allt, return_counts=True)
+    if (counts > 1).any():
+        t = int(u[counts > 1][0])
+        kinds = [k for k, v in cell_ids.items() if (v == t).any()]
+        raise MeshError(f"{src}: element tag {t} is used by {int(counts[u == t][0])} elements "
+                        f"({', '.join(kinds)}); gmsh element tags are unique")

@@ -112,6 +112,7 @@ def validate(
                             f"{len(conn)} cells")
     if mesh.node_ids is None or len(mesh.node_ids) != n:
         raise MeshError(f"{src}: node id array does not match the {n} nodes")
+    _check_ids_across_kinds(mesh, src)
     _check_sets(mesh)
 
     # --- duplicate nodes ---------------------------------------------------------------------
@@ -404,3 +405,18 @@ def _topology(mesh: Mesh, *, fix_orientation: bool, allow_nonmanifold: bool, kee
             c[f] = c[f][:, ::-1]
             off += len(c)
         mesh.info["reoriented_cells"] = int(flip.sum())
+
+
+def _check_ids_across_kinds(mesh: Mesh, src: str) -> None:
+    """An element number names one element (docs/architecture.md, ``element_id``): the shell
+    and beam kinds share no id. Within a kind an id may repeat - the facets of a split element
+    (``meshes.split``) - and point cells (``vertex``, numbered by their node in Nastran decks)
+    are not elements of the strain maps."""
+    kinds = [k for k in ("tri3", "quad4", "line2") if len(mesh.cell_ids.get(k, ()))]
+    for i, a in enumerate(kinds):
+        for b in kinds[i + 1:]:
+            both = np.intersect1d(mesh.cell_ids[a], mesh.cell_ids[b])
+            if len(both):
+                raise MeshError(f"{src}: element number {int(both[0])} is both a {a} and a {b} cell"
+                                + (f" ({len(both)} such numbers)" if len(both) > 1 else "")
+                                + "; element numbers must be unique")

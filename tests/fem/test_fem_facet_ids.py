@@ -1,5 +1,6 @@
-"""A triangle and a quadrilateral with the same element number (gmsh and meshio number every
-cell kind from 1) are two elements, not the facets of one split element."""
+"""A triangle and a quadrilateral with the same element number are two elements, not the
+facets of one split element (the readers never give two kinds one number - meshes.validate
+refuses it - but a Mesh built by hand can)."""
 
 import numpy as np
 

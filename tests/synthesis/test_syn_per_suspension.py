@@ -20,7 +20,7 @@ from synthesis.periodic.uncertain import close_uncertain_loop
 
 pytestmark = pytest.mark.slow
 
-GAGE = (1075, "bottom", 10.0)   # the gage the placement stage picks on the default suspension
+GAGE = (1093, "bottom", 10.0)   # the gage the placement stage picks on the default suspension
 
 
 @pytest.fixture(scope="module")
@@ -85,7 +85,7 @@ def test_nominal_lmi_h2_equals_riccati(modal):
 def test_guaranteed_cost_design_on_the_suspension(design):
     d = design
     assert d.K.N == 2
-    assert d.measurement_names == ["pes_meas", "rpes", "gage_1075_bottom_10"]
+    assert d.measurement_names == ["pes_meas", "rpes", "gage_1093_bottom_10"]
     assert d.control_names == ["u_vcm", "u_ma"]
     (um,) = d.uncertain_modes
     assert um["rel_uncertainty"] == 0.02 and um["f_hz"] == pytest.approx(13432.1, rel=1e-3)
