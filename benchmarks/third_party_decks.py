@@ -51,8 +51,9 @@ DECKS: list[dict] = [
     {"id": "ccx/boxprofile", "root": "ccx", "file": "boxprofile.inp", "ref": "dat.ref", "tol": 0.02,
      "expect": "solve", "about": "B32R cantilever, *BEAM GENERAL SECTION SECTION=BOX, static + frequency steps",
      "note": "mode 5 (torsion): flexgage 400.6 Hz = Bredt's closed form (J = 3 * 47^3 mm^4, 400.2 Hz); ccx 2.11 "
-             "and 2.20 give 462.6/463.0 (their BOX-section expansion); bending: ccx 2.11 31.66, 2.20 32.47, "
-             "flexgage 32.13 = Euler-Bernoulli 32.12 Hz"},
+             "and 2.20 give 462.6/463.0, (462.6/400.6)^2 = 1.334 x the torsional stiffness - as if J were the "
+             "polar moment I_y + I_z = 1.339 x Bredt's J (463.5 Hz), which overstates a closed thin-walled "
+             "section's torsion; bending: ccx 2.11 31.66, 2.20 32.47, flexgage 32.13 = Euler-Bernoulli 32.12 Hz"},
     {"id": "ccx/simplebeampipe3", "root": "ccx", "file": "simplebeampipe3.inp", "ref": "dat.ref", "tol": 0.02,
      "expect": "solve", "about": "B32R cantilever, *BEAM GENERAL SECTION SECTION=PIPE"},
     {"id": "ccx/uprofile", "root": "ccx", "file": "uprofile.inp", "ref": "dat.ref", "tol": 0.02,
@@ -86,9 +87,10 @@ DECKS: list[dict] = [
     {"id": "mystran/EB-AQ3U2S004-LANCZOS", "root": "decks", "file": "mystran/EB-AQ3U2S004-LANCZOS-MODE-2-DPB.DAT",
      "source": MYS.format(commit="4ec8bcb5ef1e06984a22ed8ee4bcc28e6f0ce2ca",
                           path="Benchmark/EB-AQ3U2S004-LANCZOS-MODE-2-DPB.DAT"),
-     "expect": "solve", "tol": 0.02,
-     "about": "the same plate without OMIT1 (Lanczos); MYSTRAN DEBUG cards; t/a = 0.1 with PSHELL MID3 "
-              "(a Mindlin plate: beyond flexgage's Kirchhoff shells); published f06 not fetched"},
+     "expect": "refuse", "reason": r"PSHELL 1 with MID3 .* is thick",
+     "about": "the same plate without OMIT1 (Lanczos); MYSTRAN DEBUG cards (output switches: skipped); "
+              "T = 0.2 on a 1 x 1 quarter plate with PSHELL MID3 - a Mindlin plate, t/L = 0.2: beyond "
+              "flexgage's Kirchhoff shells (refused by the PSHELL card)"},
 ]
 
 _REFUSAL = re.compile(r"^flexgage: error: \S.*?(:\d+:|, line \d+)")
@@ -161,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", help="write the per-deck results here")
     args = ap.parse_args(argv)
     ccx_dir, decks_dir = Path(args.ccx_tests), Path(args.decks)
-    rows, counts = [], {"solved": 0, "refused": 0, "gap": 0, "wrong": 0}
+    rows, counts = [], {"solved": 0, "refused": 0, "gap": 0, "wrong": 0, "missing": 0}
     with tempfile.TemporaryDirectory(prefix="flexgage-decks-") as tmp:
         for deck in DECKS:
             try:
@@ -169,6 +171,7 @@ def main(argv: list[str] | None = None) -> int:
             except (OSError, StopIteration) as e:
                 print(f"{deck['id']:28s} MISSING  {e}", flush=True)
                 rows.append({"id": deck["id"], "class": "missing", "detail": str(e)})
+                counts["missing"] += 1
                 continue
             out = path.with_suffix(".flexgage.json")
             t0 = time.perf_counter()
@@ -184,10 +187,12 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{deck['id']:28s} {cls:8s} {dt:6.1f} s  {detail}", flush=True)
     n = len(DECKS)
     print(f"\n{counts['solved']} solved / {counts['refused']} refused / {counts['gap']} gap (refused, should "
-          f"solve) / {counts['wrong']} wrong of {n}; load {os.getloadavg()[0]:.1f}")
+          f"solve) / {counts['wrong']} wrong of {n}" + (f" ({counts['missing']} decks MISSING: not run)"
+                                                        if counts["missing"] else "")
+          + f"; load {os.getloadavg()[0]:.1f}")
     if args.json:
         Path(args.json).write_text(json.dumps({"counts": counts, "n": n, "decks": rows}, indent=1))
-    return 0
+    return 1 if counts["missing"] else 0
 
 
 if __name__ == "__main__":

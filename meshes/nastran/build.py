@@ -270,7 +270,20 @@ def build_mesh(st: NastranState, control: Control, has_case_control: bool) -> Me
         used += [g for v, _ in st.rbe3 for g in [v["ref"]] + [x for grp in v["groups"] for x in grp[2]]]
         cells["vertex"] = grids.rows(np.unique(used), src).reshape(-1, 1)
         cell_ids["vertex"] = grids.ids[cells["vertex"][:, 0]]
-    deck, node_sets, notes = deck_cards(st, control, has_case_control, grids, shell_rows, line_regions)
+    deck, node_sets, notes = deck_cards(st, control, has_case_control, grids, shell_rows, line_regions,
+                                        shell_area=_shell_area(grids.xyz, cells))
     info: dict = {"notes": notes} if notes else {}
     return Mesh(nodes=grids.xyz, cells=cells, regions=regions, node_sets=node_sets, node_ids=grids.ids,
                 cell_ids=cell_ids, source=src, deck=deck, info=info)
+
+
+def _shell_area(xyz: np.ndarray, cells: dict[str, np.ndarray]) -> float:
+    """Total area of the shell cells (deck units squared; quads from their diagonals)."""
+    a = 0.0
+    if "tri3" in cells:
+        x = xyz[cells["tri3"]]
+        a += 0.5 * float(np.linalg.norm(np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0]), axis=1).sum())
+    if "quad4" in cells:
+        x = xyz[cells["quad4"]]
+        a += 0.5 * float(np.linalg.norm(np.cross(x[:, 2] - x[:, 0], x[:, 3] - x[:, 1]), axis=1).sum())
+    return a

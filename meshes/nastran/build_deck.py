@@ -33,8 +33,9 @@ def _blockdiag(F: np.ndarray) -> np.ndarray:
 
 
 def deck_cards(st: NastranState, control: Control, has_case_control: bool, grids, shell_rows: dict,
-               line_regions: dict) -> tuple[DeckCards, dict[str, np.ndarray], list[str]]:
-    """``(deck, node_sets, notes)`` of the read deck (see module docstring)."""
+               line_regions: dict, shell_area: float = 0.0) -> tuple[DeckCards, dict[str, np.ndarray], list[str]]:
+    """``(deck, node_sets, notes)`` of the read deck (see module docstring); ``shell_area`` (deck
+    units^2) is the size against which a PSHELL with MID3 is checked (:data:`THIN`)."""
     deck = DeckCards()
     notes: list[str] = list(st.notes)
     mats: dict[int, Material] = {}
@@ -56,7 +57,7 @@ def deck_cards(st: NastranState, control: Control, has_case_control: bool, grids
                             f"E/(2(1+NU)) = {m.E / (2 * (1 + m.nu)):g}); isotropic shells need them consistent")
         return m
 
-    _shell_sections(st, deck, shell_rows, material, notes)
+    _shell_sections(st, deck, shell_rows, material, notes, shell_area)
     _beam_sections(st, deck, grids, line_regions, material, notes)
     _discrete(st, deck, grids, notes)
     node_sets = _spcs(st, deck, control, has_case_control, grids, notes)
@@ -73,7 +74,14 @@ def deck_cards(st: NastranState, control: Control, has_case_control: bool, grids
 
 
 # -- shells --------------------------------------------------------------------------------
-def _shell_sections(st, deck, shell_rows, material, notes) -> None:
+#: largest thickness / size ratio at which a Kirchhoff plate stands for Nastran's Mindlin plate
+#: (PSHELL with MID3): the size is the square root of the deck's shell area; at t/L = 1/20 the
+#: transverse shear lowers a simply supported square plate's first frequency by about 1 %
+#: (Mindlin's plate theory), more for the higher modes
+THIN = 1.0 / 20.0
+
+
+def _shell_sections(st, deck, shell_rows, material, notes, shell_area: float = 0.0) -> None:
     mid3 = 0
     for region, parts in shell_rows.items():
         pid = int(region.split("_")[1])
@@ -130,6 +138,14 @@ def _shell_sections(st, deck, shell_rows, material, notes) -> None:
             raise MeshError(f"{pw}: PSHELL {pid} without T, and elements without corner thicknesses")
         if not np.isnan(T) and not T > 0:
             raise MeshError(f"{pw}: PSHELL {pid} thickness must be > 0, got {T:g}")
+        t_max = float(np.nanmax(t_el)) if np.isfinite(t_el).any() else float(T)
+        if not np.isnan(T):
+            t_max = max(t_max, float(T))
+        if p["mid3"] and shell_area > 0 and t_max > THIN * np.sqrt(shell_area):
+            raise MeshError(f"{pw}: PSHELL {pid} with MID3 (Nastran's plate with transverse shear flexibility) is "
+                            f"thick: T = {t_max:g} is {t_max / np.sqrt(shell_area):.2g} of the model's size "
+                            f"sqrt(shell area) = {np.sqrt(shell_area):.4g}; flexgage's Kirchhoff shells neglect "
+                            f"the transverse shear, which changes these modes (thin shells only, t/L <= 1/20)")
         zo = np.where(np.isnan(zo), 0.0, zo)
         sec = ShellSectionCard(region, m1.name, float(T) if not np.isnan(T) else float(np.nanmean(t_el)),
                                element_thickness=t_el if np.isfinite(t_el).any() else None,

@@ -185,10 +185,29 @@ def _skipped(st: NastranState, c: BulkCard) -> None:
     st.skipped[c.name] = st.skipped.get(c.name, 0) + 1
 
 
+#: MYSTRAN ``DEBUG`` switches read in MYSTRAN's source to leave the eigenvalues alone: 185 (also
+#: seek eigenvalues of massless DOFs), 192 (grid point force balance summary; thermal loads of
+#: solids), 200 (the ANS output file); any switch at 0 is MYSTRAN's default
+DEBUG_QUIET = frozenset({185, 192, 200})
+
+
+def debug(st: NastranState, c: BulkCard) -> None:
+    """MYSTRAN's ``DEBUG, INDEX, VALUE`` (not a Nastran card): the switches of
+    :data:`DEBUG_QUIET` and any at 0 are skipped (noted); others are refused, naming them."""
+    w = c.where
+    index = number(c.field(1), w + " DEBUG index", int)
+    value = number(c.field(2), w + f" DEBUG {index} value", int, 0)
+    if value and index not in DEBUG_QUIET:
+        raise MeshError(f"{w}: MYSTRAN DEBUG {index} = {value} is not known to leave the modes unchanged "
+                        f"(skipped: DEBUG {', '.join(map(str, sorted(DEBUG_QUIET)))})")
+    key = f"DEBUG {index} (MYSTRAN)"
+    st.skipped[key] = st.skipped.get(key, 0) + 1
+
+
 HANDLERS: dict[str, Handler] = {
     "GRID": grid, "GRDSET": grdset,
     "CORD2R": cord2, "CORD2C": cord2, "CORD2S": cord2, "CORD1R": cord1, "CORD1C": cord1, "CORD1S": cord1,
-    "PARAM": param, "EIGRL": eigrl, "EIGR": eigr,
+    "PARAM": param, "EIGRL": eigrl, "EIGR": eigr, "DEBUG": debug,
     **elements.HANDLERS, **properties.HANDLERS, **constraints.HANDLERS,
     **{name: _skipped for name in SKIPPED},
     **{name: _refused_element for name in REFUSED_ELEMENTS},

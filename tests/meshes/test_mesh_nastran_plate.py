@@ -197,3 +197,28 @@ def test_fast_path_reads_exactly_what_the_card_path_reads(tmp_path, monkeypatch)
     (tmp_path / "include" / "plate_parts" / "plate_grids.bdf").write_text("\n".join(grids) + "\n")
     with pytest.raises(MeshError, match=r"plate_grids\.bdf, line 4, GRID 3 X1: '3\.x' is not a number"):
         read(p)
+
+
+def test_thick_pshell_with_mid3_refused_and_without_mid3_solved(tmp_path):
+    """MID3 makes Nastran's plate shear-flexible (Mindlin): beyond t/L = 1/20 (L = sqrt of the
+    shell area, 26.8 mm here) that changes the modes and the Kirchhoff shells would be wrong:
+    refused. With MID3 blank Nastran's plate has no transverse shear flexibility either: solved."""
+    thick = "PSHELL         1       1    .002       1      1.       1 .833333      0."
+    with pytest.raises(MeshError, match=r"plate_femap\.dat, line \d+, PSHELL: PSHELL 1 with MID3 .* is thick: "
+                                        r"T = 0\.002 is 0\.075 of the model's size"):
+        read(_copy(tmp_path, (PSHELL, thick)))
+    kirchhoff = "PSHELL         1       1    .002       1      1.         .833333      0."
+    f, mesh = _f(_copy(tmp_path, (PSHELL, kirchhoff)), n=2)
+    assert "MID3" not in "\n".join(mesh.info["notes"])
+    f0, _ = _f(DECKS / PLATE, n=2)
+    np.testing.assert_allclose(f[0] / f0[0], 4.0, rtol=1e-6)  # bending: f ~ t (lumped, no rotary inertia)
+
+
+def test_mystran_debug_switches(tmp_path):
+    """MYSTRAN's DEBUG card: the output/eigen-count switches (and any at 0) are skipped in the
+    note; another switch is refused by name."""
+    _, mesh = _f(_copy(tmp_path, bulk="DEBUG   185     1\nDEBUG   200     1\nDEBUG   17      0"), n=1)
+    notes = "\n".join(mesh.info["notes"])
+    assert "DEBUG 185 (MYSTRAN)" in notes and "DEBUG 17 (MYSTRAN)" in notes
+    with pytest.raises(MeshError, match=r"plate_femap\.dat, line \d+, DEBUG: MYSTRAN DEBUG 17 = 1 is not known"):
+        read(_copy(tmp_path, bulk="DEBUG   17      1"))
