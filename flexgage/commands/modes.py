@@ -67,11 +67,11 @@ def solve_deck(args: argparse.Namespace) -> int:
 
     from fem.damping import modal_damping
     from fem.files import atomic_write_text
-    from fem.errors import FemError
     from fem.file_model import frequency_table, model_from_file
     from fem.modal_analysis import modal_analysis
     from fem.modal_data import file_sha256, save_modal
     from flexgage.errors import DesignError
+    from flexgage.stages.modes import modal_data
 
     path = Path(args.input)
     modal_out = json_out = None
@@ -112,11 +112,7 @@ def solve_deck(args: argparse.Namespace) -> int:
     timings = {"read": t_read, **{k: float(v) for k, v in ma.timings.items()}}
     if args.modal:
         t = time.perf_counter()
-        try:
-            data = ma.to_modal_data(source=str(path))
-        except FemError:
-            raise
-        data.meta["units_input"] = args.units
+        data = modal_data(ma, source=str(path.absolute()), units=args.units)  # as the design run's modes stage
         data.meta["written_by"] = "flexgage"  # flexgage.outputs.WRITTEN_BY: reruns may replace it
         save_modal(data, modal_out)
         timings["modal_data"] = time.perf_counter() - t

@@ -26,7 +26,7 @@ from .mesh import MeshValue
 if TYPE_CHECKING:  # fem is imported where it runs (a cached run needs none of it)
     import fem
 
-__all__ = ["STAGE", "ModesValue", "build_model"]
+__all__ = ["STAGE", "ModesValue", "build_model", "modal_data"]
 
 _DOFS = ("ux", "uy", "uz", "rx", "ry", "rz")
 
@@ -98,6 +98,20 @@ def build_model(model_inputs: Mapping[str, Any] | None, mv: MeshValue) -> fem.Mo
     return model
 
 
+def modal_data(ma: fem.modal_analysis.ModalAnalysis, at: str = "centroid",
+               source: str | None = None, units: str | None = None) -> fem.ModalData:
+    """The flexible modes of ``ma`` as :class:`fem.ModalData`
+    (:meth:`~fem.modal_analysis.ModalAnalysis.to_modal_data`, strains at ``at``), with the
+    length unit a mesh file was read in (``meta["units_input"]``, when ``units`` is given).
+    The one form of modal data of both front ends: ``flexgage modes FILE --modal`` and the
+    modes stage of ``flexgage run`` on the same deck write the same ``modal.npz`` and sidecar
+    (apart from the stand-alone file's ``written_by`` marker)."""
+    data = ma.to_modal_data(source=source, at=at)
+    if units is not None:
+        data.meta["units_input"] = units
+    return data
+
+
 def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> ModesValue:
     from fem import classify_modes
     from fem.damping import Rayleigh
@@ -127,7 +141,8 @@ def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> Mo
                               f"{ma.flexible.size} computed modes; give one value or one per mode")
         ma.zeta[ma.flexible] = damping
     with prog.ticker("surface strains and modal data"):
-        modal = ma.to_modal_data(at=inputs["strain_at"])
+        modal = modal_data(ma, at=inputs["strain_at"],
+                           units=mv.info["units"] if mv.suspension is None else None)
         shapes = np.asarray(ma.nodal_shapes(ma.flexible))
     mesh = model.mesh
     conn, _, _ = mesh.shell_cells()

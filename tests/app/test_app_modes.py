@@ -38,3 +38,31 @@ def test_app_per_mode_damping(tmp_path):
     m = _modes(tmp_path, "count = 3\ndamping = [0.01, 0.02, 0.03]\n", "table")
     assert m["zeta"] == [0.01, 0.02, 0.03] and len(m["frequencies_hz"]) == 3
     assert m["mode_labels"][0].startswith("B1")  # the first mode of a suspension: first bending
+
+
+def test_app_modes_command_on_a_deck_is_the_modes_stage(tmp_path):
+    """``flexgage modes DECK --modal`` and ``flexgage run`` on a design over the same deck
+    (its own sections, supports and no rigid-body mode) write the same modal data: the same
+    ``modal.npz`` bytes and the same sidecar but for the stand-alone file's marker."""
+    from pathlib import Path
+
+    import meshes
+    from flexgage.cli import main
+
+    deck = tmp_path / "plate.inp"
+    deck.write_bytes((Path(meshes.__file__).parent / "data" / "cantilever_plate.inp").read_bytes())
+    (tmp_path / "d.toml").write_text(
+        '[geometry]\nkind = "file"\nfile = "plate.inp"\nunits = "m"\n[modes]\ncount = 5\n'
+        'damping = 0.03\n[placement]\nenabled = false\n[synthesis]\nenabled = false\n'
+        'use_gages = false\n[output]\nmode_pictures = 0\ndpi = 30\nvtu = false\n')
+    assert main(["-q", "run", str(tmp_path / "d.toml"), "--stage", "modes",
+                 "--out", str(tmp_path / "run")]) == 0
+    assert main(["-q", "modes", str(deck), "--n", "5", "--zeta", "0.03",
+                 "--modal", str(tmp_path / "cli" / "modal.npz")]) == 0
+    run, cli = tmp_path / "run", tmp_path / "cli"
+    assert (run / "modal.npz").read_bytes() == (cli / "modal.npz").read_bytes()
+    a = json.loads((run / "modal.json").read_text())
+    b = json.loads((cli / "modal.json").read_text())
+    assert b.pop("written_by") == "flexgage"
+    assert a == b
+    assert a["source"] == str(deck) and a["units_input"] == "m" and len(a["frequencies_hz_all"]) == 5
