@@ -118,10 +118,7 @@ def _read(path: Path, units: str, merge_tolerance: float | None, fix_orientation
     surface = False
     fmt = deck_format(path)
     if fmt == "abaqus":
-        try:
-            from .abaqus import read_abaqus  # written alongside fem; imported lazily
-        except ImportError as e:
-            raise MeshError(f"{src}: the Abaqus/CalculiX reader is not available ({e})") from None
+        from .abaqus import read_abaqus  # imported lazily; an ImportError here is a bug
         if units in ("m", "mm"):
             mesh = read_abaqus(path, units=units)  # converts lengths and deck cards itself
             scaled_by_reader = True

@@ -82,3 +82,17 @@ def test_app_missing_library_function_fails_the_run(tmp_path, delete):
     assert "Traceback" in p.stderr and "classify_modes" in p.stderr.splitlines()[-1]
     # the stages import their libraries when they run: the mesh stage may have been cached
     assert not out.exists() or {q.name for q in out.iterdir()} <= {".flexgage-cache"}
+
+
+def test_app_broken_deck_reader_is_a_bug_not_a_user_error(tmp_path):
+    """The project's own Abaqus reader failing to import is a traceback, not the one-line
+    'cannot read the file' of a user error (exit 2) that hid it before."""
+    import meshes
+
+    deck = Path(meshes.__file__).parent / "data" / "cantilever_plate.inp"
+    script = ("import sys\nimport meshes.abaqus\ndel meshes.abaqus.read_abaqus\n"
+              "from flexgage.cli import main\nsys.exit(main(['-q', 'modes', sys.argv[1]]))\n")
+    p = subprocess.run([sys.executable, "-c", script, str(deck)], capture_output=True, text=True,
+                       timeout=300)
+    assert p.returncode not in (0, 2), (p.returncode, p.stderr[-2000:])
+    assert "Traceback" in p.stderr and "read_abaqus" in p.stderr.splitlines()[-1]
