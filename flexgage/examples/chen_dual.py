@@ -5,7 +5,11 @@ simulation).
 Fig. 9.4 is lost; :class:`synthesis.hdd.dual_stage.DualStage` reconstructs it from the text
 with the microactuator path driven by the VCM's estimated error r − ŷ_v (the signal the
 switch tests).  The other reading, the head error r − y, is computed beside it (kind
-``alternative``): it gives about half the printed improvements.  Settling: the first time
+``alternative``): it gives about half the printed improvements.  MSC's single-stage rows at
+10 and 20 µm are 3-5 % fast with the printed switch level (7.14) of 2 µm and its improvements
+there fall short (2.9 / 2.0 % vs 5 / 2 %); with the switch at 1.5 µm (fitted, kind
+``alternative``) both rows come within 1.2 % and the improvements are 5.4 / 3.6 %: the switch
+instant, not the dual-stage wiring, decides the MSC rows.  Settling: the first time
 after which the head stays within ±0.05 µm (5 % of the track pitch, §9.3 requirement 3).
 """
 
@@ -24,11 +28,16 @@ IMPROVEMENT = {"MSC": {1: "0.09", 10: "0.05", 20: "0.02"},
                "CNF": {1: "0.14", 10: "0.06", 20: "0.02"}}
 KM = {"MSC": {1: 0.4416, 10: 0.4416, 20: 0.3450}, "CNF": {1: 0.3462, 10: 0.3462, 20: 0.2778}}
 BAND = 0.05  # µm
+#: Switch level of (7.14) that brings the MSC single-stage 10/20 µm rows of Table 9.1a within
+#: 1.2 % (the book prints 2 µm; at 2 µm flexgage's MSC is 3-5 % fast there): computed beside
+#: the printed setting as kind ``alternative`` to show where the MSC improvements go.
+E_SW_FIT = 1.5  # µm
 
 
 def settling_pair(method: str, SL: int, dt: float = 2e-6, micro_input: str = "vcm_error",
-                  t_end: float = 0.01):
-    """Settling times (s) of the single- and dual-stage seeks of length ``SL`` µm."""
+                  t_end: float = 0.01, e_sw: float = 2.0):
+    """Settling times (s) of the single- and dual-stage seeks of length ``SL`` µm and the
+    peak |u_m| (V); ``e_sw`` (µm) is MSC's switch level (7.14)."""
     import numpy as np
 
     from synthesis.hdd.cnf import CNFReducedVCM, cnf_vcm_tuning
@@ -42,7 +51,7 @@ def settling_pair(method: str, SL: int, dt: float = 2e-6, micro_input: str = "vc
 
     def law():
         if method == "MSC":
-            return MSC(PTOS(g["k1"], g["k2"], a, 3.0, 0.62))
+            return MSC(PTOS(g["k1"], g["k2"], a, 3.0, 0.62), e_sw=e_sw)
         return CNFReducedVCM(*cnf_vcm_tuning(SL))
 
     r1 = simulate(vcm_plant(), law(), float(SL), t_end, dt, u_max=3.0)
@@ -78,7 +87,23 @@ def run(out_dir: Path, dt: float = 2e-6) -> dict:
                               (t1 - t2h) / t1, IMPROVEMENT[method][SL], src,
                               "the other reading of Fig. 9.4: the micro path closes a loop "
                               "around the head error", kind="alternative"))
+    fit = {}
+    for SL in (10, 20):
+        p_single, p_dual = TABLE_9_1[SL]
+        t1, t2, _ = settling_pair("MSC", SL, dt, e_sw=E_SW_FIT)
+        fit[SL] = (t1 * 1e3, t2 * 1e3)
+        why = (f"MSC switch (7.14) at |y − r| = {E_SW_FIT:g} µm instead of the printed 2 µm "
+               "(fitted to the single-stage row, not a seed setting)")
+        vals.append(value(f"MSC SL={SL} um single-stage settling (ms), switch at {E_SW_FIT:g} um",
+                          t1 * 1e3, f"{p_single:.2f}", "Table 9.1a", why, kind="alternative"))
+        vals.append(value(f"MSC SL={SL} um dual-stage settling (ms), switch at {E_SW_FIT:g} um",
+                          t2 * 1e3, f"{p_dual:.2f}", "Table 9.1a", why, kind="alternative"))
+        vals.append(value(f"MSC SL={SL} um dual-stage improvement, switch at {E_SW_FIT:g} um",
+                          (t1 - t2) / t1, IMPROVEMENT["MSC"][SL], "Table 9.1a", why,
+                          kind="alternative"))
     return write_results(out_dir, NAME, TITLE, vals,
                          {"settling_band_um": BAND,
+                          "msc_switch_fit_um": E_SW_FIT,
+                          "msc_settling_switch_fit_ms": {f"SL={s}": list(v) for s, v in fit.items()},
                           "dual_stage_settling_head_error_ms": {f"{m} SL={s}": t * 1e3
                                                                 for (m, s), t in alt.items()}})

@@ -112,6 +112,23 @@ def test_dual_stage_tables_91_92():
         assert (t1 - t2h) / t1 < 0.6 * (t1 - t2) / t1
 
 
+def test_dual_stage_msc_rows_follow_the_switch_instant():
+    """Why MSC's 10/20 µm improvements fall short of Table 9.1a: its single-stage rows are
+    3-5 % fast with the printed switch level 2 µm of (7.14); with the switch at 1.5 µm both
+    single- and dual-stage settling times come within 1.5 % of the printed ones and the
+    improvement at 10 µm within 1 percentage point of the printed times' 4.7 %."""
+    from flexgage.examples.chen_dual import E_SW_FIT, TABLE_9_1, settling_pair
+
+    for SL in (10, 20):
+        p1, p2 = TABLE_9_1[SL]
+        t1, t2, _ = settling_pair("MSC", SL, dt=2e-6, t_end=0.005)
+        assert (p1 - t1 * 1e3) / p1 > 0.03                  # printed 2 µm: 3-5 % fast
+        f1, f2, _ = settling_pair("MSC", SL, dt=2e-6, t_end=0.005, e_sw=E_SW_FIT)
+        assert abs(f1 * 1e3 - p1) / p1 < 0.015 and abs(f2 * 1e3 - p2) / p2 < 0.015, (SL, f1, f2)
+        if SL == 10:
+            assert abs((f1 - f2) / f1 - (p1 - p2) / p1) < 0.01
+
+
 def test_cnf_beats_time_optimal():
     res = simulate(double_integrator(1.0), ModifiedCNF215(), 1.0, 2.3, 1e-4, u_max=1.0)
     ts = settling_time(res["t"], res["y"], 1.0, 0.01)
