@@ -230,10 +230,11 @@ def _planned_stages(tasks) -> list[dict[str, str]]:
 
 def results_key(design: Design, stages: list[dict[str, str]]) -> str:
     """The key of a whole results folder: SHA-256 of the stage list of ``run.json`` (names,
-    statuses, stage keys), the resolved design (which holds the ``[output]`` options), the
-    source of the flexgage package (writers, report templates) and the library versions."""
-    return sha256_text("flexgage-results-1", canonical_json(stages), resolved_design_toml(design),
-                       source_fingerprint("flexgage"), environment_fingerprint())
+    statuses, stage keys), the resolved design (which holds the ``[output]`` options) and the
+    name of its file (``run.json`` and the report show it), the source of the flexgage
+    package (writers, report templates) and the library versions."""
+    return sha256_text("flexgage-results-2", canonical_json(stages), resolved_design_toml(design),
+                       design.name, source_fingerprint("flexgage"), environment_fingerprint())
 
 
 def _current_results(design: Design, outp: Path, tasks, cache: Cache) -> RunResult | None:

@@ -66,3 +66,15 @@ def test_app_incomplete_or_other_results_are_written_again(small_copy):  # noqa:
     assert p.returncode == 0 and "up to date" not in p.stderr, p.stderr[-2000:]
     assert not (d / "res" / "mesh.vtu").exists() and (d / "res" / "report.html").is_file()
     assert "vtu = false" in (d / "res" / "design.toml").read_text()
+
+
+def test_app_renamed_design_file_is_written_again(small_copy):  # noqa: F811
+    """The same design under another file name: the report and run.json name the design file,
+    so the folder is not current."""
+    d = small_copy
+    (d / "renamed.toml").write_text((d / "small.toml").read_text())
+    p = _rerun(d, "renamed.toml")
+    assert p.returncode == 0 and "up to date" not in p.stderr, p.stderr[-2000:]
+    assert json.loads((d / "res" / "run.json").read_text())["design"] == "renamed.toml"
+    assert "renamed.toml" in (d / "res" / "report.html").read_text()
+    assert "up to date" in _rerun(d, "renamed.toml").stderr
