@@ -23,28 +23,22 @@ frequency responses for the Bode, sensitivity and PES-spectrum figures.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control as ct
 import numpy as np
-
-from synthesis import h2norm, h2syn, hinfsyn, loop_margins, output_rms, pes_sigma
-from synthesis.errors import SynthesisError
-from synthesis.export import mat_bytes, mat_variables
-from synthesis.h2 import closed_loop
-from synthesis.lqg import lqg
-from synthesis.periodic import PeriodicSS
-from synthesis.periodic.track_following import CONTINUATION, track_following_from_modal
-from synthesis.plant import VCM, Gage, Microactuator, discretize, hdd_plant
 
 from ..figures import freq_response
 from ..serialize import json_text
 from .base import DesignView, Stage
+
+if TYPE_CHECKING:  # the libraries are imported where they run (a cached run needs none)
+    from synthesis.plant import VCM
 
 __all__ = ["STAGE", "SynthesisValue", "synthesize"]
 
@@ -52,7 +46,7 @@ __all__ = ["STAGE", "SynthesisValue", "synthesize"]
 _COMMON = ("method", "sample_rate_hz", "use_gages", "vcm", "microactuator", "vcm_disturbance",
            "effort_weight", "max_control_v", "arm_length_m")
 #: ... and those of the LTI methods (lqg, h2, hinf) or of the periodic design.
-_LTI = ("pes_noise_nm", "windage")
+_LTI = ("pes_noise_nm", "windage", "resonance_scales")
 _PERIODIC = ("fast_rate_hz", "uncertain_modes", "freq_uncertainty", "max_iterations",
              "monte_carlo_samples")
 
@@ -64,6 +58,8 @@ def _ss_arrays(prefix: str, sys) -> dict[str, np.ndarray]:
 
 
 def _ss_from(z, prefix: str, dt: float):
+    import control as ct
+
     return ct.ss(z[f"{prefix}_A"], z[f"{prefix}_B"], z[f"{prefix}_C"], z[f"{prefix}_D"], dt)
 
 
@@ -118,12 +114,16 @@ class SynthesisValue:
         design, a :class:`synthesis.periodic.PeriodicSS`."""
         if self.info.get("periodic"):
             a = self.arrays
+            from synthesis.periodic import PeriodicSS
+
             return PeriodicSS(*(list(a[f"K_{k}"]) for k in "ABCD"), dt=self.info["dt"])
         return self.system("K")
 
     def write_results(self, rf) -> None:
         """``controller.mat`` (:func:`synthesis.export.mat_variables` layout),
         ``controller.json`` and ``synthesis.json``."""
+        from synthesis.export import mat_bytes, mat_variables
+
         rf.write_bytes("controller.mat", mat_bytes(mat_variables(
             self.controller(), self.info["plant"]["units"],
             inputs=self.info["controller_inputs"], outputs=self.info["controller_outputs"],
@@ -142,15 +142,26 @@ def _num(x) -> str:
 
 def _vcm(spec: Mapping[str, Any]) -> VCM:
     """The VCM of Chen et al. (6.4) with the design's limit, weight and disturbance."""
+    from synthesis.plant import VCM
+
     return VCM(u_max=spec["max_control_v"], weight=spec["effort_weight"],
                disturbance=spec["vcm_disturbance"], arm_length=spec["arm_length_m"])
 
 
-def _plant(spec: dict, modal, gages):
+def _plant(spec: dict, modal, gages, resonance_scale: float = 1.0):
+    """The generalized plant of ``spec``; ``resonance_scale`` multiplies the frequency of every
+    resonance: the modes of ``modal`` and the VCM arm's (Chen et al. eq. 6.4)."""
+    from synthesis.plant import Gage, Microactuator, discretize, hdd_plant
+
     rate = spec["sample_rate_hz"]
     g_objs = [Gage(int(g["element"]), g["surface"], float(g["theta_deg"]),
                    k_sense=spec["k_sense"], noise=spec["gage_noise"]) for g in gages]
     vcm = _vcm(spec)
+    if resonance_scale != 1.0:
+        b = resonance_scale
+        modal = dataclasses.replace(modal, omega=modal.omega * b)
+        vcm = dataclasses.replace(vcm, resonance_2zw=vcm.resonance_2zw * b, resonance_wn2=(
+            None if vcm.resonance_wn2 is None else vcm.resonance_wn2 * b**2))
     ma = Microactuator(model="chen") if spec["microactuator"] == "chen9.2" else None
     pes_rate = rate if rate > 0 else 5e4
     P, info = hdd_plant(modal, g_objs, vcm, ma, pes_noise=(spec["pes_noise_nm"] * 1e-9) ** 2 / pes_rate,
@@ -162,6 +173,10 @@ def _plant(spec: dict, modal, gages):
 
 def _lqg(P, info):
     """LQG of the generalized plant (weights and noise from its C1, D12, B1, D21)."""
+    import control as ct
+
+    from synthesis.lqg import lqg
+
     nw = P.ninputs - info.ncon
     nz = P.noutputs - info.nmeas
     A, B, C, D = (np.asarray(x, float) for x in (P.A, P.B, P.C, P.D))
@@ -225,6 +240,10 @@ def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> "S
 
 
 def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
+    from synthesis import h2norm, h2syn, hinfsyn, loop_margins, output_rms, pes_sigma
+    from synthesis.errors import SynthesisError
+    from synthesis.h2 import closed_loop
+
     method = spec["method"]
     with prog.ticker("building the generalized plant"):
         P, info, g_objs = _plant(spec, modal, gages)
@@ -245,10 +264,8 @@ def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
     Tw = CL  # w -> z
     rms = output_rms(CL)
     dt = float(P.dt or 0.0)
-    eig = np.linalg.eigvals(np.asarray(CL.A)) if CL.nstates else np.zeros(0)
-    stable = bool(np.all(np.abs(eig) < 1) if dt else np.all(eig.real < 0))
+    stable, rho = _closed_loop_stable(CL)
     if not stable or not math.isfinite(s1):
-        rho = float(np.max(np.abs(eig))) if dt else float(np.max(eig.real))
         raise SynthesisError(
             f"synthesis.method = {method!r}: the controller does not stabilize the plant "
             f"(closed-loop {'spectral radius' if dt else 'largest real part of the poles'} "
@@ -277,6 +294,10 @@ def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
             else:
                 _, CL0, _, _ = h2syn(P0, info0.nmeas, info0.ncon)
             figures["pes_sigma_without_gages_nm"] = pes_sigma(CL0, "pes")[0] * 1e9
+    if spec["resonance_scales"]:
+        with prog.ticker("the controller on plants with shifted resonances"):
+            figures["perturbed_resonances"] = [
+                _perturbed(spec, modal, gages, K, b) for b in spec["resonance_scales"]]
     # frequency data for the figures (computed here so the figure stage needs no control)
     f_max = 0.5 / dt if dt else 1e5
     f_hz = np.logspace(1, np.log10(f_max * 0.999), 600)
@@ -311,9 +332,38 @@ def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
     return SynthesisValue(arrays, json.loads(json_text(info_out)))
 
 
+def _closed_loop_stable(CL) -> tuple[bool, float]:
+    """Whether ``CL`` is stable, and its spectral radius (discrete) or largest real part of
+    the poles (continuous)."""
+    eig = np.linalg.eigvals(np.asarray(CL.A)) if CL.nstates else np.zeros(0)
+    if CL.dt:
+        rho = float(np.max(np.abs(eig))) if eig.size else 0.0
+        return bool(rho < 1), rho
+    rho = float(np.max(eig.real)) if eig.size else -np.inf
+    return bool(rho < 0), rho
+
+
+def _perturbed(spec: dict, modal, gages, K, scale: float) -> dict[str, Any]:
+    """The nominal controller ``K`` on the plant whose resonances are all at ``scale`` times
+    their frequency (:func:`_plant`): stability and the PES σ, nm (None when unstable) —
+    Chen et al.'s robustness check of sec. 6.3 (Fig. 6.4), as figures of merit."""
+    from synthesis import pes_sigma
+    from synthesis.h2 import closed_loop
+
+    P, info, _ = _plant(spec, modal, gages, resonance_scale=scale)
+    CL = closed_loop(P, K, info.nmeas, info.ncon)
+    stable, rho = _closed_loop_stable(CL)
+    sigma = pes_sigma(CL, "pes")[0] * 1e9 if stable else None
+    return {"scale": float(scale), "stable": stable, "pes_sigma_nm": sigma,
+            "pes_3sigma_nm": None if sigma is None else 3 * sigma,
+            "spectral_radius" if CL.dt else "max_pole_real": rho}
+
+
 def _compute_periodic(sy: dict, modal, gages, prog) -> "SynthesisValue":
     """Conway & Horowitz multi-rate guaranteed-cost design of the suspension
     (:func:`synthesis.periodic.track_following.track_following_from_modal`)."""
+    from synthesis.periodic.track_following import CONTINUATION, track_following_from_modal
+
     N = int(round(sy["fast_rate_hz"] / sy["sample_rate_hz"]))
     gage = (int(gages[0]["element"]), gages[0]["surface"], float(gages[0]["theta_deg"])) \
         if gages else None
@@ -397,6 +447,9 @@ def _section(value: SynthesisValue) -> dict[str, Any]:
         rows.append([f"loop {m['loop']}: disk margin",
                      f"{_num(m['disk_gain_margin_db'])} dB / {_num(m['disk_phase_margin_deg'])}°"])
         rows.append([f"loop {m['loop']}: gain crossover (Hz)", m["gain_crossover_hz"]])
+    for r in f.get("perturbed_resonances", []):
+        rows.append([f"PES σ with every resonance at {100 * r['scale']:g} % of its frequency (nm)",
+                     r["pes_sigma_nm"] if r["stable"] else "unstable"])
     if f.get("pes_sigma_without_gages_nm") is not None:
         rows.append(["PES σ with the same method but no gage feedback (nm)",
                      f["pes_sigma_without_gages_nm"]])
