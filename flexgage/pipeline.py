@@ -28,7 +28,8 @@ from typing import Any, TextIO
 from .cache import Cache, cache_root
 from .design import Design, canonical_json, sha256_text, to_toml
 from .errors import DesignError
-from .outputs import JOURNAL, MANIFEST, ResultsFolder, check_output_dir, read_manifest
+from .outputs import (JOURNAL, MANIFEST, ResultsFolder, check_output_dir, read_manifest,
+                      remove_leftovers)
 from .progress import Progress
 from .stages import NAMES
 from .stages.base import Stage, environment_fingerprint, source_fingerprint, stage_key
@@ -172,6 +173,7 @@ def run_design(
         if skip_current and not force and not cache_only:
             current = _current_results(design, outp, tasks, cache)
             if current is not None:
+                remove_leftovers(outp)  # a dead run's .R.tmp-*: removed by an up-to-date rerun too
                 if not quiet:
                     for r in current.records:
                         if r.status == "cached":

@@ -8,6 +8,8 @@ concurrent runs on one cache", with the mesh and modes stages of a small design.
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 from rel_helpers import SMALL, cli, flexgage, one_line_error
 
@@ -27,6 +29,13 @@ def test_rel_cli_rerun_keeps_foreign_files_and_refuses_foreign_folders(tmp_path,
     assert cli([*base, "--out", res], capsys)[0] == 0
     assert (res / "my_notes.txt").read_text() == "mine"
     assert not (res / ".flexgage-cache").exists()  # the shared root was used
+    # a run killed before its rename left .res.tmp-PID; an up-to-date rerun removes it too
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], check=True,
+                          capture_output=True, text=True).stdout.strip()
+    (tmp_path / f".res.tmp-{dead}" / "figures").mkdir(parents=True)
+    code, _, err = cli([*base, "--out", res], capsys)
+    assert code == 0 and "up to date" in err, err
+    assert not (tmp_path / f".res.tmp-{dead}").exists()
 
     web = tmp_path / "web"
     (web / "src").mkdir(parents=True)
