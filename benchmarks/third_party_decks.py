@@ -57,9 +57,10 @@ DECKS: list[dict] = [
     {"id": "ccx/simplebeampipe3", "root": "ccx", "file": "simplebeampipe3.inp", "ref": "dat.ref", "tol": 0.02,
      "expect": "solve", "about": "B32R cantilever, *BEAM GENERAL SECTION SECTION=PIPE"},
     {"id": "ccx/uprofile", "root": "ccx", "file": "uprofile.inp", "ref": "dat.ref", "tol": 0.02,
-     "expect": "refuse", "reason": r"\*STATIC outside a \*STEP",
-     "about": "B32R BOX with a 1e-4 wall (a U profile); the deck has a *STATIC after the last *END STEP "
-              "(ccx 2.20 stops on it too)"},
+     "expect": "refuse", "reason": r"twists as an open section",
+     "about": "B32R BOX with a 1e-4 wall (a U profile: open-section torsion with warping and a shear centre "
+              "off the centroid); the deck lacks a *STEP after the frequency step (ccx 2.20 reports it after "
+              "solving the frequency step and goes on; flexgage notes it)"},
     {"id": "ccx/shellf", "root": "ccx", "file": "shellf.inp", "ref": "dat.ref", "tol": 0.02,
      "expect": "refuse", "reason": r"NODAL THICKNESS",
      "about": "S8 cantilever plate, *NODAL THICKNESS without the section's NODAL THICKNESS parameter: ccx "

@@ -10,7 +10,10 @@ origin, the point the beam's nodes lie on. Torsion constants:
 - solid rectangle ``a x b`` (a >= b): Roark's series, ``J = a b^3 (1/3 - 0.21 (b/a) (1 - b^4 /
   (12 a^4)))`` (Roark & Young, *Formulas for Stress and Strain*, 6th ed., table 20 case 4;
   within 0.5 % of the exact series);
-- closed thin-walled box: Bredt, ``J = 4 A_m^2 / sum(l_i / t_i)`` over the wall midlines;
+- closed thin-walled box: Bredt, ``J = 4 A_m^2 / sum(l_i / t_i)`` over the wall midlines
+  (refused where the walls' own open-section torsion exceeds :data:`OPEN_BOX` of it: a wall
+  so thin that the box twists as an open section); unequal opposite walls move the centroid
+  off the box centre (the section origin);
 - open thin-walled sections (I, T, CHAN, L): ``J = sum(l_i t_i^3) / 3`` over the wall
   midlines (Saint-Venant thin-strip limit; the same formulas as the NX/MSC Nastran PBARL
   definitions, ignoring the fillet corrections).
@@ -94,6 +97,11 @@ def _annulus(ro: float, ri: float) -> SectionConstants:
     return SectionConstants(np.pi * (ro**2 - ri**2), I, I, 0.0, 2 * I)
 
 
+#: a box whose walls' open-section torsion sum(l t^3)/3 exceeds this share of Bredt's J is not a
+#: thin-walled closed section (Bredt's J would be off by that share or more): refused
+OPEN_BOX = 0.05
+
+
 def _box(width: float, height: float, t_right: float, t_top: float, t_left: float,
          t_bottom: float, name: str) -> SectionConstants:
     """Rectangular tube, outer width (z) x height (y), wall thicknesses."""
@@ -106,8 +114,14 @@ def _box(width: float, height: float, t_right: float, t_top: float, t_left: floa
     bm = width - (t_left + t_right) / 2  # midline sizes
     hm = height - (t_top + t_bottom) / 2
     J = 4 * (bm * hm) ** 2 / (bm / t_top + bm / t_bottom + hm / t_left + hm / t_right)
-    out = _rectangles(rects, J)
-    return SectionConstants(out.A, out.I1, out.I2, out.I12, out.J)  # origin at the box centre
+    j_open = (bm * (t_top**3 + t_bottom**3) + hm * (t_left**3 + t_right**3)) / 3
+    if j_open > OPEN_BOX * J:
+        raise SectionError(
+            f"{name}: walls {t_right:g}, {t_top:g}, {t_left:g}, {t_bottom:g} make a box that twists as an open "
+            f"section: Bredt's closed-section J = {J:.4g} is not {1 / OPEN_BOX:.0f} x the walls' own torsion "
+            f"{j_open:.4g} - an open section's torsion needs warping and a shear centre off the centroid, "
+            "which flexgage's beams do not have")
+    return _rectangles(rects, J)  # centroid relative to the box centre (unequal walls move it)
 
 
 def _i_shape(h: float, b_bot: float, b_top: float, tw: float, t_bot: float, t_top: float,

@@ -91,9 +91,21 @@ def step(st: DeckState, card: Card) -> None:
     st.step_card = card
 
 
+def _after_frequency(st: DeckState, card: Card, what: str) -> bool:
+    """A step card outside a step after the *FREQUENCY step has ended (a missing *STEP in a later
+    step): it cannot change the modes, which CalculiX has solved by then (it reports an error
+    there and goes on) - noted, True. Elsewhere False (the caller refuses it)."""
+    if st.in_step or st.frequency_step is None:
+        return False
+    st.note_skip(f"{what} after the *FREQUENCY step, outside a *STEP ({card.where()}: a missing *STEP?)")
+    return True
+
+
 def end_step(st: DeckState, card: Card) -> None:
     """``*END STEP``."""
     if not st.in_step:
+        if _after_frequency(st, card, "*END STEP"):
+            return
         raise MeshError(f"{card.where()}: *END STEP without *STEP")
     st.in_step = False
 
@@ -135,6 +147,8 @@ def frequency(st: DeckState, card: Card) -> None:
 def other_procedure(st: DeckState, card: Card) -> None:
     """A step procedure other than *FREQUENCY (its loads do not change the modes)."""
     if not st.in_step:
+        if _after_frequency(st, card, f"*{card.name}"):
+            return
         raise MeshError(f"{card.where()}: *{card.name} outside a *STEP")
     st.note_skip(f"*{card.name} step")
     st.general_steps.append(card.where())

@@ -229,3 +229,21 @@ def test_distributing_coupling_agrees_with_ccx(tmp_path):
     np.testing.assert_allclose(ma.frequencies_hz, _ccx(deck, tmp_path / "ccx"), rtol=0.02)
     free, _ = _solve(DECKS / "plate_s8r.inp")
     assert ma.frequencies_hz[0] / free.frequencies_hz[0] == pytest.approx((3.9266 / 1.8751) ** 2, rel=0.03)
+
+
+def test_step_cards_after_the_frequency_step_without_a_step_are_noted(tmp_path):
+    """CalculiX's uprofile deck lacks a later *STEP: ccx reports an error after it has solved the
+    frequency step and goes on; those cards cannot change the modes - noted, the modes as without
+    them. Before the frequency step the same slip is refused."""
+    text = (DECKS / "plate_s8r.inp").read_text()
+    deck = tmp_path / "stray.inp"
+    deck.write_text(text + "*STATIC\n*CLOAD\nTIP, 3, 0.01\n*END STEP\n")
+    ma, mesh = _solve(deck)
+    notes = "\n".join(mesh.info["notes"])
+    assert re.search(r"\*STATIC after the \*FREQUENCY step, outside a \*STEP \(\S*stray\.inp:\d+: a missing \*STEP\?\)",
+                     notes)
+    ref, _ = _solve(DECKS / "plate_s8r.inp")
+    np.testing.assert_allclose(ma.frequencies_hz, ref.frequencies_hz, rtol=1e-12)
+    deck.write_text(text.replace("*STEP\n*STATIC", "*STATIC", 1))
+    with pytest.raises(MeshError, match=r"stray\.inp:\d+: \*STATIC outside a \*STEP"):
+        read(deck)

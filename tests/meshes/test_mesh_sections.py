@@ -86,7 +86,9 @@ def test_abaqus_shapes_against_a_raster():
     c = abaqus_section("BOX", [4.0, 3.0, 0.2, 0.3, 0.4, 0.5])  # t1 at +1, then counter-clockwise
     A, I1, I2, I12, (cy, cz) = _raster(
         lambda Y, Z: _box(-2, 2, -1.5, 1.5)(Y, Z) & ~_box(-1.6, 1.8, -1.0, 1.2)(Y, Z), (-2.1, 2.1), (-1.6, 1.6))
-    np.testing.assert_allclose([c.A, c.I1, c.I2], [A, I1, I2], rtol=1e-9)
+    # unequal walls move the centroid off the box centre (the section origin: a rigid offset)
+    np.testing.assert_allclose([c.A, c.I1, c.I2, *c.centroid], [A, I1, I2, cy, cz], rtol=1e-9)
+    assert abs(cy) > 0.01 and abs(cz) > 0.01
     p = abaqus_section("PIPE", [1.0, 0.1])
     np.testing.assert_allclose([p.A, p.I1, p.J], [np.pi * (1 - .81), np.pi * (1 - .9**4) / 4, np.pi * (1 - .9**4) / 2])
 
@@ -110,3 +112,13 @@ def test_principal_axes_and_bad_dimensions():
     for shape, dims in (("BOX", [1.0, 1.0, 0.6, 0.1]), ("TUBE", [1.0, 2.0]), ("HAT", [1, 2, 3, 4]), ("ROD", [-1.0])):
         with pytest.raises(SectionError):
             nastran_section(shape, dims)
+
+
+def test_box_that_twists_as_an_open_section_refused():
+    """CalculiX's uprofile deck: a 25 x 50 BOX with one wall 0.0001 thick is a U profile: Bredt's
+    J (10.4) is far below the walls' own open-section torsion (846), and an open section's
+    torsion needs warping: refused. A thin-walled box (boxprofile's 50 x 50 x 3) is not."""
+    with pytest.raises(SectionError, match=r"BOX: walls .* twists as an open section: Bredt's closed-section "
+                                           r"J = 10\.38 is not 20 x the walls' own torsion 846"):
+        abaqus_section("BOX", [25.0, 50.0, 0.0001, 3.0, 3.0, 3.0])
+    assert abaqus_section("BOX", [50.0, 50.0, 3.0, 3.0, 3.0, 3.0]).J == pytest.approx(3 * 47.0**3, rel=1e-12)
