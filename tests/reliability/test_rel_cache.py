@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flexgage.cache import Cache, cache_root, leftover_is_dead
+from flexgage.cache import Cache, cache_root
+from flexgage.tempnames import leftover_is_dead
 
 KEY = "3f" * 32
 
@@ -114,7 +115,7 @@ def test_rel_temp_names_are_unique_and_dead_ones_pruned(tmp_path):
     # leftovers: a dead local writer (old and new naming), a live one, a foreign host's
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], check=False,
                           capture_output=True, text=True).stdout.strip()
-    from flexgage.cache import _HOST
+    from flexgage.tempnames import HOST as _HOST
 
     names = [f".modes-x.tmp-{dead}", f".modes-x.tmp-{_HOST}-{dead}-abc",
              f".modes-x.tmp-{_HOST}-{os.getpid()}-live", ".modes-x.tmp-otherhost-1-abc"]
@@ -149,6 +150,76 @@ def test_rel_prune_and_info(tmp_path):
         c.prune(keep=-1)
 
 
+def test_rel_prune_keeps_entries_in_use(tmp_path):
+    """A run (another Cache) holding an entry keeps it through a prune; once the run has
+    ended, the prune removes it. The pruner's own leases do not keep its entries."""
+    run, pruner = Cache(tmp_path), Cache(tmp_path)
+    e = run.put("modes", KEY, _writer)
+    other = pruner.put("mesh", KEY, _writer)
+    assert pruner.prune(everything=True) == [other] and pruner.in_use == [e]
+    assert e.is_dir() and run.fetch("modes", KEY, lambda d: (d / "modes.json").read_text())
+    assert pruner.prune(everything=True, dry_run=True) == [e]  # a dry run lists it
+    run.close()
+    assert pruner.prune(everything=True) == [e] and pruner.in_use == [] and not e.exists()
+
+
+def test_rel_dropped_cache_releases_its_leases(tmp_path):
+    """A Cache that goes out of scope (a study worker's per-task cache) holds no descriptor
+    and no lock any more: 300 tasks do not exhaust the process's files."""
+    def task(i: int) -> None:
+        c = Cache(tmp_path)
+        c.put("modes", f"{i % 7:02d}" * 32, lambda d: (d / "a.json").write_text("{}"))
+        assert c.get("modes", f"{i % 7:02d}" * 32)
+
+    before = len(os.listdir("/proc/self/fd"))
+    for i in range(300):
+        task(i)
+    assert len(os.listdir("/proc/self/fd")) <= before + 2
+    pruner = Cache(tmp_path)
+    assert len(pruner.prune(everything=True)) == 7 and pruner.in_use == []
+
+
+def test_rel_filesystem_without_locks(tmp_path, monkeypatch):
+    """A shared filesystem without flock (ENOLCK): entries are served and pruned as before
+    the leases, never all misses."""
+    import errno
+    import fcntl
+
+    def no_locks(fd, op):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    c = Cache(tmp_path)
+    e = c.put("modes", KEY, _writer)
+    assert c.get("modes", KEY) == e and Cache(tmp_path).get("modes", KEY) == e
+    assert Cache(tmp_path).prune(everything=True) == [e] and not e.exists()
+
+
+def test_rel_entry_being_pruned_is_a_miss(tmp_path, caplog):
+    """While a prune holds an entry (exclusive lock), a reader gets a miss, not a torn
+    entry; a file vanishing during the load is a miss as well."""
+    import fcntl
+
+    c = Cache(tmp_path)
+    e = c.put("modes", KEY, _writer)
+    c.close()
+    fd = os.open(e / "entry.json", os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        with caplog.at_level(logging.WARNING, logger="flexgage.cache"):
+            assert Cache(tmp_path).get("modes", KEY) is None
+        assert "being removed by a cache prune" in caplog.text
+    finally:
+        os.close(fd)
+
+    def vanish(d: Path) -> str:
+        (d / "modes.json").unlink()  # what a prune by an older flexgage (or rm) does
+        return (d / "modes.json").read_text()
+
+    c2 = Cache(tmp_path)
+    assert c2.fetch("modes", KEY, vanish) is None and "vanished" in c2.last_miss
+
+
 _HAMMER = r"""
 import sys, time, numpy as np
 from pathlib import Path
@@ -181,6 +252,7 @@ for r in range(rounds):
         assert got in (key, None), (got, key)
     if me == 1 and r % 7 == 3:
         c.prune(everything=True)
+    c.close()  # a run ends: its leases go, the other process may prune its entries
 print(hits, puts, misses)
 """
 
@@ -212,6 +284,12 @@ def test_rel_cache_command(tmp_path, capsys, monkeypatch):
         c.put("modes", f"{i:02d}" * 32, lambda d: (d / "a.json").write_text("{}"))
     bad = c.put("mesh", KEY, _writer)
     (bad / "placement.csv").write_text("element,cost\n7,0\n")
+    code, out, _ = cli(["cache", "prune", "--cache", c.root, "--all", "--dry-run"], capsys)
+    assert code == 0 and "would remove 4 folder(s)" in out
+    code, out, _ = cli(["cache", "prune", "--cache", c.root, "--keep", "0"], capsys)
+    assert code == 0 and "removed 0 folder(s)" in out  # c, a "run", still holds all four
+    assert "kept 4 entries in use by a running flexgage" in out
+    c.close()  # the "run" holding them ends
     code, out, _ = cli(["cache", "info", "--cache", c.root], capsys)
     assert code == 0 and "4 entries" in out and "modes" in out
     assert f"invalid: {bad.name}: placement.csv changed since it was written" in out
