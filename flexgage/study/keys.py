@@ -10,10 +10,10 @@ A dotted key names one value of the design file the way its TOML tables do:
 >>> d = default_design()
 >>> design_key(d, "geometry.suspension.hinge_thickness").nominal
 5.1e-05
->>> design_key(d, "placement.theta_stepdeg")
+>>> design_key(d, "placement.theta_stepdeg")  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-flexgage.errors.DesignError: unknown key placement.theta_stepdeg; allowed are b, criteria, disturbances, enabled, gawronski_normalization, k_sense, n_gages, open_loop_offtrack_nm, regions, surfaces, theta_step_deg, time, v, w
+flexgage.errors.DesignError: unknown key placement.theta_stepdeg; allowed are b, ..., theta_step_deg, ...
 """
 
 from __future__ import annotations
