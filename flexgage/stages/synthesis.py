@@ -391,6 +391,16 @@ def _compute_periodic(sy: dict, modal, gages, prog) -> "SynthesisValue":
         "guaranteed": d.guaranteed, "nominal": d.nominal, "worst_case": d.worst_case,
         "units": d.units, "uncertain_modes": d.uncertain_modes,
         "monte_carlo_samples": sy["monte_carlo_samples"],
+        # the range continuation: guaranteed RMS (per output, the units of
+        # "guaranteed") and total of every step, at its fraction of freq_uncertainty
+        "continuation": [
+            {"fraction": st["fraction"],
+             "freq_uncertainty": st["fraction"] * sy["freq_uncertainty"],
+             "certified": st["certified"], "initial": st.get("initial"),
+             "guaranteed": dict(zip(d.guaranteed, st["rms"])) if st.get("rms") else None,
+             "total": st.get("total"), "error": st.get("error")}
+            for st in (d.continuation or [])],
+        "certified_fraction": d.certified_fraction,
     }
     info_out = {"method": "periodic", "dt": float(K.dt) if K.dt is not True else 1.0 / sy["fast_rate_hz"],
                 "periodic": True, "figures": figures,
@@ -429,6 +439,13 @@ def _section(value: SynthesisValue) -> dict[str, Any]:
                            f["worst_case"].get(k)] for k in f["guaranteed"]],
                  rows=[["controller states", f["controller_states"]], ["period N", f["period"]],
                        ["every sampled plant stable", f["closed_loop_stable"]]])
+        pes = next((k for k in f["guaranteed"] if k.startswith("pes")), None)
+        steps = [st for st in f.get("continuation") or [] if st["certified"] and st["guaranteed"]]
+        if pes and steps:
+            d["rows"].append([f"guaranteed {pes} ({f['units'].get(pes, '')}) along the range "
+                              "continuation", "; ".join(
+                                  f"±{100 * st['freq_uncertainty']:.3g} %: {st['guaranteed'][pes]:.4g}"
+                                  for st in steps)])
         return {"controller": d}
     rows = [
         ["PES σ (nm)", f["pes_sigma_nm"]],

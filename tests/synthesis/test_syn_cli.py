@@ -68,6 +68,18 @@ def test_synth_periodic_end_to_end(modal_file, tmp_path, capsys):
     # the LMI solver's relative accuracy), which is never below the nominal cost
     assert g >= worst * (1 - 1e-6) and worst >= nom * (1 - 1e-9) and nom > 0
     assert rep["closed_loop_stable"] is True and rep["pes_sigma_nm"] == nom
+    # the design run's range continuation: every step's guaranteed cost, the last one's is the
+    # design's (plant rebuilt per range: the half range certifies a smaller bound)
+    steps = rep["continuation"]
+    assert [s["fraction"] for s in steps] == [0.5, 1.0] and all(s["certified"] for s in steps)
+    assert [s["freq_uncertainty"] for s in steps] == pytest.approx([0.01, 0.02])
+    assert steps[-1]["guaranteed"] == rep["guaranteed"] and rep["certified_fraction"] == 1.0
+    assert steps[0]["total"] <= steps[1]["total"] * (1 + 1e-6)
+    from flexgage.stages.synthesis import SynthesisValue, _section
+    sec = _section(SynthesisValue({}, {"method": "periodic", "dt": 2e-5, "periodic": True,
+                                       "figures": rep, "inputs": {}, "plant": rep["plant"]}))
+    row = dict(sec["controller"]["rows"])["guaranteed pes (nm) along the range continuation"]
+    assert row == f"±1 %: {steps[0]['guaranteed']['pes']:.4g}; ±2 %: {g:.4g}"
     mat = loadmat(out / "controller.mat")
     n = rep["controller_states"]
     assert mat["A"].shape == (n, n, 2) and float(mat["Ts"].squeeze()) == pytest.approx(2e-5)
