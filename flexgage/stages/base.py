@@ -45,9 +45,10 @@ __all__ = ["Stage", "DesignView", "UndeclaredKeyError", "stage_key", "source_fin
 KEY_VERSION = "flexgage-stage-key-2"
 
 #: Third-party distributions whose versions are part of every stage key (a new scipy can
-#: move an eigenvalue; a new matplotlib changes a PNG).
+#: move an eigenvalue; a new matplotlib changes a PNG; the sparse backends the modal solver's
+#: "auto" picks from, :mod:`fem.factor`).
 ENVIRONMENT = ("numpy", "scipy", "control", "matplotlib", "gmsh", "meshio", "cvxpy", "clarabel",
-               "trimesh")
+               "trimesh", "scikit-sparse", "pypardiso")
 
 
 class UndeclaredKeyError(LookupError):

@@ -11,6 +11,7 @@ the head point (and node set) and the pivot. The mesh arrives as the mesh stage'
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,8 +49,16 @@ class ModesValue:
     dir: Path | None = None
 
 
+#: Environment variable choosing the sparse factorizations of the modal solver
+#: (:data:`fem.factor.ENV_VAR`; fem.factor is not imported to plan a run).
+SPARSE_BACKEND_ENV = "FLEXGAGE_SPARSE_BACKEND"
+
+
 def _inputs(v: DesignView) -> dict[str, Any]:
-    out: dict[str, Any] = {"strain_at": v["modes.strain_at"]}
+    # the backend changes the modes to round-off: its choice is an input, passed to the solver
+    # explicitly (what "auto" picks depends on the installed packages, part of every key)
+    out: dict[str, Any] = {"strain_at": v["modes.strain_at"],
+                           "sparse_backend": os.environ.get(SPARSE_BACKEND_ENV) or "auto"}
     f_max = v["modes.f_max_hz"]
     out["request"] = {"f_max_hz": f_max} if f_max is not None else {"count": v["modes.count"]}
     rayleigh = v["modes.rayleigh"]
@@ -127,14 +136,15 @@ def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> Mo
     per_mode = isinstance(damping, np.ndarray)
     solve_damping = 0.0 if per_mode else damping
     req = inputs["request"]
+    solver = {"damping": solve_damping, "backend": inputs["sparse_backend"]}
     with prog.ticker("assembling and solving the eigenproblem"):
         if "f_max_hz" in req:
-            ma = modal_analysis(model, n=None, f_max=req["f_max_hz"], damping=solve_damping)
+            ma = modal_analysis(model, n=None, f_max=req["f_max_hz"], **solver)
         else:
             # ``n`` counts rigid-body modes too: ask again if the model has some
-            ma = modal_analysis(model, n=req["count"], damping=solve_damping)
+            ma = modal_analysis(model, n=req["count"], **solver)
             if ma.n_rigid:
-                ma = modal_analysis(model, n=req["count"] + ma.n_rigid, damping=solve_damping)
+                ma = modal_analysis(model, n=req["count"] + ma.n_rigid, **solver)
     if per_mode:
         if damping.size != ma.flexible.size:
             raise DesignError(f"modes.damping has {damping.size} values for "
@@ -164,6 +174,7 @@ def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> Mo
         "n_elements": int(modal.n_elements),
         "n_dof": int(ma.system.n_free),
         "solver": {"method": res.method, "residual": float(res.residual),
+                   "sparse_backend": res.backend,
                    "sturm_check": (json.loads(json_text(sturm.as_dict()))
                                    if sturm is not None else None)},
     }

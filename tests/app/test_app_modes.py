@@ -36,6 +36,7 @@ def test_app_band_and_rayleigh_damping(tmp_path):
 
 def test_app_per_mode_damping(tmp_path):
     m = _modes(tmp_path, "count = 3\ndamping = [0.01, 0.02, 0.03]\n", "table")
+    assert m["solver"]["sparse_backend"]  # recorded
     assert m["zeta"] == [0.01, 0.02, 0.03] and len(m["frequencies_hz"]) == 3
     assert m["mode_labels"][0].startswith("B1")  # the first mode of a suspension: first bending
 
@@ -66,3 +67,21 @@ def test_app_modes_command_on_a_deck_is_the_modes_stage(tmp_path):
     assert b.pop("written_by") == "flexgage"
     assert a == b
     assert a["source"] == str(deck) and a["units_input"] == "m" and len(a["frequencies_hz_all"]) == 5
+
+
+def test_app_sparse_backend_comes_from_the_plan(tmp_path, monkeypatch):
+    """The solver's sparse backend is the one the key was computed with (planning time), not
+    whatever FLEXGAGE_SPARSE_BACKEND says where the stage runs (e.g. a study worker)."""
+    from flexgage.cache import Cache
+    from flexgage.pipeline import obtain
+    from flexgage.stages import plan
+
+    (tmp_path / "d.toml").write_text(SMALL.replace("count = 4", "count = 2"))
+    monkeypatch.setenv("FLEXGAGE_SPARSE_BACKEND", "superlu")
+    tasks = {t.name: t for t in plan(load_design(tmp_path / "d.toml"), stop_after="modes")}
+    monkeypatch.setenv("FLEXGAGE_SPARSE_BACKEND", "mumps")  # would be refused by the solver
+    cache = Cache(tmp_path / "cache")
+    mesh, rec = obtain(tasks["mesh"].stage, tasks["mesh"].inputs, {}, {}, cache)
+    modes, _ = obtain(tasks["modes"].stage, tasks["modes"].inputs, {"mesh": mesh},
+                      {"mesh": rec.key}, cache)
+    assert modes.info["solver"]["sparse_backend"] == "superlu"

@@ -281,3 +281,17 @@ def test_app_stages_pickle():
 
     for name, stage in REGISTRY.items():
         assert pickle.loads(pickle.dumps(stage)) == stage, name
+
+
+def test_app_sparse_backend_is_part_of_the_modes_key(folder, monkeypatch):
+    """FLEXGAGE_SPARSE_BACKEND changes the modes to round-off: the modes key and every key
+    downstream of it change with it (the mesh key does not), and the solver gets the choice
+    from the stage's inputs, not from the environment it happens to run in."""
+    monkeypatch.delenv("FLEXGAGE_SPARSE_BACKEND", raising=False)
+    auto = _plan(folder, {})
+    monkeypatch.setenv("FLEXGAGE_SPARSE_BACKEND", "superlu")
+    superlu = _plan(folder, {})
+    assert superlu["modes"].inputs["sparse_backend"] == "superlu"
+    assert auto["modes"].inputs["sparse_backend"] == "auto"
+    changed = {n for n in NAMES if auto[n].key != superlu[n].key}
+    assert changed == {"modes", "placement", "synthesis", "report"}
