@@ -123,11 +123,13 @@ def modal_data(ma: fem.modal_analysis.ModalAnalysis, at: str = "centroid",
 
 def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> ModesValue:
     from fem import classify_modes
+    from fem.conditioning import check_materials
     from fem.damping import Rayleigh
     from fem.modal_analysis import modal_analysis
 
     mv: MeshValue = upstream["mesh"]
     model = build_model(inputs.get("model"), mv)
+    check_materials(model, si=True)  # a design run is SI: a mm-tonne-s deck read as m is named
     d = inputs["damping"]
     if "rayleigh" in d:
         damping: Any = Rayleigh(alpha=d["rayleigh"][0], beta=d["rayleigh"][1])
