@@ -51,10 +51,33 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-sturm", action="store_true", help="skip the Sturm-sequence check")
     parser.add_argument("--out", default=None, help="results folder (design mode only)")
     parser.add_argument("--force", action="store_true", help="ignore the stage cache (design mode only)")
+    parser.add_argument("--cache", default=None, metavar="DIR",
+                        help="stage cache root (design mode only; default: $FLEXGAGE_CACHE, "
+                             "else OUT/.flexgage-cache)")
+
+
+#: Options of the deck mode with their defaults, and those of the design mode.
+_DECK_ONLY = {"units": "m", "thickness": None, "material": None, "clamp": None, "mass": None,
+              "n": None, "f_max": None, "zeta": 0.0, "json": None, "modal": None,
+              "overwrite": False, "no_sturm": False}
+_DESIGN_ONLY = {"out": None, "force": False, "cache": None}
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.input is None or str(args.input).lower().endswith(".toml"):
+    from flexgage.errors import DesignError
+
+    design_mode = args.input is None or str(args.input).lower().endswith(".toml")
+    unused = _DECK_ONLY if design_mode else _DESIGN_ONLY
+    given = [_flag(k) for k, default in unused.items() if getattr(args, k) != default]
+    if given:  # an option the chosen mode does not read is an error, not silence
+        what = "a design file (.toml)" if design_mode else f"a deck or mesh ({args.input})"
+        raise DesignError(f"flexgage modes on {what} does not use {', '.join(given)} "
+                          f"(options of the {'deck' if design_mode else 'design'} mode)")
+    if design_mode:
         from .run import execute
 
         args.design = args.input
@@ -89,6 +112,13 @@ def solve_deck(args: argparse.Namespace) -> int:
     model, n_deck, band, notes = model_from_file(path, args.units, thickness=args.thickness,
                                                  material=args.material, clamp=args.clamp, mass=args.mass)
     t_read = time.perf_counter() - t0
+    from fem.conditioning import material_problem
+
+    unlike_si = material_problem(model, si=True)
+    if unlike_si is not None and modal_out is not None:  # modal data is SI: strains, centroids
+        raise DesignError(f"{unlike_si}; --modal data is in SI units")
+    if unlike_si is not None:  # frequencies do not depend on a consistent unit system
+        notes.append(f"{unlike_si} (the frequencies hold in any consistent unit system)")
     n = args.n if args.n is not None else n_deck
     f_max = args.f_max if args.f_max is not None else (band[1] if band else None)
     f_min = band[0] if band and band[0] is not None and args.f_max is None else None
