@@ -21,8 +21,9 @@ import numpy as np
 
 from .errors import FemError
 
-__all__ = ["DENSITY_RANGE", "MAX_SPREAD", "MODULUS_RANGE", "SPEED2_RANGE", "bending_spread",
-           "check_conditioning", "check_materials", "material_problem"]
+__all__ = ["DENSITY_RANGE", "MAX_SPREAD", "MAX_THICKNESS_RATIO", "MODULUS_RANGE", "SPEED2_RANGE",
+           "bending_spread", "check_conditioning", "check_materials", "check_thickness",
+           "material_problem"]
 
 #: Physically possible Young's moduli, Pa: soft elastomers (~1e5) to diamond (1.2e12), with
 #: a decade of margin. Outside it a value is in other units (a mm-tonne-s deck read as SI).
@@ -33,6 +34,9 @@ DENSITY_RANGE = (1e-1, 1e5)
 #: Squared bar-wave speeds E / rho of solids in any consistent unit system from micrometres to
 #: metres (SI: rubber ~1e3 m^2/s^2 to diamond ~3e8; x 1e12 in um-based units), with margin.
 SPEED2_RANGE = (1e-3, 1e24)
+#: Largest shell thickness over the region's extent accepted (a shell is thin: real sheet-metal
+#: parts have 1e-3 - 0.03; a thickness in mm read as m gives 1 - 30).
+MAX_THICKNESS_RATIO = 0.5
 
 #: Largest stiffness spread a modal analysis is attempted with (float64 eps = 2.2e-16, and
 #: shift-invert Lanczos needs about four digits of the soft part's stiffness left).
@@ -101,6 +105,41 @@ def check_materials(model, si: bool = False) -> None:
     problem = material_problem(model, si)
     if problem is not None:
         raise FemError(problem)
+
+
+def check_thickness(model) -> None:
+    """Refuse a shell region thicker than :data:`MAX_THICKNESS_RATIO` times its own extent
+    (the diagonal of its nodes' bounding box): not a thin shell in any unit system, and the
+    signature of a thickness given in mm to a model in m (sheet metal has t / L ~ 1e-3 - 0.03).
+
+    Parameters
+    ----------
+    model : fem.Model
+        Its shell regions with sections.
+
+    Raises
+    ------
+    FemError
+        Names the region, its thickness, its extent and the ratio.
+    """
+    mesh = model.mesh
+    conn = mesh.shell_cells()[0]
+    if len(conn) == 0:
+        return
+    for region, sec in model.shell_sections.items():
+        idx = mesh.shell_region_index(region)
+        t = np.asarray(sec.thickness, dtype=float).reshape(-1)
+        if idx.size == 0 or not np.all(np.isfinite(t)):
+            continue  # invalid sections are the model checks' business
+        nodes = np.unique(conn[idx])
+        nodes = nodes[nodes >= 0]
+        x = mesh.nodes[nodes]
+        extent = float(np.linalg.norm(x.max(axis=0) - x.min(axis=0)))
+        if extent > 0 and t.max() > MAX_THICKNESS_RATIO * extent:
+            raise FemError(
+                f"shell region {region!r}: thickness {t.max():.4g} is {t.max() / extent:.3g} "
+                f"times the region's extent ({extent:.4g}, its bounding-box diagonal): not a thin "
+                "shell; check the thickness and the length units (a thickness in mm given in m?)")
 
 
 def check_conditioning(model) -> None:

@@ -37,7 +37,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from .assembly import System, assemble, full_matrices
-from .conditioning import check_conditioning, check_materials
+from .conditioning import check_conditioning, check_materials, check_thickness
 from .damping import modal_damping
 from .errors import FemError
 from .facets import merge_facets
@@ -310,6 +310,7 @@ def modal_analysis(model: Model, n: int | None = None, f_max: float | None = Non
                    f"the modal analysis of {model.mesh.n_nodes:,} nodes ({n_dof:,} DOFs)",
                    "use a coarser mesh (larger element sizes)")
     check_materials(model)  # rho = 1e-300: named, not a singular solve (any unit system)
+    check_thickness(model)  # a thickness in mm given in m: named, not a solid block solved
     check_conditioning(model)  # a 1 nm hinge: refused with the reason, not minutes of solve
     system = assemble(model)
     t1 = time.perf_counter()

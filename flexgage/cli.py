@@ -17,6 +17,7 @@ import argparse
 import importlib
 import logging
 import pkgutil
+import re
 import sys
 from collections.abc import Sequence
 from types import ModuleType
@@ -28,6 +29,12 @@ __all__ = ["main", "build_parser"]
 
 class _Parser(argparse.ArgumentParser):
     """Invalid options end with one line (``flexgage synth: error: argument --modes: ...``)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        # ``--thickness -1e-4`` is a (negative) value, as argparse already takes ``-0.5``: its
+        # own pattern misses exponents and said "expected one argument" (no option is numeric)
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")

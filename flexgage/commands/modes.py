@@ -25,12 +25,14 @@ HELP = "natural modes of a deck or mesh file (or of a design, up to the modes st
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from flexgage.argtypes import integer, real
+
     parser.add_argument("input", nargs="?", default=None,
                         help="deck (.inp, .bdf, .dat, .nas, .blk) or mesh to solve, or a design file "
                              "(TOML); default: the bundled design")
     parser.add_argument("--units", default="m",
                         help="length unit of the file (decks: their consistent system, e.g. mm-tonne-s-MPa)")
-    parser.add_argument("--thickness", type=float, default=None, help="shell thickness of a mesh, m")
+    parser.add_argument("--thickness", type=real(0, open_low=True), default=None, help="shell thickness of a mesh, m")
     parser.add_argument("--material", default=None,
                         help="material of a mesh: stainless, steel, aluminium, titanium, copper, polyimide "
                              "or E,nu,rho (SI)")
@@ -39,11 +41,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--mass", choices=("consistent", "lumped"), default=None,
                         help="element mass (default: the deck's - Nastran lumped unless PARAM,COUPMASS - "
                              "else consistent)")
-    parser.add_argument("--n", type=int, default=None,
+    parser.add_argument("--n", type=integer(1), default=None,
                         help="number of modes (default: the count of *FREQUENCY)")
-    parser.add_argument("--f-max", type=float, default=None, dest="f_max",
+    parser.add_argument("--f-max", type=real(0, open_low=True), default=None, dest="f_max",
                         help="all modes below this frequency, Hz (default: the deck's upper band limit)")
-    parser.add_argument("--zeta", type=float, default=0.0, help="constant modal damping ratio for --modal")
+    parser.add_argument("--zeta", type=real(0, 1, open_high=True), default=0.0, help="constant modal damping ratio for --modal")
     parser.add_argument("--json", default=None, help="write frequencies and run data to this JSON file")
     parser.add_argument("--modal", default=None, help="write ModalData (.npz + .json sidecar)")
     parser.add_argument("--overwrite", action="store_true",

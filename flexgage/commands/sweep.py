@@ -18,6 +18,8 @@ HELP = "design study: parameter grid, space-filling sample, tolerance Monte Carl
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from flexgage.argtypes import integer
+
     parser.add_argument("design", help="design file (TOML)")
     parser.add_argument("study", help="study file (TOML; see docs/studies.md)")
     parser.add_argument("--out", default=None,
@@ -26,7 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="where the stage tasks run (default: process, a pool on this machine)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="dask scheduler address, e.g. tcp://host:8786 (default: a LocalCluster)")
-    parser.add_argument("--workers", type=int, default=None, metavar="N",
+    parser.add_argument("--workers", type=integer(1), default=None, metavar="N",
                         help="worker processes (default: the CPUs of this machine)")
     parser.add_argument("--cache", default=None, metavar="DIR",
                         help="stage cache root shared with other runs and studies (default: "

@@ -2,8 +2,8 @@
 
 ``python tests/reliability/catalogue.py [--json OUT] [--only A1,B2]`` runs every case as a
 user would (``python -m flexgage ...`` in a scratch folder, real signals, a small tmpfs for
-the full disk when root may mount one) and prints one line per case: ``clean``, ``BROKEN``
-or ``skipped`` with what was seen, then the count. The cases are the ones issue 15 names
+the full disk when root may mount one) and prints one line per case: ``clean``, ``BROKEN``,
+``poor`` or ``skipped`` with what was seen, then the counts. The cases are the ones issue 15 names
 (its own list of 29 broken and 19 poor cases was not kept; every case it spells out is here,
 plus the promises of its "What to build"), grouped by its classes:
 
@@ -14,7 +14,9 @@ plus the promises of its "What to build"), grouped by its classes:
 
 A case is clean when the behaviour is the one the issue asks for: exit status 2 with one
 ``flexgage: error:`` line naming the key or file (no traceback), or a correct run; and every
-file that was not flexgage's unchanged. Not a timed test (about 5 minutes on a quiet
+file that was not flexgage's unchanged. It is ``poor`` when that promise holds but weakly: the
+line does not name the option or key the user typed, or a refusal that should be immediate
+took tens of seconds of CPU. Not a timed test (about 5 minutes on a quiet
 machine); the same promises are tested case by case in ``tests/reliability/test_rel_*.py``.
 """
 
@@ -88,6 +90,15 @@ def one_line(r: Result, *fragments: str) -> tuple[bool, str]:
           and all(f.lower() in errs[0].lower() for f in fragments))
     seen = errs[0] if errs else (r.last or f"exit {r.rc}")
     return ok, f"exit {r.rc}: {seen[:150]}"
+
+
+def graded(r: Result, must: tuple[str, ...] = (), name: tuple[str, ...] = ()) -> tuple[bool | str, str]:
+    """:func:`one_line` with ``must``; ``"poor"`` when that holds but the line does not name
+    ``name`` (the option or key the user typed), the promise kept with a weak message."""
+    ok, seen = one_line(r, *must)
+    if ok and not one_line(r, *must, *name)[0]:
+        return "poor", seen
+    return ok, seen
 
 
 def snapshot(folder: Path) -> dict[str, str]:
@@ -349,11 +360,19 @@ case("D3", "synth --modes -1")(lambda t: _synth_option(t, "--modes", "--modes", 
 case("D4", "synth --vcm-weight -1")(lambda t: _synth_option(t, "--vcm-weight", "--vcm-weight", "-1"))
 
 
-def _design(t: Path, text: str, fragment: str, *extra, timeout: float = 600) -> tuple[bool, str]:
+def _design(t: Path, text: str, fragment: str, *extra, timeout: float = 600,
+            slow: float | None = None) -> tuple[bool | str, str]:
+    """A design run refused with one line holding ``fragment``, nothing written; ``"poor"``
+    when the refusal took more than ``slow`` seconds (CPU of the run, not the load's wait)."""
     (t / "d.toml").write_text(text)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), os.times()
     ok, seen = one_line(fg(t, "run", "d.toml", "--out", "o", *extra, timeout=timeout), fragment)
-    return ok and no_results(t / "o"), f"{seen} ({time.perf_counter() - t0:.0f} s)"
+    c1 = os.times()
+    cpu = (c1.children_user - c0.children_user) + (c1.children_system - c0.children_system)
+    ok = ok and no_results(t / "o")
+    if ok and slow is not None and cpu > slow:
+        ok = "poor"
+    return ok, f"{seen} ({time.perf_counter() - t0:.0f} s, {cpu:.0f} s CPU)"
 
 
 @case("D5", "a density of 1e-300 is refused naming the material's density")
@@ -367,7 +386,7 @@ def _(t):
 
 case("D6", "theta_step_deg = 1e-9 refused by the memory estimate, at once")(
     lambda t: _design(t, SMALL.replace("theta_step_deg = 10.0", "theta_step_deg = 1e-9"),
-                      "theta_step_deg", timeout=120))
+                      "theta_step_deg", timeout=120, slow=20))
 
 
 @case("D7", "a mesh beyond memory is refused with the estimate, not a MemoryError")
@@ -382,7 +401,7 @@ case("D8", "[materials] with the suspension generator is an error, not ignored")
     lambda t: _design(t, SMALL + "[materials.steel]\nE = 2e11\nnu = 0.3\nrho = 7800.0\n", "materials"))
 case("D9", "a 1 nm hinge is refused with the reason, quickly")(
     lambda t: _design(t, SMALL.replace("[modes]", "hinge_thickness = 1e-9\n[modes]"), "softer",
-                      timeout=180))
+                      timeout=180, slow=30))
 case("D10", "modes.count = 0 is refused")(lambda t: _design(t, "[modes]\ncount = 0\n", "modes.count"))
 
 
@@ -405,6 +424,33 @@ def _(t):
 @case("D13", "modes DECK --out (an option of the design mode) is refused")
 def _(t):
     return one_line(fg(t, "modes", DECK, "--out", "o"), "--out")
+
+
+for _cid, _argv, _opt in [
+    ("D14", ["modes", DECK, "--n", "0"], "--n"),
+    ("D15", ["modes", DECK, "--f-max", "-1"], "--f-max"),
+    ("D16", ["modes", DECK, "--zeta", "nan"], "--zeta"),
+    ("D17", ["modes", "plate.msh", "--thickness", "-1e-4", "--material", "steel", "--n", "2"], "--thickness"),
+    ("D18", ["sweep", "d.toml", "s.toml", "--workers", "0"], "--workers"),
+]:
+    case(_cid, f"{' '.join(map(str, _argv[:1] + _argv[2:]))}: one line naming {_opt}")(
+        lambda t, a=_argv, o=_opt: graded(fg(t, *a), name=(o, "must be")))
+
+
+def _deck_design(t: Path, card: str, value: str, fragment: str) -> tuple[bool | str, str]:
+    text = DECK.read_text()
+    assert card in text
+    (t / "plate.inp").write_text(text.replace(card, value))
+    return _design(t, '[geometry]\nkind = "file"\nfile = "plate.inp"\n[placement]\nenabled = false\n'
+                      "[synthesis]\nenabled = false\n", fragment)
+
+
+case("D19", "a deck in mm-tonne-s read as metres (rho = 8e-9) refused by a design run")(
+    lambda t: _deck_design(t, "*DENSITY\n8000.0", "*DENSITY\n8e-9", "density"))
+case("D20", "a shell thicker than its part (a thickness in mm given in m) refused")(
+    lambda t: _deck_design(t, "MATERIAL=steel\n0.05", "MATERIAL=steel\n50.0", "thickness"))
+case("C8", "modal frequencies that overflow (omega = 1e200): one line naming omega")(
+    lambda t: _bad_modal(t, "place", "omega", None, omega=np.array([1e200, 2e200, 3e200])))
 
 
 # -- E: leftovers -------------------------------------------------------------------------
@@ -566,14 +612,16 @@ def main(argv: list[str] | None = None) -> int:
                 ok, seen = fn(Path(tmp))
             except Exception as exc:  # the case itself could not be set up or checked
                 ok, seen = False, f"catalogue error: {type(exc).__name__}: {exc}"
-        verdict = "skipped" if ok is None else "clean" if ok else "BROKEN"
+        verdict = ("skipped" if ok is None else "poor" if ok == "poor" else "clean" if ok
+                   else "BROKEN")
         rows.append({"id": cid, "case": title, "verdict": verdict, "seen": seen,
                      "seconds": round(time.perf_counter() - t0, 1)})
         print(f"{cid:<4} {verdict:<7} {title}\n     {seen}", flush=True)
     for root in _WARM.values():
         shutil.rmtree(root, ignore_errors=True)
-    n = {v: sum(r["verdict"] == v for r in rows) for v in ("clean", "BROKEN", "skipped")}
-    print(f"\n{n['clean']} of {len(rows)} clean, {n['BROKEN']} broken, {n['skipped']} skipped "
+    n = {v: sum(r["verdict"] == v for r in rows) for v in ("clean", "BROKEN", "poor", "skipped")}
+    print(f"\n{n['clean']} of {len(rows)} clean, {n['BROKEN']} broken, {n['poor']} poor, "
+          f"{n['skipped']} skipped "
           f"({time.perf_counter() - t_all:.0f} s; load {os.getloadavg()[0]:.1f})")
     if args.json:
         Path(args.json).write_text(json.dumps({"cases": rows, "counts": n}, indent=2) + "\n")

@@ -11,7 +11,8 @@ import pytest
 from rel_helpers import SMALL, cli, one_line_error
 
 import meshes
-from fem.conditioning import DENSITY_RANGE, MODULUS_RANGE, check_materials, material_problem
+from fem.conditioning import (DENSITY_RANGE, MODULUS_RANGE, check_materials, check_thickness,
+                              material_problem)
 from fem.deck import model_from_deck
 from fem.errors import FemError
 from fem.modal_analysis import modal_analysis
@@ -89,3 +90,16 @@ def test_rel_materials_the_geometry_does_not_use(tmp_path):
            "materials": {"alu": {"E": 7e10, "nu": 0.33, "rho": 2700.0}},
            "placement": {"enabled": False}, "synthesis": {"enabled": False}}
     assert design_from_mapping(raw, "test")["materials"]["alu"]["rho"] == 2700.0
+
+
+def test_rel_shell_thicker_than_its_region_is_refused(tmp_path):
+    """A 50 m "shell" on the 10 m x 10 m plate (a thickness in mm given in m, x 1000) is no
+    thin shell in any unit system: refused naming the region, before the solve; the deck's
+    own 0.05 m (t / L = 0.0035) and the suspension's sheets pass."""
+    card = "*SHELL SECTION, ELSET=plate, MATERIAL=steel\n0.05"
+    p = _deck(tmp_path, card, "*SHELL SECTION, ELSET=plate, MATERIAL=steel\n50.0")
+    model, n = model_from_deck(meshes.read(p))
+    with pytest.raises(FemError, match=r"shell region 'plate': thickness 50 is 3\.\d+ times the "
+                                       r"region's extent .*thickness in mm given in m"):
+        modal_analysis(model, n=n)
+    check_thickness(model_from_deck(meshes.read(DECK))[0])
