@@ -18,8 +18,9 @@ Backends (``backend=`` or the environment variable ``FLEXGAGE_SPARSE_BACKEND``),
     the inertia is not trusted (:attr:`Factor.negative_pivots` is None).
 ``"cholmod"``
     CHOLMOD through scikit-sparse (optional; built against SuiteSparse): supernodal
-    ``L L^T`` in an AMD ordering (shift-invert), simplicial ``L D L^T`` without pivoting in
-    the same ordering (inertia).
+    ``L L^T`` in an AMD ordering, nested dissection from :data:`NESTED_DISSECTION_FROM`
+    DOFs on (shift-invert), simplicial ``L D L^T`` without pivoting in the same ordering
+    (inertia).
 ``"pardiso"`` (inertia only)
     MKL PARDISO through pypardiso (optional): supernodal symmetric-indefinite ``L D L^T``
     (Bunch-Kaufman pivoting inside supernodes, symmetric scaling and matching - congruences,
@@ -226,6 +227,24 @@ class _SuperLU(Factor):
         return x
 
 
+#: From this many DOFs on, CHOLMOD's shift-invert factor is ordered by nested dissection
+#: (``nesdis``: METIS bisection + constrained AMD) instead of AMD.  Folded 100k-DOF channel,
+#: 20 modes: 17 % less fill (11.8M vs 14.3M entries of L), solve_modes 15-20 % less CPU
+#: (ordering +0.8 s, factor and solves -2 s); at 20k and 50k DOF no difference beyond noise.
+NESTED_DISSECTION_FROM = 75_000
+
+
+def _analyze_pd(cholmod, A: sp.csc_matrix):
+    """CHOLMOD's symbolic supernodal analysis of ``A`` (n, n): nested dissection for large
+    ``A`` (:data:`NESTED_DISSECTION_FROM`) when CHOLMOD has METIS, else AMD."""
+    if A.shape[0] >= NESTED_DISSECTION_FROM:
+        try:
+            return cholmod.analyze(A, mode="supernodal", ordering_method="nesdis")
+        except cholmod.CholmodError:  # CHOLMOD built without its Partition module (METIS)
+            pass
+    return cholmod.analyze(A, mode="supernodal", ordering_method="amd")
+
+
 class _Cholmod(Factor):
     backend = "cholmod"
 
@@ -235,8 +254,7 @@ class _Cholmod(Factor):
         A.sort_indices()
         try:
             if definite:
-                an = cholmod.analyze(A, mode="supernodal", ordering_method="amd")
-                self.f = an.cholesky(A)
+                self.f = _analyze_pd(cholmod, A).cholesky(A)
                 self.negative_pivots = 0
             else:
                 # L D L^T without pivoting (simplicial: CHOLMOD's supernodal code is L L^T)

@@ -49,6 +49,27 @@ def test_pd_factor_solves(backend):
     assert f.negative_pivots == 0
 
 
+@pytest.mark.skipif("cholmod" not in AVAILABLE, reason="CHOLMOD (scikit-sparse) not installed")
+def test_cholmod_nested_dissection_same_modes_less_fill(monkeypatch):
+    # large models are ordered by nested dissection: the same modes as with AMD (to round-off)
+    # and, on a folded shell, less fill in L than AMD
+    import fem.factor as ff
+
+    system = assemble(plate_model(24, 20, flange=3.0, nz=4))
+    A = (system.K + 1e3 * system.M).tocsc()
+    amd = factor_pd(A, None, Backend("cholmod", "superlu"))
+    r_amd = solve_modes(system.K, system.M, n=12, backend="cholmod+superlu")
+    monkeypatch.setattr(ff, "NESTED_DISSECTION_FROM", 1000)
+    nd = factor_pd(A, None, Backend("cholmod", "superlu"))
+    r_nd = solve_modes(system.K, system.M, n=12, backend="cholmod+superlu")
+    assert not np.array_equal(nd.order(), amd.order())
+    assert nd.f.L().nnz < amd.f.L().nnz
+    b = np.random.default_rng(1).standard_normal(A.shape[0])
+    assert np.linalg.norm(A @ nd.solve(b) - b) <= 1e-10 * np.linalg.norm(b)
+    assert r_nd.sturm.passed
+    np.testing.assert_allclose(r_nd.eigenvalues, r_amd.eigenvalues, rtol=1e-10)
+
+
 def test_backends_give_the_same_plate_modes():
     # a folded L-section shell (web + flange), 20 modes, Sturm check on: every available backend returns the
     # same frequencies to 1e-10 (round-off of two factorizations of K - sigma M; the
