@@ -31,7 +31,7 @@ from .errors import DesignError
 from .outputs import JOURNAL, MANIFEST, ResultsFolder, check_output_dir, read_manifest
 from .progress import Progress
 from .stages import NAMES
-from .stages.base import Stage, environment_fingerprint, source_fingerprint, stage_key
+from .stages.base import DesignView, Stage, environment_fingerprint, source_fingerprint, stage_key
 
 __all__ = ["STAGES", "RESULTS_READS", "StageRecord", "RunResult", "run_design", "obtain", "output_dir",
            "results_key"]
@@ -213,7 +213,7 @@ def _run(design: Design, outp: Path, tasks: list[Any], cache: Cache, *, force: b
         value, rec = obtain(stage, task.inputs, values, keys, cache, force=force, progress=prog,
                             measure_memory=measure_memory)
         if stage.check is not None:
-            stage.check(design, value)
+            stage.check(DesignView(design, stage.check_reads, stage.name), value)
         values[stage.name], keys[stage.name] = value, rec.key
         records.append(rec)
 

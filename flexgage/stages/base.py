@@ -93,9 +93,13 @@ class Stage:
         always included).
     enabled : callable ``(DesignView) -> bool`` or None
         Whether the design switches the stage on (None: always).
-    check : callable ``(Design, value) -> None`` or None
+    check : callable ``(DesignView, value) -> None`` or None
         Cheap validation of the design against the value (e.g. region names against the
         mesh), run on fresh and cached values alike; raises :class:`~flexgage.errors.DesignError`.
+        It sees the design through a view of :attr:`check_reads`.
+    check_reads : tuple of str
+        Design keys :attr:`check` may read. They enter no key: a check cannot change the
+        value, only refuse the design.
     publish : callable ``(value, upstream, results, options) -> None`` or None
         Copies the stage's files into the results folder (``options``: the ``[output]``
         table).
@@ -112,7 +116,8 @@ class Stage:
     uses: tuple[str, ...] = ()
     code: tuple[str, ...] = ()
     enabled: Callable[[DesignView], bool] | None = None
-    check: Callable[[Design, Any], None] | None = None
+    check: Callable[[DesignView, Any], None] | None = None
+    check_reads: tuple[str, ...] = ()
     publish: Callable[..., None] | None = None
     module: str = ""
 

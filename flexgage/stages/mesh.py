@@ -29,7 +29,6 @@ import meshes
 from meshes import Mesh, Suspension, SuspensionParameterError, SuspensionParameters
 from meshes.suspension import make_parameters
 
-from ..design import Design
 from ..errors import DesignError
 from ..meshstore import load_mesh, mesh_summary, save_mesh
 from ..serialize import json_text
@@ -181,36 +180,43 @@ def shell_region_names(value: MeshValue) -> list[str]:
     return [r for r, s in value.summary["regions"].items() if s["area_mm2"] > 0]
 
 
-def _check_names(design: Design, regions: list[str], node_sets: list[str],
-                       has_deck_sections: bool = False, has_deck_supports: bool = False) -> None:
+#: Design keys the mesh stage's check compares with the mesh's names (they enter no key: the
+#: check cannot change a value, it refuses a design before the modal stage).
+CHECK_READS = ("geometry.kind", "geometry.sections", "geometry.head_node_set", "placement.regions",
+               "supports")
+
+
+def _check_names(v: DesignView, regions: list[str], node_sets: list[str],
+                 has_deck_sections: bool = False, has_deck_supports: bool = False) -> None:
     """Region and node-set references of the design against the mesh's names.
 
     Raised before the (expensive) modal stage; the message lists the available names.
     """
-    geo = design["geometry"]
+    sections, supports = v["geometry.sections"], v["supports"]
+    head_node_set = v["geometry.head_node_set"]
     rs = sorted(regions)
-    for r in geo["sections"]:
+    for r in sections:
         if r not in regions:
             raise DesignError(f"geometry.sections.{r}: the mesh has no region {r!r}; regions are "
                               + (", ".join(rs) or "none"))
-    for r in design["placement"]["regions"]:
+    for r in v["placement.regions"]:
         if r not in regions:
             raise DesignError(f"placement.regions: the mesh has no region {r!r}; regions are "
                               + (", ".join(rs) or "none"))
     ns = sorted(node_sets)
-    for i, s in enumerate(design["supports"]):
+    for i, s in enumerate(supports):
         if s["node_set"] not in node_sets:
             raise DesignError(f"supports[{i}].node_set: the mesh has no node set "
                               f"{s['node_set']!r}; node sets are " + (", ".join(ns) or "none"))
-    if geo["head_node_set"] and geo["head_node_set"] not in node_sets:
+    if head_node_set and head_node_set not in node_sets:
         raise DesignError(f"geometry.head_node_set: the mesh has no node set "
-                          f"{geo['head_node_set']!r}; node sets are " + (", ".join(ns) or "none"))
-    if geo["kind"] == "file":
-        if not geo["sections"] and not has_deck_sections:
+                          f"{head_node_set!r}; node sets are " + (", ".join(ns) or "none"))
+    if v["geometry.kind"] == "file":
+        if not sections and not has_deck_sections:
             raise DesignError("geometry.sections: the mesh file defines no shell sections; map "
                               "every shell region to a section, e.g. [geometry.sections."
                               f"{rs[0] if rs else 'REGION'}] material = \"steel\" thickness = 5e-5")
-        if not design["supports"] and not has_deck_supports:
+        if not supports and not has_deck_supports:
             raise DesignError("supports: the mesh file defines no boundary conditions; add "
                               "[[supports]] node_set = \"...\" (node sets are "
                               + (", ".join(ns) or "none") + ")")
@@ -221,12 +227,13 @@ def _check_names(design: Design, regions: list[str], node_sets: list[str],
 # ----------------------------------------------------------------------------------------
 
 
-def _check(design: Design, value: MeshValue) -> None:
-    """Region and node-set names of the design against the mesh (before the modal stage)."""
-    _check_names(design, list(value.mesh.regions), list(value.mesh.node_sets),
+def _check(v: DesignView, value: MeshValue) -> None:
+    """Region and node-set names of the design (:data:`CHECK_READS`) against the mesh
+    (before the modal stage)."""
+    _check_names(v, list(value.mesh.regions), list(value.mesh.node_sets),
                  value.info["has_deck_sections"], value.info["has_deck_supports"])
     shells = shell_region_names(value)
-    for r in design["placement"]["regions"]:
+    for r in v["placement.regions"]:
         if r not in shells:
             raise DesignError(f"placement.regions: region {r!r} has no shell elements; shell "
                               f"regions are {', '.join(sorted(shells))}")
@@ -245,5 +252,5 @@ def _section(value: MeshValue) -> dict[str, Any]:
 STAGE = Stage(
     name="mesh", needs=(), reads=READS, inputs=_inputs, compute=_compute, save=_save,
     load=_load, section=_section, code=("meshes", "flexgage.meshstore", "flexgage.design"),
-    check=_check, publish=_publish, module=__name__,
+    check=_check, check_reads=CHECK_READS, publish=_publish, module=__name__,
 )

@@ -193,7 +193,10 @@ class Engine:
         from ..errors import DesignError
         from ..stages import REGISTRY
 
-        check = REGISTRY[node.stage].check
+        from ..stages.base import DesignView
+
+        stage = REGISTRY[node.stage]
+        check = stage.check
         if check is None:
             return
         value = None
@@ -207,7 +210,7 @@ class Engine:
                     raise FileNotFoundError(f"the {node.stage} entry {node.key[:12]} vanished "
                                             f"from the cache {self.cache_root} during the study")
             try:
-                check(v.design, value)
+                check(DesignView(v.design, stage.check_reads, stage.name), value)
             except DesignError as exc:
                 self._fail(v, node.stage, str(exc).splitlines()[0])
 

@@ -295,3 +295,18 @@ def test_app_sparse_backend_is_part_of_the_modes_key(folder, monkeypatch):
     assert auto["modes"].inputs["sparse_backend"] == "auto"
     changed = {n for n in NAMES if auto[n].key != superlu[n].key}
     assert changed == {"modes", "placement", "synthesis", "report"}
+
+
+def test_app_checks_read_only_what_they_declare(folder, monkeypatch):
+    """A stage's check (the mesh stage's name checks) sees the design through a view of its
+    check_reads too: reading anything else is a bug with a traceback."""
+    import dataclasses
+
+    from flexgage.pipeline import run_design
+
+    assert set(REGISTRY["mesh"].check_reads) >= {"placement.regions", "supports"}
+    narrow = dataclasses.replace(REGISTRY["mesh"], check_reads=("geometry.kind",))
+    monkeypatch.setitem(REGISTRY, "mesh", narrow)
+    design = parse_design(_toml(BASES["file"]), folder / "d.toml")
+    with pytest.raises(UndeclaredKeyError, match="stage 'mesh' reads geometry.sections"):
+        run_design(design, folder / "checks", quiet=True, stop_after="mesh")
