@@ -91,6 +91,7 @@ def build_mesh(st: DeckState) -> Mesh:
     _canonical_names(st, nodes)
     _beam_sections(st, regions, cells, coords, elsets)
     _nodal_thickness(st, regions, cells, nodes, node_sets, n_deck_nodes)
+    _thick_shells(st, regions, cells, coords * st.length)
     _transforms(st, node_sets, coords)
     if st.distributing or any(v[0] == "DCOUP3D" for v in st.discrete.values()):
         n_c = resolve_distributing(deck, st.distributing, st.discrete, elsets, node_sets, nodes)
@@ -189,6 +190,44 @@ def _regions(st: DeckState, elements: _Elements) -> dict[str, dict[str, np.ndarr
             per[elements.kinds[code]] = row[kind == code]
         regions[name] = per
     return regions
+
+
+#: Abaqus' thin shells (a discrete Kirchhoff constraint: the physics of flexgage's facets)
+THIN_TYPES = frozenset({"S4R5", "S8R5", "S9R5", "STRI3", "STRI65"})
+#: largest thickness / size at which a Kirchhoff shell stands for Abaqus' shear-flexible shells
+#: (S3, S4, S4R, S8R, ...; CalculiX expands them into bricks): the size is the square root of
+#: the deck's shell area, as for Nastran's PSHELL with MID3 (meshes.nastran.build_deck.THIN)
+THIN = 1.0 / 20.0
+
+
+def _thick_shells(st: DeckState, regions: dict, cells: dict, xyz: np.ndarray) -> None:
+    """Refuse a ``*SHELL SECTION`` thicker than :data:`THIN` x the model's size on elements
+    that are not Abaqus thin shells: their transverse shear changes the modes."""
+    area = 0.0
+    for kind, (a, b) in (("tri3", (1, 2)), ("quad4", (2, 3))):
+        if kind in cells and len(cells[kind]):
+            x = xyz[cells[kind]]
+            d1 = x[:, a] - x[:, 0] if kind == "tri3" else x[:, 2] - x[:, 0]
+            d2 = x[:, b] - x[:, 0] if kind == "tri3" else x[:, 3] - x[:, 1]
+            area += 0.5 * float(np.linalg.norm(np.cross(d1, d2), axis=1).sum())
+    if not area > 0:
+        return
+    size = float(np.sqrt(area))
+    thin = {kind: np.concatenate([np.full(len(b.ids), b.card.params.get("TYPE", "").upper() in THIN_TYPES)
+                                  for b in st.elements if b.kind == kind])
+            for kind in ("tri3", "quad4") if kind in cells}
+    for s in st.deck.shell_sections:
+        t = float(np.nanmax(s.element_thickness)) if s.element_thickness is not None else float(s.thickness)
+        if not t > THIN * size:
+            continue
+        rows = regions.get(s.elset, {})
+        if all(thin[k][r].all() for k, r in rows.items() if k in thin):
+            continue
+        raise MeshError(f"{s.where or st.src}: the section is thick: t = {t / st.length:g} is "
+                        f"{t / size:.2g} of the model's size sqrt(shell area) = {size / st.length:.4g}; Abaqus' "
+                        "S3/S4/S4R/S8R shells (and CalculiX's brick expansion) include the transverse shear, "
+                        "flexgage's Kirchhoff shells do not (thin shells only, t/L <= 1/20; S4R5, S8R5, S9R5, "
+                        "STRI3 and STRI65 are Abaqus' thin shells)")
 
 
 def _canonical_names(st: DeckState, nodes: IdIndex) -> None:

@@ -80,7 +80,8 @@ def shell_section(st: DeckState, card: Card) -> None:
     off = float(off_text) if isnum(off_text) else {"SNEG": -0.5, "SPOS": 0.5}.get(off_text.upper())
     if off is None:
         raise MeshError(f"{card.where()}: *SHELL SECTION OFFSET={card.params['OFFSET']!r} not understood")
-    st.deck.shell_sections.append(ShellSectionCard(card.params["ELSET"], card.params["MATERIAL"], t, off))
+    st.deck.shell_sections.append(ShellSectionCard(card.params["ELSET"], card.params["MATERIAL"], t, off,
+                                                   where=f"{card.where()}: *SHELL SECTION, ELSET={card.params['ELSET']}"))
 
 
 def nodal_thickness(st: DeckState, card: Card) -> None:

@@ -54,7 +54,7 @@ DECK = textwrap.dedent("""\
     *DENSITY
     7.85e-9
     *SHELL SECTION, ELSET=ALLSH, MATERIAL=STEEL
-    0.5
+    0.05
     *BOUNDARY
     EDGE, 1, 6
     7, 3
@@ -95,7 +95,7 @@ def test_reader_all_cards_mm_units(tmp_path):
     mat = m.deck.materials["Steel"]
     assert mat.E == pytest.approx(210e9) and mat.rho == pytest.approx(7850.0) and mat.nu == 0.3
     sec = m.deck.shell_sections[0]
-    assert (sec.elset, sec.material, sec.thickness) == ("ALLSH", "Steel", pytest.approx(5e-4))
+    assert (sec.elset, sec.material, sec.thickness) == ("ALLSH", "Steel", pytest.approx(5e-5))
     b = [(c.target, c.first_dof, c.last_dof) for c in m.deck.boundaries]
     assert b == [("EDGE", 1, 6), ("#7", 3, 3), ("#5", 1, 2), ("#6", 1, 6)]
     assert m.deck.frequency == 5 and m.deck.frequency_band == (0.0, 1e6)
@@ -103,7 +103,7 @@ def test_reader_all_cards_mm_units(tmp_path):
     assert n == 5
     sup = {tuple(s.nodes.tolist()): s.dofs for s in model.supports}
     assert sup == {(0, 3): (0, 1, 2, 3, 4, 5), (6,): (2,), (4,): (0, 1), (5,): (0, 1, 2, 3, 4, 5)}
-    assert model.shell_sections["ALLSH"].thickness == pytest.approx(5e-4)
+    assert model.shell_sections["ALLSH"].thickness == pytest.approx(5e-5)
 
 
 def test_include_and_b31_lines(tmp_path):

@@ -247,3 +247,19 @@ def test_step_cards_after_the_frequency_step_without_a_step_are_noted(tmp_path):
     deck.write_text(text.replace("*STEP\n*STATIC", "*STATIC", 1))
     with pytest.raises(MeshError, match=r"stray\.inp:\d+: \*STATIC outside a \*STEP"):
         read(deck)
+
+
+def test_thick_shear_flexible_shells_refused_thin_types_solved(tmp_path):
+    """Abaqus' S8R is shear-flexible (ccx expands it into bricks): at t/L beyond 1/20 (L = sqrt of
+    the shell area, 26.8 mm for the 60 x 12 mm plate) flexgage's Kirchhoff facets would be off -
+    refused by the *SHELL SECTION. S8R5 is Abaqus' thin shell (a Kirchhoff constraint): solved."""
+    text = (DECKS / "plate_s8r.inp").read_text().replace("MATERIAL=AISI304\n0.0005", "MATERIAL=AISI304\n0.002", 1)
+    deck = tmp_path / "thick.inp"
+    deck.write_text(text)
+    with pytest.raises(MeshError, match=r"thick\.inp:\d+: \*SHELL SECTION, ELSET=SHEET: the section is thick: t = 0\.002 is "
+                                        r"0\.075 of the model's size"):
+        read(deck)
+    deck.write_text(text.replace("TYPE=S8R,", "TYPE=S8R5,", 1))
+    ma, _ = _solve(deck, n=1)
+    thin, _ = _solve(DECKS / "plate_s8r.inp", n=1)
+    assert ma.frequencies_hz[0] / thin.frequencies_hz[0] == pytest.approx(4.0, rel=0.01)  # Kirchhoff: f ~ t

@@ -332,14 +332,14 @@ def test_mesh_inp_dispatches_to_abaqus(tmp_path):
 *DENSITY
 7.8e-9
 *SHELL SECTION, ELSET=PLATE, MATERIAL=STEEL
-0.1
+0.04
 """
     p = tmp_path / "plate.inp"
     p.write_text(deck)
     m = read(p, units="mm")
     assert "PLATE" in {k.upper() for k in m.regions}
     np.testing.assert_allclose(m.nodes[2], [1e-3, 1e-3, 0])
-    assert m.deck.shell_sections[0].thickness == pytest.approx(1e-4)
+    assert m.deck.shell_sections[0].thickness == pytest.approx(4e-5)
     mat = next(iter(m.deck.materials.values()))
     assert mat.E == pytest.approx(210e9) and mat.rho == pytest.approx(7800.0)
 
