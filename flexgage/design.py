@@ -246,6 +246,12 @@ def design_from_mapping(raw: dict[str, Any], path: str | Path | None = None,
     data["materials"] = {}
     for name, m in mats.items():
         data["materials"][name] = _table(f"materials.{name}", MATERIAL, m)
+    for name in data["materials"]:  # the generator never reads them: an error, not silence
+        if geo["kind"] != "file":
+            raise DesignError(
+                f'materials.{name}: [materials] tables are only read with geometry.kind = "file"; '
+                "the suspension generator's material is geometry.suspension.youngs_modulus, "
+                "poisson_ratio and density")
     for r, s in geo["sections"].items():
         if s["material"] not in data["materials"]:
             allowed = ", ".join(sorted(data["materials"])) or "none defined"
