@@ -448,7 +448,7 @@ def _deck_design(t: Path, card: str, value: str, fragment: str) -> tuple[bool | 
 case("D19", "a deck in mm-tonne-s read as metres (rho = 8e-9) refused by a design run")(
     lambda t: _deck_design(t, "*DENSITY\n8000.0", "*DENSITY\n8e-9", "density"))
 case("D20", "a shell thicker than its part (a thickness in mm given in m) refused")(
-    lambda t: _deck_design(t, "MATERIAL=steel\n0.05", "MATERIAL=steel\n50.0", "thickness"))
+    lambda t: _deck_design(t, "MATERIAL=steel\n0.05", "MATERIAL=steel\n50.0", "thick"))
 case("C8", "modal frequencies that overflow (omega = 1e200): one line naming omega")(
     lambda t: _bad_modal(t, "place", "omega", None, omega=np.array([1e200, 2e200, 3e200])))
 

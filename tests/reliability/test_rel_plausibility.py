@@ -92,14 +92,17 @@ def test_rel_materials_the_geometry_does_not_use(tmp_path):
     assert design_from_mapping(raw, "test")["materials"]["alu"]["rho"] == 2700.0
 
 
-def test_rel_shell_thicker_than_its_region_is_refused(tmp_path):
+def test_rel_shell_thicker_than_its_region_is_refused():
     """A 50 m "shell" on the 10 m x 10 m plate (a thickness in mm given in m, x 1000) is no
-    thin shell in any unit system: refused naming the region, before the solve; the deck's
-    own 0.05 m (t / L = 0.0035) and the suspension's sheets pass."""
-    card = "*SHELL SECTION, ELSET=plate, MATERIAL=steel\n0.05"
-    p = _deck(tmp_path, card, "*SHELL SECTION, ELSET=plate, MATERIAL=steel\n50.0")
-    model, n = model_from_deck(meshes.read(p))
+    thin shell in any unit system: refused by fem naming the region, before the solve, whatever
+    reader built the model (the Abaqus reader refuses this deck's card itself, eng-10); the
+    deck's own 0.05 m (t / L = 0.0035) passes."""
+    import dataclasses
+
+    model, n = model_from_deck(meshes.read(DECK))
+    check_thickness(model)
+    sec = model.shell_sections["plate"]
+    model.shell_sections["plate"] = dataclasses.replace(sec, thickness=50.0)
     with pytest.raises(FemError, match=r"shell region 'plate': thickness 50 is 3\.\d+ times the "
                                        r"region's extent .*thickness in mm given in m"):
         modal_analysis(model, n=n)
-    check_thickness(model_from_deck(meshes.read(DECK))[0])
