@@ -26,14 +26,16 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from .cache import Cache, cache_root
-from .design import Design, to_toml
+from .design import Design, canonical_json, sha256_text, to_toml
 from .errors import DesignError
-from .outputs import ResultsFolder, check_output_dir
+from .outputs import (JOURNAL, MANIFEST, ResultsFolder, check_output_dir, read_manifest,
+                      remove_leftovers)
 from .progress import Progress
 from .stages import NAMES
-from .stages.base import Stage, stage_key
+from .stages.base import DesignView, Stage, environment_fingerprint, source_fingerprint, stage_key
 
-__all__ = ["STAGES", "RESULTS_READS", "StageRecord", "RunResult", "run_design", "obtain", "output_dir"]
+__all__ = ["STAGES", "RESULTS_READS", "StageRecord", "RunResult", "run_design", "obtain", "output_dir",
+           "results_key"]
 
 log = logging.getLogger("flexgage")
 
@@ -107,12 +109,11 @@ def obtain(stage: Stage, inputs: Mapping[str, Any], upstream: Mapping[str, Any],
     """
     prog = progress or Progress(stage.name, quiet=True)
     key = stage_key(stage, inputs, upstream_keys)
-    entry = None if force else cache.get(stage.name, key)
-    log.debug("%s: input hash %s, cache %s", stage.name, key[:16],
-              "ignored (--force)" if force else ("hit" if entry else "miss"))
     t0 = time.perf_counter()
-    if entry is not None:
-        value = stage.load(entry)
+    value = None if force else cache.fetch(stage.name, key, stage.load)
+    log.debug("%s: input hash %s, cache %s", stage.name, key[:16],
+              "ignored (--force)" if force else ("miss" if value is None else "hit"))
+    if value is not None:
         prog.message(f"cached ({key[:12]})")
         return value, StageRecord(stage.name, "cached", key, time.perf_counter() - t0)
     ups = {n: upstream.get(n) for n in stage.upstream}
@@ -125,6 +126,7 @@ def obtain(stage: Stage, inputs: Mapping[str, Any], upstream: Mapping[str, Any],
         if measure_memory:
             peak = tracemalloc.get_traced_memory()[1] / 2**20
             tracemalloc.stop()
+    # stored and loaded back; the entry is leased by ``cache``, so no prune removes it now
     value = stage.load(cache.put(stage.name, key, lambda d: stage.save(fresh, d)))
     rec = StageRecord(stage.name, "ran", key, time.perf_counter() - t0, peak)
     prog.done(f"{rec.seconds:.1f} s")
@@ -142,12 +144,20 @@ def run_design(
     stream: TextIO | None = None,
     measure_memory: bool = False,
     cache_dir: str | Path | None = None,
+    skip_current: bool = False,
 ) -> RunResult:
     """Run the stages of ``design`` up to ``stop_after`` and write the results folder.
 
     ``force`` recomputes every stage and lets the run write into a folder flexgage did not
     create (never deleting or overwriting a file flexgage did not write). ``cache_dir`` is
     the cache root (``--cache``; default :func:`flexgage.cache.cache_root`).
+
+    ``skip_current`` (the command line's choice): when the results folder already holds
+    exactly the results of this run — its ``run.json`` records the same results key
+    (:func:`results_key`: every stage key, the resolved design, the code of flexgage and the
+    library versions) and every file of its manifest is there, unchanged — nothing is
+    loaded, computed or written; the records say ``cached`` and ``RunResult.values`` is
+    empty (the summary comes from ``run.json``).
 
     Raises
     ------
@@ -159,7 +169,24 @@ def run_design(
     stream = stream if stream is not None else sys.stderr
     outp = check_output_dir(output_dir(design, out), force)
     tasks = plan(design, stop_after)  # resolves every stage's inputs: cheap checks first
-    cache = Cache(cache_root(outp, cache_dir))
+    with Cache(cache_root(outp, cache_dir)) as cache:  # leases its entries until the end
+        if skip_current and not force and not cache_only:
+            current = _current_results(design, outp, tasks, cache)
+            if current is not None:
+                remove_leftovers(outp)  # a dead run's .R.tmp-*: removed by an up-to-date rerun too
+                if not quiet:
+                    for r in current.records:
+                        if r.status == "cached":
+                            Progress(r.name, stream=stream).message(f"cached ({r.key[:12]})")
+                    Progress("output", stream=stream).message(f"up to date: {outp}")
+                return current
+        return _run(design, outp, tasks, cache, force=force, cache_only=cache_only,
+                    quiet=quiet, stream=stream, measure_memory=measure_memory)
+
+
+def _run(design: Design, outp: Path, tasks: list[Any], cache: Cache, *, force: bool,
+         cache_only: bool, quiet: bool, stream: TextIO, measure_memory: bool) -> RunResult:
+    """The loop of :func:`run_design` over the planned ``tasks``, then the results folder."""
     records: list[StageRecord] = []
     values: dict[str, Any] = {}
     keys: dict[str, str] = {}
@@ -188,7 +215,7 @@ def run_design(
         value, rec = obtain(stage, task.inputs, values, keys, cache, force=force, progress=prog,
                             measure_memory=measure_memory)
         if stage.check is not None:
-            stage.check(design, value)
+            stage.check(DesignView(design, stage.check_reads, stage.name), value)
         values[stage.name], keys[stage.name] = value, rec.key
         records.append(rec)
 
@@ -201,6 +228,53 @@ def run_design(
     report_path = outp / "report.html" if "report" in values else None
     prog.message(f"wrote {outp}")
     return RunResult(outp, report_path, records, summary, values)
+
+
+def _planned_stages(tasks) -> list[dict[str, str]]:
+    """``run.json``'s stage list of a run of ``tasks`` in which every runnable stage gets its
+    value (``done``), as :func:`_write_results` records it."""
+    return [{"name": t.name, "status": "done" if t.status == "run" else t.status,
+             "key": t.key, "note": t.note} for t in tasks]
+
+
+def results_key(design: Design, stages: list[dict[str, str]]) -> str:
+    """The key of a whole results folder: SHA-256 of the stage list of ``run.json`` (names,
+    statuses, stage keys), the resolved design (which holds the ``[output]`` options) and the
+    name of its file (``run.json`` and the report show it), the source of the flexgage
+    package (writers, report templates) and the library versions."""
+    return sha256_text("flexgage-results-2", canonical_json(stages), resolved_design_toml(design),
+                       design.name, source_fingerprint("flexgage"), environment_fingerprint())
+
+
+def _current_results(design: Design, outp: Path, tasks, cache: Cache) -> RunResult | None:
+    """The :class:`RunResult` of a results folder that already holds this run's results
+    (see :func:`run_design`, ``skip_current``), else None. The files' hashes were checked
+    against the manifest by :func:`flexgage.outputs.check_output_dir`; a cache entry of the
+    run that is present but damaged makes the folder not current either, so that the run
+    recomputes and replaces it (a missing entry does not: the results need none)."""
+    import json
+
+    manifest = read_manifest(outp) if outp.is_dir() else None
+    if not manifest or (outp / JOURNAL).exists() or not (outp / MANIFEST).is_file():
+        return None
+    try:
+        recorded = json.loads((outp / "run.json").read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    stages = _planned_stages(tasks)
+    if (not isinstance(recorded, dict) or recorded.get("stages") != stages
+            or recorded.get("results_key") != results_key(design, stages)
+            or not all((outp / rel).is_file() for rel in manifest)):
+        return None
+    for t in tasks:
+        entry = cache._dir(t.name, t.key) if t.status == "run" else None
+        if entry is not None and entry.is_dir() and cache.check(entry, t.name, t.key):
+            return None
+    records = [StageRecord(t.name, "cached" if t.status == "run" else t.status, t.key,
+                           note=t.note) for t in tasks]
+    report = outp / "report.html"
+    return RunResult(outp, report if "report.html" in manifest else None, records,
+                     recorded.get("summary") or {})
 
 
 def _summary(design: Design, values: Mapping[str, Any]) -> dict[str, Any]:
@@ -242,11 +316,10 @@ def _write_results(design: Design, values: Mapping[str, Any], records: list[Stag
     from .stages import REGISTRY
 
     rf.write_text("design.toml", resolved_design_toml(design))
-    rf.write_json("run.json", {
-        "design": design.name,
-        "stages": [{"name": r.name, "status": _stable_status(r.status), "key": r.key,
-                    "note": r.note} for r in records],
-    })
+    stages = [{"name": r.name, "status": _stable_status(r.status), "key": r.key,
+               "note": r.note} for r in records]
+    rf.write_json("run.json", {"design": design.name, "stages": stages,
+                               "results_key": results_key(design, stages), "summary": summary})
     options = design["output"]
     for name, stage in REGISTRY.items():
         if name in values and stage.publish is not None:

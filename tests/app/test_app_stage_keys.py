@@ -61,6 +61,7 @@ SPECIAL = {
     "synthesis.sample_rate_hz": 12500.0,
     "synthesis.fast_rate_hz": 75000.0,
     "synthesis.arm_length_m": 0.05,
+    "synthesis.resonance_scales": [0.9],
     "output.dir": "elsewhere",
     "supports.0.dofs": ["uz", "rx", "ry"],
     "supports.0.node_set": "SUPPORT_1",
@@ -280,3 +281,32 @@ def test_app_stages_pickle():
 
     for name, stage in REGISTRY.items():
         assert pickle.loads(pickle.dumps(stage)) == stage, name
+
+
+def test_app_sparse_backend_is_part_of_the_modes_key(folder, monkeypatch):
+    """FLEXGAGE_SPARSE_BACKEND changes the modes to round-off: the modes key and every key
+    downstream of it change with it (the mesh key does not), and the solver gets the choice
+    from the stage's inputs, not from the environment it happens to run in."""
+    monkeypatch.delenv("FLEXGAGE_SPARSE_BACKEND", raising=False)
+    auto = _plan(folder, {})
+    monkeypatch.setenv("FLEXGAGE_SPARSE_BACKEND", "superlu")
+    superlu = _plan(folder, {})
+    assert superlu["modes"].inputs["sparse_backend"] == "superlu"
+    assert auto["modes"].inputs["sparse_backend"] == "auto"
+    changed = {n for n in NAMES if auto[n].key != superlu[n].key}
+    assert changed == {"modes", "placement", "synthesis", "report"}
+
+
+def test_app_checks_read_only_what_they_declare(folder, monkeypatch):
+    """A stage's check (the mesh stage's name checks) sees the design through a view of its
+    check_reads too: reading anything else is a bug with a traceback."""
+    import dataclasses
+
+    from flexgage.pipeline import run_design
+
+    assert set(REGISTRY["mesh"].check_reads) >= {"placement.regions", "supports"}
+    narrow = dataclasses.replace(REGISTRY["mesh"], check_reads=("geometry.kind",))
+    monkeypatch.setitem(REGISTRY, "mesh", narrow)
+    design = parse_design(_toml(BASES["file"]), folder / "d.toml")
+    with pytest.raises(UndeclaredKeyError, match="stage 'mesh' reads geometry.sections"):
+        run_design(design, folder / "checks", quiet=True, stop_after="mesh")
