@@ -75,6 +75,8 @@ SEEDS = {
     "chen": "Chen, Lee & Venkataramanan: Hard Disk Drive Servo Systems (seed 001)",
     "gawronski": "Gawronski 2004: Advanced Structural Dynamics and Active Control (seed 002)",
     "conway": "Conway & Horowitz: guaranteed-cost track following (seed 003)",
+    "ieej": "IEEJ HDD servo benchmark (T. Atsumi; MATLAB File Exchange 111515): plants, "
+            "disturbances and provided controller from its published parameters",
 }
 
 

@@ -256,7 +256,12 @@ def periodic_lyapunov(A: Sequence[np.ndarray], B: Sequence[np.ndarray]) -> list[
     for k in range(N):
         Q = A[k] @ Q @ A[k].T + B[k] @ B[k].T
         Phi = A[k] @ Phi
-    P0 = _stein_doubling(Phi, Q)
+    try:
+        P0 = _stein_doubling(Phi, Q)
+    except (SynthesisError, FloatingPointError):
+        P0 = None
+    if P0 is None or not np.all(np.isfinite(P0)):
+        P0 = _stein_schur(Phi, Q)
     P0 = 0.5 * (P0 + P0.T)
     out = [P0]
     for k in range(N - 1):
@@ -265,14 +270,46 @@ def periodic_lyapunov(A: Sequence[np.ndarray], B: Sequence[np.ndarray]) -> list[
     return out
 
 
+def _stein_schur(Phi: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """Solve P = Φ P Φᵀ + Q in the complex Schur basis of Φ (Φ = U T Uᴴ, column by column
+    of the triangular Stein equation, Kitagawa 1977): for monodromies whose powers grow by
+    many decades before they decay (strongly non-normal, spectral radius near 1), where the
+    doubling overflows. The residual is checked."""
+    import warnings
+
+    import scipy.linalg as sla
+
+    T, U = sla.schur(Phi.astype(complex), output="complex")
+    Qt = np.conj(U.T) @ Q @ U
+    n = T.shape[0]
+    X = np.zeros((n, n), complex)
+    # X = T X Tᴴ + Qt, T upper triangular: solve for columns j = n−1 .. 0
+    Th = np.conj(T.T)
+    with warnings.catch_warnings():   # ill-conditioned columns: judged by the residual below
+        warnings.simplefilter("ignore", sla.LinAlgWarning)
+        for j in range(n - 1, -1, -1):
+            # column j: X[:, j] = T (Σ_{l ≥ j} X[:, l] conj(T[j, l])) + Qt[:, j]
+            rhs = Qt[:, j] + T @ (X[:, j + 1:] @ Th[j + 1:, j])
+            X[:, j] = sla.solve(np.eye(n) - np.conj(T[j, j]) * T, rhs)
+    P = np.real(U @ X @ np.conj(U.T))
+    res = np.linalg.norm(P - Phi @ P @ Phi.T - Q) / max(np.linalg.norm(P), np.linalg.norm(Q), 1e-300)
+    if not np.isfinite(res) or res > 1e-8:
+        raise SynthesisError(f"periodic Lyapunov equation: Schur solution has relative residual {res:.3g}")
+    return P
+
+
 def _stein_doubling(Phi: np.ndarray, Q: np.ndarray, max_iter: int = 100) -> np.ndarray:
     """Solve P = Φ P Φᵀ + Q by doubling (P ← P + F P Fᵀ, F ← F²): sums of products of the
     data only, so it keeps full relative accuracy for badly scaled states (where the
-    bilinear-transform Lyapunov solver loses it)."""
+    bilinear-transform Lyapunov solver loses it). Non-finite results (powers of a strongly
+    non-normal Φ overflow) are left to the caller (:func:`_stein_schur`)."""
     P, F = Q.copy(), Phi.copy()
     for _ in range(max_iter):
-        P = P + F @ P @ F.T
-        F = F @ F
+        with np.errstate(over="ignore", invalid="ignore"):
+            P = P + F @ P @ F.T
+            F = F @ F
+        if not np.all(np.isfinite(F)):
+            return np.full_like(P, np.nan)   # the partial sum is not the solution
         if not np.any(np.abs(F) > 1e-300) or np.max(np.abs(F)) < 1e-17:
             return P
     raise SynthesisError("periodic Lyapunov equation: doubling did not converge "

@@ -110,3 +110,21 @@ def test_from_lti_validates():
         PeriodicSS([[[0.5]], [[0.5]]], [[[1.0]], [[1.0, 2.0]]], [[[1.0]]] * 2, [[[0.0]]] * 2)
     with pytest.raises(SynthesisError, match="NaN"):
         PeriodicSS([[[np.nan]]], [[[1.0]]], [[[1.0]]], [[[0.0]]])
+
+
+def test_periodic_lyapunov_when_the_doubling_overflows():
+    """A strongly non-normal monodromy (a chain, λ = 0.9, coupling 1e5 between neighbours)
+    driven at its head: its powers pass 1e308 before they decay, so the doubling overflows,
+    while the solution is finite and known (only the head is excited: P = e_0 e_0ᵀ / (1 − 0.81)).
+    The Schur route solves it."""
+    from synthesis.periodic.system import _stein_doubling, periodic_lyapunov
+
+    n = 60
+    Phi = 0.9 * np.eye(n) + 1e5 * np.eye(n, k=1)
+    B = np.zeros((n, 1))
+    B[0, 0] = 1.0
+    assert not np.all(np.isfinite(_stein_doubling(Phi, B @ B.T)))
+    P = periodic_lyapunov([Phi], [B])[0]
+    expect = np.zeros((n, n))
+    expect[0, 0] = 1.0 / (1.0 - 0.81)
+    assert np.allclose(P, expect, rtol=1e-12, atol=1e-12)
