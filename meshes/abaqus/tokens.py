@@ -204,63 +204,33 @@ def numeric_table(card: Card, width: int) -> np.ndarray | None:
     if not text.strip():
         return np.zeros((0, width))
     b = np.frombuffer(text.encode("latin-1", "replace"), dtype=np.uint8)
-    newline = b == 10
-    n_lines = int(newline.sum()) + 1
-    line_of = np.cumsum(newline)  # line of every byte (a newline counts to the next line)
-    # every line holds width - 1 commas and something else than blanks (else: line by line)
-    comma = b == 44
-    if np.any(np.bincount(line_of[comma], minlength=n_lines) != width - 1):
+    newlines = np.flatnonzero(b == 10)
+    n_lines = newlines.size + 1
+    # every line holds width - 1 commas (else: line by line); empty fields make the parse fail
+    per_line = np.bincount(np.searchsorted(newlines, np.flatnonzero(b == 44)), minlength=n_lines)
+    if np.any(per_line != width - 1):
         return None
-    other = ~(comma | newline | (b == 32))
-    if np.any(np.bincount(line_of[other], minlength=n_lines) == 0):
-        return None
-    ints = _int_tokens(b, comma | newline, other, n_lines * width)
-    if ints is not None:
-        return ints.reshape(n_lines, width)
-    with np.errstate(all="ignore"):
-        try:
-            import warnings
-
-            with warnings.catch_warnings():
-                warnings.simplefilter("error")
-                vals = np.fromstring(text.replace("\n", ","), dtype=float, sep=",")
-        except (ValueError, DeprecationWarning):
+    digit = (b >= 48) & (b <= 57)
+    plain = digit | (b == 44) | (b == 10) | (b == 32) | (b == 45) | (b == 43)
+    integers = bool(plain.all())
+    if integers:  # digits and signs only: parsed as int64, exact; at most 15 digits per token
+        breaks = np.flatnonzero(np.concatenate(([True], ~digit, [True])))
+        if np.diff(breaks).max() > 16:
             return None
-    if vals.size != n_lines * width or not np.all(np.isfinite(vals)):
+    import warnings
+
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            vals = np.fromstring(text.replace("\n", ","), dtype=np.int64 if integers else float, sep=",")
+        except (ValueError, DeprecationWarning):
+            return None  # a token that is not a plain number ("1 2", "1.5.2", ...)
+    if vals.size != n_lines * width:
+        return None
+    vals = vals.astype(float)
+    if not np.all(np.isfinite(vals)):
         return None
     return vals.reshape(n_lines, width)
-
-
-_POW10 = 10.0 ** np.arange(16)
-
-
-def _int_tokens(b: np.ndarray, sep: np.ndarray, other: np.ndarray, n_tokens: int) -> np.ndarray | None:
-    """Separated integer tokens of a byte array as floats (exact below 2^53), or None if any
-    token holds more than digits and a leading sign (then numpy's float parser reads them)."""
-    digit = (b >= 48) & (b <= 57)
-    minus = b == 45
-    if np.any(other & ~digit & ~minus & (b != 43)):
-        return None
-    tok = np.cumsum(sep)
-    if tok[-1] + 1 != n_tokens:
-        return None
-    p = np.flatnonzero(digit)
-    tp = tok[p]
-    cnt = np.bincount(tp, minlength=n_tokens)
-    if np.any(cnt == 0) or np.any(cnt > 15):
-        return None
-    first = np.cumsum(cnt) - cnt
-    fd, ld = p[first], p[first + cnt - 1]  # first and last digit of each token
-    if np.any(ld - fd + 1 != cnt):
-        return None  # digits apart ("1 2"): the line-by-line path says what is wrong
-    sign = np.flatnonzero(minus | (b == 43))
-    if sign.size and (np.any(sign > fd[tok[sign]]) or np.any(np.bincount(tok[sign], minlength=n_tokens) > 1)):
-        return None
-    power = cnt[tp] - (np.arange(p.size) - first[tp]) - 1
-    vals = np.bincount(tp, weights=(b[p] - 48) * _POW10[power], minlength=n_tokens)
-    neg = np.zeros(n_tokens, bool)
-    neg[tok[minus]] = True
-    return np.where(neg, -vals, vals)
 
 
 class Sets:

@@ -364,3 +364,20 @@ def test_mesh_inp_with_discrete_cards_only_in_m_or_mm(tmp_path):
     assert meshes.read(p, units="mm").deck.masses  # m and mm: the reader converts them
     with pytest.raises(MeshError, match=r"d\.inp: deck has \*MASS cards.*'cm'"):
         meshes.read(p, units="cm")
+
+
+def test_abaqus_numeric_table_fast_path_or_line_by_line():
+    """The vectorized *NODE/*ELEMENT parse (numpy's C parser on the whole block) reads plain
+    numbers exactly, and hands anything else to the line-by-line path (None), which names it."""
+    from meshes.abaqus.tokens import Card, numeric_table
+
+    def table(text, width):
+        return numeric_table(Card("ELEMENT", {}, "t.inp", 1, [(2, text)]), width)
+
+    np.testing.assert_array_equal(table("1, +2, -3\n4,5,6", 3), [[1, 2, -3], [4, 5, 6]])
+    np.testing.assert_array_equal(table("1, 0.5, -2e-3\n2, 1., 3", 3), [[1, 0.5, -2e-3], [2, 1, 3]])
+    assert table("123456789012345, 1", 2)[0, 0] == 123456789012345.0  # exact (int64, < 2^53)
+    for bad in ("1 2, 3, 4", "1,,2", "1, 2, 3,", "1, 2\n\n3, 4", "1, 2\n3", "1234567890123456, 1",
+                "1, x", "1, 2-", "1, nan"):
+        width = 2 if bad.startswith(("1234", "1, x", "1, 2-", "1, nan", "1, 2\n")) else 3
+        assert table(bad, width) is None, bad
