@@ -270,8 +270,9 @@ def build_mesh(st: NastranState, control: Control, has_case_control: bool) -> Me
         used += [g for v, _ in st.rbe3 for g in [v["ref"]] + [x for grp in v["groups"] for x in grp[2]]]
         cells["vertex"] = grids.rows(np.unique(used), src).reshape(-1, 1)
         cell_ids["vertex"] = grids.ids[cells["vertex"][:, 0]]
+    mid3 = any(card == "PSHELL" and p["mid3"] for card, p, _ in st.properties.values())
     deck, node_sets, notes = deck_cards(st, control, has_case_control, grids, shell_rows, line_regions,
-                                        shell_area=_shell_area(grids.xyz, cells))
+                                        shell_area=_shell_area(grids.xyz, cells) if mid3 else 0.0)
     info: dict = {"notes": notes} if notes else {}
     return Mesh(nodes=grids.xyz, cells=cells, regions=regions, node_sets=node_sets, node_ids=grids.ids,
                 cell_ids=cell_ids, source=src, deck=deck, info=info)
