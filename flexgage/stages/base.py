@@ -206,6 +206,7 @@ def stage_key(stage: Stage, inputs: Mapping[str, Any], upstream_keys: Mapping[st
     return sha256_text(
         KEY_VERSION, stage.name, canonical_json(dict(inputs)),
         *[f"{n}={upstream_keys.get(n, '')}" for n in stage.upstream],
-        source_fingerprint(*stage.code, "flexgage.stages.base", stage.module),
+        # every stage stores its entry through flexgage.serialize (byte-stable JSON and PNG)
+        source_fingerprint(*stage.code, "flexgage.stages.base", "flexgage.serialize", stage.module),
         environment_fingerprint(),
     )

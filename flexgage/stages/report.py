@@ -103,6 +103,6 @@ STAGE = Stage(
     name="report", needs=("mesh",), uses=("modes", "placement", "synthesis"), reads=READS,
     inputs=_inputs, compute=_compute, save=_save, load=_load,
     code=("flexgage.figures", "flexgage.serialize", "flexgage.stages.placement", "placement.report",
-          "flexgage.stages.synthesis"),
+          "flexgage.stages.synthesis", "flexgage.stages.synthesis_value"),
     publish=_publish, module=__name__,
 )

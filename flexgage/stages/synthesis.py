@@ -27,7 +27,6 @@ import dataclasses
 import json
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -36,6 +35,7 @@ import numpy as np
 from ..figures import freq_response
 from ..serialize import json_text
 from .base import DesignView, Stage
+from .synthesis_value import SynthesisValue, ss_arrays
 
 if TYPE_CHECKING:  # the libraries are imported where they run (a cached run needs none)
     from synthesis.plant import VCM
@@ -51,87 +51,6 @@ _PERIODIC = ("fast_rate_hz", "uncertain_modes", "freq_uncertainty", "max_iterati
              "monte_carlo_samples")
 
 READS = ("synthesis", "placement.k_sense", "placement.v")
-
-def _ss_arrays(prefix: str, sys) -> dict[str, np.ndarray]:
-    return {f"{prefix}_A": np.asarray(sys.A, float), f"{prefix}_B": np.asarray(sys.B, float),
-            f"{prefix}_C": np.asarray(sys.C, float), f"{prefix}_D": np.asarray(sys.D, float)}
-
-
-def _ss_from(z, prefix: str, dt: float):
-    import control as ct
-
-    return ct.ss(z[f"{prefix}_A"], z[f"{prefix}_B"], z[f"{prefix}_C"], z[f"{prefix}_D"], dt)
-
-
-@dataclass
-class SynthesisValue:
-    """Synthesis result: controller K (y -> u), the plant block G = P22 (u -> y) and the
-    closed loop CL (w -> z) as arrays, signal names, figures of merit."""
-
-    arrays: dict[str, np.ndarray]
-    info: dict
-    dir: Path | None = None
-
-    @property
-    def method(self) -> str:
-        return self.info["method"]
-
-    @property
-    def figures(self) -> dict:
-        return self.info["figures"]
-
-    def system(self, name: str):
-        return _ss_from(self.arrays, name, self.info["dt"])
-
-    def save(self, d: Path) -> None:
-        with open(d / "synthesis.npz", "wb") as f:
-            np.savez(f, **self.arrays)
-        (d / "synthesis.json").write_text(json_text(self.info))
-
-    def controller_json(self) -> dict:
-        if self.info.get("periodic"):
-            a = self.arrays
-            return {"method": self.method, "dt": self.info["dt"], "period": int(a["K_A"].shape[0]),
-                    "inputs": self.info["controller_inputs"],
-                    "outputs": self.info["controller_outputs"],
-                    "A": a["K_A"].tolist(), "B": a["K_B"].tolist(), "C": a["K_C"].tolist(),
-                    "D": a["K_D"].tolist(),
-                    "convention": "periodic: x[k+1] = A[k mod N] x[k] + B[k mod N] y[k], "
-                                  "u[k] = C[k mod N] x[k] + D[k mod N] y[k]",
-                    "figures": self.figures, "history": self.info.get("history", [])}
-        K = self.system("K")
-        return {
-            "method": self.method, "dt": self.info["dt"],
-            "inputs": self.info["controller_inputs"], "outputs": self.info["controller_outputs"],
-            "A": np.asarray(K.A).tolist(), "B": np.asarray(K.B).tolist(),
-            "C": np.asarray(K.C).tolist(), "D": np.asarray(K.D).tolist(),
-            "convention": "u = K y (positive feedback, python-control/MATLAB lft convention)",
-            "figures": self.figures, "plant": self.info["plant"],
-        }
-
-    def controller(self):
-        """The controller: a ``control.StateSpace`` (``u = K y``) or, for the periodic
-        design, a :class:`synthesis.periodic.PeriodicSS`."""
-        if self.info.get("periodic"):
-            a = self.arrays
-            from synthesis.periodic import PeriodicSS
-
-            return PeriodicSS(*(list(a[f"K_{k}"]) for k in "ABCD"), dt=self.info["dt"])
-        return self.system("K")
-
-    def write_results(self, rf) -> None:
-        """``controller.mat`` (:func:`synthesis.export.mat_variables` layout),
-        ``controller.json`` and ``synthesis.json``."""
-        from synthesis.export import mat_bytes, mat_variables
-
-        rf.write_bytes("controller.mat", mat_bytes(mat_variables(
-            self.controller(), self.info["plant"]["units"],
-            inputs=self.info["controller_inputs"], outputs=self.info["controller_outputs"],
-            method=self.method)))
-        rf.write_json("controller.json", self.controller_json())
-        rf.write_json("synthesis.json", {"method": self.method, **self.figures,
-                                         "plant": self.info["plant"]})
-
 
 def _num(x) -> str:
     """A margin for the report: 3 significant digits, '∞' for none or infinite."""
@@ -317,7 +236,7 @@ def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
     psd = scale * np.sum(np.abs(Tf[:, ipes, :]) ** 2, axis=1)  # m^2/Hz
     figures["max_sensitivity_db"] = float(20 * np.log10(np.max(np.abs(S_pes))))
     figures["pes_sigma_psd_nm"] = float(np.sqrt(np.trapezoid(psd, f_hz)) * 1e9)
-    arrays = {**_ss_arrays("K", K), **_ss_arrays("G", G), **_ss_arrays("CL", CL),
+    arrays = {**ss_arrays("K", K), **ss_arrays("G", G), **ss_arrays("CL", CL),
               "f_hz": f_hz, "G_pes": Gf[:, iy, iu], "K_pes": Kf[:, iu, iy],
               "L_in": L_in[:, iu, iu], "S_pes": S_pes, "T_pes": 1.0 - S_pes, "pes_psd": psd}
     plant_info = {
@@ -477,6 +396,7 @@ def _section(value: SynthesisValue) -> dict[str, Any]:
 STAGE = Stage(
     name="synthesis", needs=("modes",), uses=("placement",), reads=READS, inputs=_inputs,
     compute=_compute, save=SynthesisValue.save, load=_load,
-    code=("fem", "synthesis", "flexgage.figures"), section=_section, enabled=_enabled,
+    code=("fem", "synthesis", "flexgage.figures", "flexgage.stages.synthesis_value"),
+    section=_section, enabled=_enabled,
     publish=_publish, module=__name__,
 )
