@@ -196,9 +196,19 @@ def _L_eval(L, w):
             return out
     except np.linalg.LinAlgError:
         pass
-    M = s[:, None, None] * np.eye(n)[None] - A[None]
-    x = np.linalg.solve(M, np.broadcast_to(B, (s.size,) + B.shape))
-    return (C[None] @ x)[:, 0, 0] + D[0, 0]
+    # resolvent solves, a block of frequencies at a time: (F, n, n) complex at once is
+    # 16 F n^2 bytes (4000 frequencies, n = 60: 230 MB, the design run's peak memory)
+    out = np.empty(s.shape, dtype=complex)
+    eye = np.eye(n)[None]
+    for a in range(0, s.size, _EVAL_BLOCK):
+        sb = s[a : a + _EVAL_BLOCK]
+        x = np.linalg.solve(sb[:, None, None] * eye - A[None], np.broadcast_to(B, (sb.size,) + B.shape))
+        out[a : a + _EVAL_BLOCK] = (C[None] @ x)[:, 0, 0] + D[0, 0]
+    return out
+
+
+#: Frequencies per block of resolvent solves in :func:`_L_eval`.
+_EVAL_BLOCK = 256
 
 
 def classical_margins(L, f_min: float = 0.1, f_max: float | None = None, npts: int = 4000):

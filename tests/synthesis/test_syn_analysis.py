@@ -93,3 +93,16 @@ def test_perturb_modes_moves_resonance():
     G = ct.ss(ct.tf([1e4], [1, 20, 1e4]))
     G2 = perturb_modes(G, scale_freq=1.5)
     assert np.allclose(np.sort(np.abs(G2.poles())), 150.0)
+
+
+def test_loop_eval_defective_modal_form_in_frequency_blocks():
+    # a Jordan block (modal form ill-conditioned): the resolvent path, evaluated in blocks of
+    # frequencies, equals C (sI - A)^-1 B + D at every one of 1000 frequencies
+    from synthesis.analysis import _L_eval
+
+    A = np.array([[-2.0, 1.0, 0.0], [0.0, -2.0, 1.0], [0.0, 0.0, -2.0]])
+    B, C, D = np.array([[0.0], [0.0], [1.0]]), np.array([[1.0, 0.5, 0.2]]), np.array([[0.1]])
+    w = np.logspace(-2, 3, 1000)
+    got = _L_eval(ct.ss(A, B, C, D), w)
+    ref = np.array([(C @ np.linalg.solve(1j * x * np.eye(3) - A, B))[0, 0] + D[0, 0] for x in w])
+    np.testing.assert_allclose(got, ref, rtol=1e-12)
