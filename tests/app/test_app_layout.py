@@ -94,3 +94,36 @@ def test_app_application_modules_are_small():
     big = {str(f.relative_to(ROOT)): n for f in (ROOT / "flexgage").rglob("*.py")
            if (n := len(f.read_text().splitlines())) > 500}
     assert big == {}
+
+
+def test_app_one_mat_writer():
+    """One home for the .mat layout: only synthesis.export calls scipy.io.savemat (the design
+    run, flexgage synth and the examples write controller.mat through it)."""
+    users = set()
+    for m, f in _modules().items():
+        for node in ast.walk(ast.parse(f.read_text())):
+            name = (node.attr if isinstance(node, ast.Attribute) else
+                    node.id if isinstance(node, ast.Name) else
+                    next((a.name for a in node.names if a.name == "savemat"), None)
+                    if isinstance(node, ast.ImportFrom) else None)
+            if name == "savemat":
+                users.add(m)
+    assert users == {"synthesis.export"}
+
+
+def test_app_one_placement_schema_and_defaults():
+    """``[placement]`` of the design file is the placement library's schema plus the run's
+    switches, with the library's defaults: the default design's placement configuration is
+    ``flexgage place``'s default (``load_config(None)``) but for what the run sets itself."""
+    from flexgage.design import default_design
+    from flexgage.schema import PLACEMENT_RUN, SCHEMA, SET_BY_THE_RUN
+    from flexgage.stages import plan
+    from placement.config import OPTIONS, load_config
+
+    assert set(SCHEMA["placement"]) == set(PLACEMENT_RUN) | (set(OPTIONS) - set(SET_BY_THE_RUN))
+    for k in set(OPTIONS) - set(SET_BY_THE_RUN):
+        assert SCHEMA["placement"][k].check is OPTIONS[k].check, k
+    run = next(t for t in plan(default_design()) if t.name == "placement").inputs["config"]
+    place = load_config(None).to_dict()
+    differ = {k for k in place if place[k] != run[k]}
+    assert differ <= set(SET_BY_THE_RUN), {k: (place[k], run[k]) for k in differ}
