@@ -387,6 +387,11 @@ def _beam_sections(st: DeckState, regions: dict, cells: dict, coords: np.ndarray
                 raise MeshError(f"{rec['where']}: {e}") from None
             A, Iz, Iy, Iyz, J = c.A * L**2, c.I1 * L**4, c.I2 * L**4, c.I12 * L**4, c.J * L**4
             cy, cz = c.centroid[0] * L, c.centroid[1] * L
+            if rec["shape"] == "BOX" and rec.get("calculix_form"):
+                st.notes.append(f"{rec['where']}: CalculiX's BOX beam section: torsion from Bredt's J = {c.J:.4g} "
+                                f"(deck units); CalculiX 2.11-2.20 come out stiffer in torsion, as with J = I1 + I2 "
+                                f"= {c.I1 + c.I2:.4g} ({(c.I1 + c.I2) / c.J:.2f} x; measured on its boxprofile "
+                                "test deck), the bending agrees")
         rows = np.asarray(regions[elset]["line2"], dtype=np.int64)
         n1 = np.asarray(rec["n1"], float)
         off = None

@@ -151,6 +151,7 @@ def _beam(st: DeckState, card: Card, general: bool) -> None:
     rec = {"elset": card.params["ELSET"], "shape": shape, "dims": vals, "n1": n1, "where": card.where()}
     if general and card.params.get("MATERIAL") and len(rows) < 3:
         general = False  # CalculiX's form: the material's E, nu, rho instead of an 'E, G' line
+        rec["calculix_form"] = True
     elif general and card.params.get("MATERIAL"):
         raise MeshError(f"{card.where(2)}: *BEAM GENERAL SECTION with MATERIAL= and an 'E, G' line: give "
                         "one of them")

@@ -263,3 +263,19 @@ def test_thick_shear_flexible_shells_refused_thin_types_solved(tmp_path):
     ma, _ = _solve(deck, n=1)
     thin, _ = _solve(DECKS / "plate_s8r.inp", n=1)
     assert ma.frequencies_hz[0] / thin.frequencies_hz[0] == pytest.approx(4.0, rel=0.01)  # Kirchhoff: f ~ t
+
+
+def test_calculix_box_general_section_noted(tmp_path):
+    """CalculiX's *BEAM GENERAL SECTION, SECTION=BOX, MATERIAL=: Bredt's J (a 10 x 10 x 0.5 mm
+    tube: 4 (9.5^2)^2 / (4 * 9.5 / 0.5) = 428.7 mm^4), and a note that ccx comes out stiffer in
+    torsion (its boxprofile deck: as with J = I1 + I2)."""
+    text = (DECKS / "beam_b31_b32.inp").read_text().replace(
+        "*BEAM SECTION, ELSET=STRIP, MATERIAL=STEEL, SECTION=RECT\n0.004, 0.001\n0., 1., 0.",
+        "*BEAM GENERAL SECTION, ELSET=STRIP, MATERIAL=STEEL, SECTION=BOX\n0.01, 0.01, 5e-4, 5e-4, 5e-4, 5e-4\n"
+        "0., 1., 0.")
+    (tmp_path / "box.inp").write_text(text)
+    mesh = read(tmp_path / "box.inp")
+    sec = mesh.deck.beam_sections[0]
+    assert sec.J == pytest.approx(4 * 9.5e-3**4 / (4 * 9.5 / 0.5), rel=1e-12)
+    assert any("CalculiX's BOX beam section: torsion from Bredt's J" in n and "1.34 x" in n
+               for n in mesh.info["notes"])
