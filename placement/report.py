@@ -166,6 +166,38 @@ def figure_data(res: PlacementResult, data) -> dict[str, np.ndarray]:
     }
 
 
+_SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
+
+
+def _plain_log_label(label: str) -> str:
+    """A log-axis tick label of matplotlib's ``LogFormatterSciNotation`` (mathtext such as
+    ``$\\mathdefault{2\\times10^{-18}}$``) as plain text (``2×10⁻¹⁸``)."""
+    import re
+
+    if not label.startswith("$"):
+        return label
+    body = label.strip("$").removeprefix("\\mathdefault{").removesuffix("}")
+    body = body.replace("\\times", "×").replace("{", "").replace("}", "")
+    return re.sub(r"\^(-?\d+)", lambda m: m.group(1).translate(_SUPERSCRIPT), body)
+
+
+def _plain_log_ticks(fig) -> None:
+    """Log-scaled axes of ``fig`` (colorbars included) labelled in plain text: matplotlib's
+    default labels are mathtext, parsed by pyparsing at ~20-50 ms per label -- most of the
+    time of drawing these figures (``flexgage place``: 3 figures, ~2.5 s CPU)."""
+    from matplotlib.ticker import LogFormatterSciNotation
+
+    class Plain(LogFormatterSciNotation):
+        def __call__(self, x, pos=None):
+            return _plain_log_label(super().__call__(x, pos))
+
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            if axis.get_scale() == "log":
+                axis.set_major_formatter(Plain(base=10.0))
+                axis.set_minor_formatter(Plain(base=10.0, labelOnlyBase=False))
+
+
 def _png(fig) -> bytes:
     import io
 
@@ -224,6 +256,7 @@ def figure_pngs(fd: dict[str, np.ndarray], summary: dict[str, Any]) -> dict[str,
         ax.set_ylabel("y (mm)")
         ax.set_title(f"{surfaces[s]} surface: best-over-angle {rank} (★ best, ☆ next 9)")
         fig.colorbar(pc, ax=ax, label=_SHORT.get(rank, rank), fraction=0.05, pad=0.02)
+    _plain_log_ticks(fig)
     fig.tight_layout()
     out["placement_map"] = _png(fig)
     # -- cost vs theta at the best element (Oldham Fig. 7) ---------------------------------
@@ -241,6 +274,7 @@ def figure_pngs(fd: dict[str, np.ndarray], summary: dict[str, Any]) -> dict[str,
     ax.set_title(f"Cost vs orientation, element {b['element']} ({b['region']}, {b['surface']})")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
+    _plain_log_ticks(fig)
     fig.tight_layout()
     out["placement_theta"] = _png(fig)
     # -- strain per nm off-track per mode ----------------------------------------------------
@@ -259,6 +293,7 @@ def figure_pngs(fd: dict[str, np.ndarray], summary: dict[str, Any]) -> dict[str,
     ax.set_ylabel("gage strain per nm of off-track (nε/nm)")
     ax.set_title(f"Sensor requirement at element {b['element']}, θ = {b['theta_deg']:g}°")
     ax.grid(True, axis="y", which="both", alpha=0.3)
+    _plain_log_ticks(fig)
     fig.tight_layout()
     out["sensor_requirement"] = _png(fig)
     return out

@@ -148,3 +148,26 @@ def test_place_run_errors(modal_file):
         run_placement(md, parse_config({"modes": [1, 9]}))
     with pytest.raises(PlacementError, match="disturbance_gain"):
         run_placement(md, parse_config({"disturbances": ["windage"]}))
+
+
+def test_placement_figures_log_labels_are_plain_text():
+    # log axes (colorbars included) are labelled 10⁻¹⁸ / 2×10⁻¹⁸ in plain text, not mathtext
+    # (pyparsing was most of the figures' drawing time); the values are matplotlib's own
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from placement.report import _plain_log_label, _plain_log_ticks
+
+    assert _plain_log_label(r"$\mathdefault{10^{-18}}$") == "10⁻¹⁸"
+    assert _plain_log_label(r"$\mathdefault{2\times10^{-18}}$") == "2×10⁻¹⁸"
+    assert _plain_log_label(r"$\mathdefault{0.5}$") == "0.5"
+    assert _plain_log_label("") == ""
+    fig = Figure()
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    ax.semilogy([0, 1], [3e-19, 5e-16])
+    _plain_log_ticks(fig)
+    fig.canvas.draw()
+    labels = [t.get_text() for t in ax.yaxis.get_ticklabels() if t.get_text()]
+    assert labels and not any("$" in t for t in labels)
+    assert {"10⁻¹⁸", "10⁻¹⁷", "10⁻¹⁶"} <= set(labels)
