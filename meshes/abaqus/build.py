@@ -362,6 +362,7 @@ def _beam_sections(st: DeckState, regions: dict, cells: dict, coords: np.ndarray
     """``*BEAM SECTION`` / ``*BEAM GENERAL SECTION`` -> :class:`BeamSectionCard` (n1 = local 1 =
     the beam's y axis; a section origin off its centroid becomes a rigid offset)."""
     deck = st.deck
+    open_sections: set[str] = set()
     for rec in st.beam_sections:
         key = rec["elset"].upper()
         if key not in elsets.names or elsets.names[key] not in regions or "line2" not in regions[elsets.names[key]]:
@@ -387,6 +388,8 @@ def _beam_sections(st: DeckState, regions: dict, cells: dict, coords: np.ndarray
                 raise MeshError(f"{rec['where']}: {e}") from None
             A, Iz, Iy, Iyz, J = c.A * L**2, c.I1 * L**4, c.I2 * L**4, c.I12 * L**4, c.J * L**4
             cy, cz = c.centroid[0] * L, c.centroid[1] * L
+            if rec["shape"] in ("I", "L"):
+                open_sections.add(rec["shape"])
             if rec["shape"] == "BOX" and rec.get("calculix_form"):
                 st.notes.append(f"{rec['where']}: CalculiX's BOX beam section: torsion from Bredt's J = {c.J:.4g} "
                                 f"(deck units); CalculiX 2.11-2.20 come out stiffer in torsion, as with J = I1 + I2 "
@@ -406,6 +409,11 @@ def _beam_sections(st: DeckState, regions: dict, cells: dict, coords: np.ndarray
                                                   offset_a=off, offset_b=off, where=rec["where"]))
     if st.beam_sections:
         st.notes.append("beams: Euler-Bernoulli (B31's transverse shear flexibility neglected: slender beams)")
+    if open_sections:
+        st.notes.append(f"open sections ({', '.join(sorted(open_sections))}): Saint-Venant torsion only - no warping "
+                        "stiffness, the shear centre on the centroid (no bending-torsion coupling); torsion modes of "
+                        "short open-section beams can differ from codes that model them (CalculiX expands beams "
+                        "into bricks)")
 
 
 def _transforms(st: DeckState, node_sets: dict, coords: np.ndarray) -> None:

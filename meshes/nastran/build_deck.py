@@ -159,8 +159,13 @@ def _shell_sections(st, deck, shell_rows, material, notes, shell_area: float = 0
 
 
 # -- bars, beams, rods --------------------------------------------------------------------
+#: open thin-walled PBARL/PBEAML shapes: their torsion involves warping and (but for I) a shear
+#: centre off the centroid, which flexgage's beams do not model (noted)
+OPEN_SHAPES = ("I", "T", "CHAN", "L")
+
+
 def _beam_sections(st, deck, grids, line_regions, material, notes) -> None:
-    shear, ignored, unknown_k = 0, 0, set()
+    shear, ignored, unknown_k, open_sections = 0, 0, set(), set()
     for region, ks in line_regions.items():
         rows = [st.lines[k] for k in ks]
         r0 = rows[0]
@@ -190,6 +195,8 @@ def _beam_sections(st, deck, grids, line_regions, material, notes) -> None:
             K = (0.9, 0.9) if p["shape"] == "ROD" else (0.0, 0.0)
             if p["shape"] != "ROD":
                 unknown_k.add(f"{card} {p['shape']}")
+            if p["shape"] in OPEN_SHAPES:
+                open_sections.add(f"{card} {p['shape']}")
         if not rod and any(K):
             shear += 1
         if not A > 0:
@@ -243,6 +250,10 @@ def _beam_sections(st, deck, grids, line_regions, material, notes) -> None:
     if unknown_k:
         notes.append(f"transverse shear flexibility neglected for {', '.join(sorted(unknown_k))} (Nastran "
                      "derives shear factors from the section shape; Euler-Bernoulli here)")
+    if open_sections:
+        notes.append(f"open sections ({', '.join(sorted(open_sections))}): Saint-Venant torsion only - no warping "
+                     "stiffness, the shear centre on the centroid (no bending-torsion coupling); torsion modes of "
+                     "short open-section beams can differ from codes that model them")
 
 
 # -- masses, springs, rigid elements --------------------------------------------------------

@@ -279,3 +279,14 @@ def test_calculix_box_general_section_noted(tmp_path):
     assert sec.J == pytest.approx(4 * 9.5e-3**4 / (4 * 9.5 / 0.5), rel=1e-12)
     assert any("CalculiX's BOX beam section: torsion from Bredt's J" in n and "1.34 x" in n
                for n in mesh.info["notes"])
+
+
+def test_open_beam_sections_noted(tmp_path):
+    """*BEAM SECTION, SECTION=L: no warping, the shear centre on the centroid - noted."""
+    text = (DECKS / "beam_b31_b32.inp").read_text().replace(
+        "*BEAM SECTION, ELSET=STRIP, MATERIAL=STEEL, SECTION=RECT\n0.004, 0.001",
+        "*BEAM SECTION, ELSET=STRIP, MATERIAL=STEEL, SECTION=L\n0.004, 0.004, 0.0005, 0.0005", 1)
+    (tmp_path / "angle.inp").write_text(text)
+    notes = read(tmp_path / "angle.inp").info["notes"]
+    assert any(s.startswith("open sections (L): Saint-Venant torsion only") for s in notes)
+    assert not any("open sections" in s for s in read(DECKS / "beam_b31_b32.inp").info["notes"])

@@ -206,3 +206,13 @@ def test_cbeam_lumped_mass_carries_the_polar_inertia_cbar_does_not(tmp_path):
     J = np.pi * r**4 / 2
     want2 = np.sqrt(G * J / (L * I11)) / (2 * np.pi)
     assert np.min(np.abs(f2 / want2 - 1)) < 1e-9, (want2, f2)
+
+
+def test_open_sections_noted(tmp_path):
+    """PBARL CHAN (an open section): Saint-Venant torsion only, said in a note; BAR: no note."""
+    text = (DECKS / "sandwich_offset_bars.bdf").read_text()
+    _, mesh = _modes(DECKS / "sandwich_offset_bars.bdf")
+    assert not any("open sections" in s for s in mesh.info["notes"])
+    (tmp_path / "chan.bdf").write_text(text.replace("PBARL,1,2,,BAR\n,1.-3,4.-3", "PBARL,1,2,,CHAN\n,2.-3,4.-3,3.-4,3.-4"))
+    _, mesh = _modes(tmp_path / "chan.bdf")
+    assert any(s.startswith("open sections (PBARL CHAN): Saint-Venant torsion only") for s in mesh.info["notes"])
