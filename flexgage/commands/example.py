@@ -7,8 +7,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import os
-import tempfile
 from pathlib import Path
 
 from ..errors import DesignError
@@ -22,7 +20,11 @@ log = logging.getLogger(__name__)
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("name", nargs="?", help="example name (see --list)")
     parser.add_argument("--out", type=Path, default=None,
-                        help="results folder (default: ./example-NAME)")
+                        help="results folder (default: ./example-NAME): new, empty or "
+                             "flexgage's (see --overwrite)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="also write into a folder flexgage did not create, or replace "
+                             "edited results (files flexgage did not write are never touched)")
     parser.add_argument("--list", action="store_true", help="list the available examples")
     parser.add_argument("--quick", action="store_true",
                         help="examples with a long full run (conway) re-certify their stored "
@@ -81,6 +83,7 @@ def _per_seed_agreement(results: dict[str, dict]) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     from .. import examples
+    from ..outputs import ResultsFolder
 
     names = examples.example_names()
     if args.list:
@@ -90,34 +93,10 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.all:
         out = args.out if args.out is not None else Path("examples")
-        summary, results = {}, {}
-        for n in names:
-            res = examples.run_example(n, Path(out) / n, quick=args.quick)
-            results[n] = res
-            errs = [v["rel_error"] for v in res["values"]
-                    if v.get("rel_error") is not None and v.get("kind", "seed") == "seed"]
-            flat = [e for x in errs for e in (x if isinstance(x, list) else [x])]
-            counts = res.get("counts") or examples.count(res["values"])
-            summary[n] = {"title": res.get("title", n), "seed": res.get("seed", n.split("_")[0]),
-                          "values": len(res["values"]), "counts": counts,
-                          "max_rel_error": max(flat) if flat else None,
-                          "quick": res.get("quick")}
-            print(f"{n:24s} {len(res['values']):3d} values  {_counts_text(counts)}")
-        per_seed = _per_seed(summary)
-        print("per seed (values the seed prints; analogues and non-seed values apart):")
-        for seed, c in per_seed.items():
-            print(f"  {seed:10s} {_counts_text(c)}")
-        agree = _per_seed_agreement(results)
-        print("against the values as printed (seed values; relative error to the printed "
-              "number, whatever the stated tolerance):")
-        for seed, a in agree.items():
-            print(f"  {seed:10s} {_agreement_text(a)}")
-        fd, tmp = tempfile.mkstemp(dir=out, prefix=".summary.", suffix=".json")
-        with os.fdopen(fd, "w") as fh:
-            json.dump({"examples": summary, "per_seed": per_seed, "printed_agreement": agree},
-                      fh, indent=2)
-            fh.write("\n")
-        os.replace(tmp, Path(out) / "summary.json")
+        # built aside and moved into place: nothing partial, files flexgage did not write kept
+        with ResultsFolder(out, force=args.overwrite, option="--overwrite") as rf:
+            _all(args, names, rf)
+            rf.commit()
         print(f"wrote {Path(out) / 'summary.json'}")
         return 0
     if not args.name:
@@ -127,7 +106,9 @@ def run(args: argparse.Namespace) -> int:
         raise DesignError(f"example: unknown example {args.name!r}; "
                           f"available: {', '.join(names)}")
     out = args.out if args.out is not None else Path(f"example-{args.name}")
-    res = examples.run_example(args.name, out, quick=args.quick)
+    with ResultsFolder(out, force=args.overwrite, option="--overwrite") as rf:
+        res = examples.run_example(args.name, rf.tmp, quick=args.quick)
+        rf.commit()
     print(res.get("title", args.name))
     for v in res["values"]:
         rel = v.get("rel_error")
@@ -138,3 +119,33 @@ def run(args: argparse.Namespace) -> int:
     print(_counts_text(res.get("counts") or examples.count(res["values"])))
     print(f"wrote {Path(out) / 'results.json'}")
     return 0
+
+
+def _all(args: argparse.Namespace, names: list[str], rf) -> None:
+    """``--all``: every example into ``rf``'s NAME/, then ``summary.json``."""
+    from .. import examples
+
+    summary, results = {}, {}
+    for n in names:
+        res = examples.run_example(n, rf.tmp / n, quick=args.quick)
+        results[n] = res
+        errs = [v["rel_error"] for v in res["values"]
+                if v.get("rel_error") is not None and v.get("kind", "seed") == "seed"]
+        flat = [e for x in errs for e in (x if isinstance(x, list) else [x])]
+        counts = res.get("counts") or examples.count(res["values"])
+        summary[n] = {"title": res.get("title", n), "seed": res.get("seed", n.split("_")[0]),
+                      "values": len(res["values"]), "counts": counts,
+                      "max_rel_error": max(flat) if flat else None,
+                      "quick": res.get("quick")}
+        print(f"{n:24s} {len(res['values']):3d} values  {_counts_text(counts)}")
+    per_seed = _per_seed(summary)
+    print("per seed (values the seed prints; analogues and non-seed values apart):")
+    for seed, c in per_seed.items():
+        print(f"  {seed:10s} {_counts_text(c)}")
+    agree = _per_seed_agreement(results)
+    print("against the values as printed (seed values; relative error to the printed "
+          "number, whatever the stated tolerance):")
+    for seed, a in agree.items():
+        print(f"  {seed:10s} {_agreement_text(a)}")
+    rf.write_text("summary.json", json.dumps(
+        {"examples": summary, "per_seed": per_seed, "printed_agreement": agree}, indent=2) + "\n")

@@ -167,3 +167,39 @@ def test_rel_synth_signal_leaves_nothing(tmp_path, modal, monkeypatch, capsys, s
     code = cli(_synth(modal, tmp_path / "new"), capsys)[0]
     assert code != 0 and not (tmp_path / "new").exists()
     assert [p.name for p in tmp_path.rglob("*") if ".tmp" in p.name] == []
+
+
+def test_rel_example_output_rules(tmp_path, monkeypatch, capsys):
+    """``flexgage example NAME --out DIR`` wrote straight into DIR: a user's ``report.html``
+    there was kept and taken for the example's (which then skipped its own), other files
+    overwritten, an error left half a folder. Now DIR is a results folder like ``run``'s."""
+    from flexgage import examples
+
+    user = tmp_path / "mine"
+    user.mkdir()
+    (user / "report.html").write_text("<p>my report</p>")
+    one_line_error(*cli(["example", "chen_rpt", "--out", user], capsys)[::2],
+                   "not a flexgage results folder", "--overwrite")
+    one_line_error(*cli(["example", "chen_rpt", "--out", user, "--overwrite"], capsys)[::2],
+                   "report.html exists and was not written by flexgage")
+    assert [p.name for p in user.iterdir()] == ["report.html"]
+    assert (user / "report.html").read_text() == "<p>my report</p>"
+
+    out = tmp_path / "ex"
+    assert cli(["example", "chen_rpt", "--out", out], capsys)[0] == 0
+    assert {"results.json", "report.html", "manifest.json"} <= {p.name for p in out.iterdir()}
+    (out / "notes.txt").write_text("mine")
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    real = examples.write_report
+
+    def broken(*a, **k):  # the example fails after it wrote results.json
+        raise OSError(5, "Input/output error")
+
+    monkeypatch.setattr(examples, "write_report", broken)
+    code, _, err = cli(["example", "chen_rpt", "--out", out], capsys)
+    assert code == 2 and str(out) in err and "Traceback" not in err, err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing partial
+    monkeypatch.setattr(examples, "write_report", real)
+    assert cli(["example", "chen_rpt", "--out", out], capsys)[0] == 0  # a rerun: notes kept
+    assert (out / "notes.txt").read_text() == "mine"
+    assert [p.name for p in tmp_path.rglob("*") if ".tmp" in p.name] == []
