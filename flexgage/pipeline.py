@@ -28,10 +28,11 @@ from typing import Any, TextIO
 from .cache import Cache, cache_root
 from .design import Design, canonical_json, sha256_text, to_toml
 from .errors import DesignError
-from .outputs import JOURNAL, MANIFEST, ResultsFolder, check_output_dir, read_manifest
+from .outputs import (JOURNAL, MANIFEST, ResultsFolder, check_output_dir, read_manifest,
+                      remove_leftovers)
 from .progress import Progress
 from .stages import NAMES
-from .stages.base import Stage, environment_fingerprint, source_fingerprint, stage_key
+from .stages.base import DesignView, Stage, environment_fingerprint, source_fingerprint, stage_key
 
 __all__ = ["STAGES", "RESULTS_READS", "StageRecord", "RunResult", "run_design", "obtain", "output_dir",
            "results_key"]
@@ -172,6 +173,7 @@ def run_design(
         if skip_current and not force and not cache_only:
             current = _current_results(design, outp, tasks, cache)
             if current is not None:
+                remove_leftovers(outp)  # a dead run's .R.tmp-*: removed by an up-to-date rerun too
                 if not quiet:
                     for r in current.records:
                         if r.status == "cached":
@@ -213,7 +215,7 @@ def _run(design: Design, outp: Path, tasks: list[Any], cache: Cache, *, force: b
         value, rec = obtain(stage, task.inputs, values, keys, cache, force=force, progress=prog,
                             measure_memory=measure_memory)
         if stage.check is not None:
-            stage.check(design, value)
+            stage.check(DesignView(design, stage.check_reads, stage.name), value)
         values[stage.name], keys[stage.name] = value, rec.key
         records.append(rec)
 

@@ -80,7 +80,8 @@ def shell_section(st: DeckState, card: Card) -> None:
     off = float(off_text) if isnum(off_text) else {"SNEG": -0.5, "SPOS": 0.5}.get(off_text.upper())
     if off is None:
         raise MeshError(f"{card.where()}: *SHELL SECTION OFFSET={card.params['OFFSET']!r} not understood")
-    st.deck.shell_sections.append(ShellSectionCard(card.params["ELSET"], card.params["MATERIAL"], t, off))
+    st.deck.shell_sections.append(ShellSectionCard(card.params["ELSET"], card.params["MATERIAL"], t, off,
+                                                   where=f"{card.where()}: *SHELL SECTION, ELSET={card.params['ELSET']}"))
 
 
 def nodal_thickness(st: DeckState, card: Card) -> None:
@@ -150,6 +151,7 @@ def _beam(st: DeckState, card: Card, general: bool) -> None:
     rec = {"elset": card.params["ELSET"], "shape": shape, "dims": vals, "n1": n1, "where": card.where()}
     if general and card.params.get("MATERIAL") and len(rows) < 3:
         general = False  # CalculiX's form: the material's E, nu, rho instead of an 'E, G' line
+        rec["calculix_form"] = True
     elif general and card.params.get("MATERIAL"):
         raise MeshError(f"{card.where(2)}: *BEAM GENERAL SECTION with MATERIAL= and an 'E, G' line: give "
                         "one of them")

@@ -247,3 +247,46 @@ def test_step_cards_after_the_frequency_step_without_a_step_are_noted(tmp_path):
     deck.write_text(text.replace("*STEP\n*STATIC", "*STATIC", 1))
     with pytest.raises(MeshError, match=r"stray\.inp:\d+: \*STATIC outside a \*STEP"):
         read(deck)
+
+
+def test_thick_shear_flexible_shells_refused_thin_types_solved(tmp_path):
+    """Abaqus' S8R is shear-flexible (ccx expands it into bricks): at t/L beyond 1/20 (L = sqrt of
+    the shell area, 26.8 mm for the 60 x 12 mm plate) flexgage's Kirchhoff facets would be off -
+    refused by the *SHELL SECTION. S8R5 is Abaqus' thin shell (a Kirchhoff constraint): solved."""
+    text = (DECKS / "plate_s8r.inp").read_text().replace("MATERIAL=AISI304\n0.0005", "MATERIAL=AISI304\n0.002", 1)
+    deck = tmp_path / "thick.inp"
+    deck.write_text(text)
+    with pytest.raises(MeshError, match=r"thick\.inp:\d+: \*SHELL SECTION, ELSET=SHEET: the section is thick: t = 0\.002 is "
+                                        r"0\.075 of the model's size"):
+        read(deck)
+    deck.write_text(text.replace("TYPE=S8R,", "TYPE=S8R5,", 1))
+    ma, _ = _solve(deck, n=1)
+    thin, _ = _solve(DECKS / "plate_s8r.inp", n=1)
+    assert ma.frequencies_hz[0] / thin.frequencies_hz[0] == pytest.approx(4.0, rel=0.01)  # Kirchhoff: f ~ t
+
+
+def test_calculix_box_general_section_noted(tmp_path):
+    """CalculiX's *BEAM GENERAL SECTION, SECTION=BOX, MATERIAL=: Bredt's J (a 10 x 10 x 0.5 mm
+    tube: 4 (9.5^2)^2 / (4 * 9.5 / 0.5) = 428.7 mm^4), and a note that ccx comes out stiffer in
+    torsion (its boxprofile deck: as with J = I1 + I2)."""
+    text = (DECKS / "beam_b31_b32.inp").read_text().replace(
+        "*BEAM SECTION, ELSET=STRIP, MATERIAL=STEEL, SECTION=RECT\n0.004, 0.001\n0., 1., 0.",
+        "*BEAM GENERAL SECTION, ELSET=STRIP, MATERIAL=STEEL, SECTION=BOX\n0.01, 0.01, 5e-4, 5e-4, 5e-4, 5e-4\n"
+        "0., 1., 0.")
+    (tmp_path / "box.inp").write_text(text)
+    mesh = read(tmp_path / "box.inp")
+    sec = mesh.deck.beam_sections[0]
+    assert sec.J == pytest.approx(4 * 9.5e-3**4 / (4 * 9.5 / 0.5), rel=1e-12)
+    assert any("CalculiX's BOX beam section: torsion from Bredt's J" in n and "1.34 x" in n
+               for n in mesh.info["notes"])
+
+
+def test_open_beam_sections_noted(tmp_path):
+    """*BEAM SECTION, SECTION=L: no warping, the shear centre on the centroid - noted."""
+    text = (DECKS / "beam_b31_b32.inp").read_text().replace(
+        "*BEAM SECTION, ELSET=STRIP, MATERIAL=STEEL, SECTION=RECT\n0.004, 0.001",
+        "*BEAM SECTION, ELSET=STRIP, MATERIAL=STEEL, SECTION=L\n0.004, 0.004, 0.0005, 0.0005", 1)
+    (tmp_path / "angle.inp").write_text(text)
+    notes = read(tmp_path / "angle.inp").info["notes"]
+    assert any(s.startswith("open sections (L): Saint-Venant torsion only") for s in notes)
+    assert not any("open sections" in s for s in read(DECKS / "beam_b31_b32.inp").info["notes"])
