@@ -167,8 +167,9 @@ SYNTHESIS = {
     "uncertain_modes": Key("int", 2, "periodic: number of suspension modes with uncertain "
                            "frequency (those with the largest off-track response)", check=_atleast(0)),
     "freq_uncertainty": Key("float", 0.02, "periodic: relative natural-frequency uncertainty of "
-                            "those modes (Theorem 5 certifies about ±2 % on two lightly damped "
-                            "modes of the bundled suspension, see docs/periodic.md)", check=_between(0.0, 0.5)),
+                            "those modes (Theorem 5 certifies ±2 % on the two off-track modes of "
+                            "the bundled suspension, also with the range continuation; ±2.5 % is "
+                            "not certified, see docs/periodic.md)", check=_between(0.0, 0.5)),
     "max_iterations": Key("int", 1, "periodic: iterations of the D-K-like alternation",
                           check=_atleast(1)),
     "monte_carlo_samples": Key("int", 400, "periodic: uncertainty samples of the Monte Carlo "
