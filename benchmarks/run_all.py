@@ -14,6 +14,8 @@ modal_folded              ``flexgage modes`` on folded shell decks         Calcu
 modal_scaling             ``solve_modes`` on flat plates                   CalculiX ``ccx``
 placement_map             batched exact LQG map                            per-candidate scipy
                                                                            ``solve_continuous_are``
+place_suspension          ``flexgage place`` end to end, bundled           (no peer: the issue's
+                          suspension, 1 deg, and the map per criterion     3 us/candidate target)
 synthesis                 Riccati H-infinity with gamma iteration          slycot ``hinfsyn``
 synthesis_textbook        exact H-infinity norm (level sets)               slycot ``linfnorm``
 third_party_decks         ``flexgage modes`` on CalculiX / Nastran decks   their published results
@@ -104,6 +106,25 @@ def _rows_placement(data, out) -> list[Row]:
              f"{data['fallbacks']} fallbacks)")]
 
 
+def _rows_place_suspension(data, out) -> list[Row]:
+    if not data:
+        return []
+    e, m = data["place"], data["map"]
+    n = e["candidates"]
+    lq = e.get("lqg_solver") or {}
+    rows = [(f"flexgage place, bundled suspension, {n:,} candidates, end to end per candidate (wall / CPU)",
+             f"{e['us_per_candidate_wall']:.2f} / {e['us_per_candidate_cpu']:.2f} us", "-", "",
+             f"target <= 3 us; {e['peak_rss_mb']:.0f} MB peak, wrote {e['written_mb']:.1f} MB"),
+            ("  the map alone per candidate (wall / CPU)",
+             f"{m['map']['wall_s'] / n * 1e6:.2f} / {m['map']['cpu_s'] / n * 1e6:.2f} us", "-", "",
+             f"LQG max sweeps {lq.get('max_sweeps')}, fallbacks {lq.get('fallbacks')} "
+             f"(share {lq.get('fallback_share', float('nan')):.1e})")]
+    for k, v in m.items():
+        if k.endswith("_cpu_s"):
+            rows.append((f"  {k[:-6]}, one thread, CPU per candidate", _f(v / n * 1e6, "us"), "-", "", ""))
+    return rows
+
+
 def _rows_synthesis(data, out) -> list[Row]:
     rows = []
     ric = {int(m.group(1)): float(m.group(2))
@@ -155,6 +176,8 @@ BENCHES = [
           ["--sizes", "28,58"], ["--sizes", "58,91,128"], _rows_modal_scaling, json=True),
     Bench("placement_map", "placement: batched exact LQG map vs per-candidate scipy",
           ["--elements", "1000", "--subset", "10"], [], _rows_placement, json=True),
+    Bench("place_suspension", "placement: flexgage place end to end on the bundled suspension",
+          ["--step", "10"], [], _rows_place_suspension, json=True),
     Bench("synthesis", "synthesis: Riccati H-inf vs slycot hinfsyn",
           ["--riccati", "20", "--lmi", "--slycot", "20", "--repeat", "1"], [], _rows_synthesis),
     Bench("synthesis_textbook", "synthesis: textbook tools, H-inf norm vs slycot linfnorm", [], [], _rows_textbook),
