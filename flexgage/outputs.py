@@ -49,6 +49,7 @@ __all__ = [
     "ResultsFolder",
     "check_output_dir",
     "check_output_file",
+    "check_writable",
     "read_manifest",
 ]
 
@@ -115,6 +116,23 @@ def resolve_out(out: str | os.PathLike) -> Path:
     return p.resolve() if p.is_symlink() else p
 
 
+def check_writable(path: str | os.PathLike, what: str, option: str) -> Path:
+    """Refuse before any work (DesignError naming ``what`` and ``option``) a folder ``path``
+    (results, cache root, a file's folder) that cannot be created or written: the nearest
+    existing one of it and its parents must be a folder this process may write."""
+    p = Path(path).expanduser().absolute()
+    q = p
+    while not q.exists() and q != q.parent:
+        q = q.parent
+    if not q.is_dir():
+        where = "exists and is not a folder" if q == p else f"cannot be created: {q} is a file"
+        raise DesignError(f"{what} {p} {where}; choose another {option}")
+    if not os.access(q, os.W_OK | os.X_OK):
+        where = "is not writable" if q == p else f"cannot be created: {q} is not writable"
+        raise DesignError(f"{what} {p} {where} (Permission denied); choose another {option}")
+    return p
+
+
 def check_output_dir(out: str | os.PathLike, force: bool = False, option: str = "--force") -> Path:
     """Refuse a results folder that flexgage may not write; returns the resolved folder.
 
@@ -128,6 +146,7 @@ def check_output_dir(out: str | os.PathLike, force: bool = False, option: str = 
     p = resolve_out(out)
     if p.exists() and not p.is_dir():
         raise DesignError(f"output {p} exists and is not a folder; choose another --out")
+    check_writable(p, "output folder", "--out")
     if not p.is_dir():
         return p
     manifest = read_manifest(p)
@@ -201,6 +220,7 @@ def check_output_file(path: str | os.PathLike, overwrite: bool, option: str,
     if p.exists() and not overwrite and not written_by_flexgage(p):
         raise DesignError(f"{option} {p}: exists and was not written by flexgage; choose "
                           f"another file, or --overwrite to replace it")
+    check_writable(p.parent, f"{option} {p}: its folder", option)
     return p
 
 

@@ -28,8 +28,8 @@ from typing import Any, TextIO
 from .cache import Cache, cache_root
 from .design import Design, canonical_json, sha256_text, to_toml
 from .errors import DesignError
-from .outputs import (JOURNAL, MANIFEST, ResultsFolder, check_output_dir, read_manifest,
-                      remove_leftovers)
+from .outputs import (JOURNAL, MANIFEST, ResultsFolder, check_output_dir, check_writable,
+                      read_manifest, remove_leftovers)
 from .progress import Progress
 from .stages import NAMES
 from .stages.base import DesignView, Stage, environment_fingerprint, source_fingerprint, stage_key
@@ -169,7 +169,8 @@ def run_design(
     stream = stream if stream is not None else sys.stderr
     outp = check_output_dir(output_dir(design, out), force)
     tasks = plan(design, stop_after)  # resolves every stage's inputs: cheap checks first
-    with Cache(cache_root(outp, cache_dir)) as cache:  # leases its entries until the end
+    root = check_writable(cache_root(outp, cache_dir), "cache folder", "--cache")  # before work
+    with Cache(root) as cache:  # leases its entries until the end
         if skip_current and not force and not cache_only:
             current = _current_results(design, outp, tasks, cache)
             if current is not None:

@@ -44,8 +44,11 @@ def atomic_write(path: str | os.PathLike, write: Callable[[str], object], suffix
     ('hi', ['x.txt'])
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
+    except OSError as exc:  # an unwritable folder: the file asked for, not the temporary name
+        raise named_oserror(exc, path) from exc
     os.close(fd)
     try:
         write(tmp)

@@ -8,6 +8,7 @@ import os
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -99,3 +100,37 @@ def test_rel_permission_errors_name_the_path(tmp_path):
                         "--stage", "mesh", "--out", str(locked / "res")],
                        capture_output=True, text=True, env=env(), timeout=300)
     assert r.returncode == 2 and "Permission denied" in r.stderr and str(locked) in r.stderr, r.stderr
+
+
+def test_rel_unwritable_outputs_refused_before_any_work(tmp_path, monkeypatch, capsys):
+    """``--out``/``--cache``/``--json`` through a file: one line naming the path and the
+    option, before the mesh or the solve (they failed after the work with "[Errno 17] File
+    exists: '/dev/null'" or named the temporary file)."""
+    from rel_helpers import SMALL, cli, one_line_error
+
+    import fem.modal_analysis as ma
+    import meshes.files
+    from flexgage import pipeline
+
+    design = tmp_path / "small.toml"
+    design.write_text(SMALL)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+
+    def no_work(*a, **k):
+        raise AssertionError("the work started")
+
+    monkeypatch.setattr(pipeline, "obtain", no_work)
+    monkeypatch.setattr(ma, "solve_modes", no_work)
+    base = ["run", design, "--stage", "mesh"]
+    one_line_error(*cli([*base, "--out", blocker / "R"], capsys)[::2],
+                   f"output folder {blocker / 'R'} cannot be created: {blocker} is a file", "--out")
+    one_line_error(*cli([*base, "--out", tmp_path / "R", "--cache", blocker], capsys)[::2],
+                   f"cache folder {blocker} exists and is not a folder", "--cache")
+    assert not (tmp_path / "R").exists()
+    deck = Path(meshes.__file__).parent / "data" / "cantilever_plate.inp"
+    one_line_error(*cli(["modes", deck, "--json", blocker / "f.json"], capsys)[::2],
+                   f"--json {blocker / 'f.json'}: its folder {blocker} exists and is not a folder")
+    with pytest.raises(OSError) as e:  # the one atomic writer names the file asked for
+        meshes.files.atomic_write_text(blocker / "sub" / "x.txt", "hi")
+    assert e.value.filename == str(blocker / "sub" / "x.txt")
