@@ -13,12 +13,22 @@ from pathlib import Path
 
 import numpy as np
 
+from typing import NamedTuple
+
 from .errors import MeshError
 
-__all__ = ["scan"]
+__all__ = ["scan", "MshTags"]
 
 
-def scan(path: Path) -> np.ndarray | None:
+class MshTags(NamedTuple):
+    """The file's own numbers in meshio's order (file order), or None where the walk could not
+    read them: ``elements`` (one per meshio cell), ``nodes`` (one per meshio point)."""
+
+    elements: np.ndarray | None
+    nodes: np.ndarray | None
+
+
+def scan(path: Path) -> MshTags:
     """Walk the sections of a gmsh file before meshio reads it: reject absurd counts and node
     tags (a corrupted count could otherwise make the parser run for minutes or allocate
     gigabytes) and return the element tags in file order - meshio's cell order - or None where
@@ -26,8 +36,9 @@ def scan(path: Path) -> np.ndarray | None:
 
     Returns
     -------
-    (n_elements,) int64 array or None
-        The file's own element numbers (gmsh's element tags), which meshio drops.
+    MshTags
+        The file's own element and node numbers (gmsh's tags), which meshio drops: (n,) int64
+        arrays or None.
     """
     size = path.stat().st_size
     with open(path, "rb") as f:
@@ -130,16 +141,18 @@ def scan(path: Path) -> np.ndarray | None:
             counts = ints(i + 1, 4 if head == b"$Entities" else 1)
             need(i + 2, sum(counts), head.decode())
         i += 1
-    return np.concatenate(elements) if elements else np.zeros(0, np.int64)
+    return MshTags(np.concatenate(elements) if elements else np.zeros(0, np.int64),
+                   np.fromiter(tags, dtype=np.int64, count=len(tags)))
 
 
-def _binary(path: Path, raw: bytes, v41: bool, size: int, tag_limit: int) -> np.ndarray | None:
+def _binary(path: Path, raw: bytes, v41: bool, size: int, tag_limit: int) -> MshTags:
     """Counts and element tags of a binary gmsh file (little-endian int32 / size_t as written
     by gmsh)."""
     def bad(what: str, value: int) -> MeshError:
         return MeshError(f"{path}: {what} {value} is out of range for a file of {size} bytes")
 
     elements: list[np.ndarray] = []
+    nodes: list[np.ndarray] | None = []
     for section in (b"$Nodes\n", b"$Elements\n"):
         at = raw.find(section)
         if at < 0:
@@ -154,7 +167,16 @@ def _binary(path: Path, raw: bytes, v41: bool, size: int, tag_limit: int) -> np.
             if n < 0 or n > size:
                 raise bad(f"{section.strip().decode()} count", n)
             if section == b"$Elements\n" and _binary22_elements(raw, end + 1, n, elements) is None:
-                return None
+                return MshTags(None, _joined(nodes))
+            if section == b"$Nodes\n":  # n x (int32 tag, 3 float64)
+                if end + 1 + 28 * n <= len(raw):
+                    nodes.append(np.frombuffer(raw, dtype=[("t", "<i4"), ("x", "<f8", 3)], count=n, offset=end + 1)
+                                 ["t"].astype(np.int64))
+                    if not np.array_equal(nodes[-1], np.arange(1, n + 1)):
+                        raise MeshError(f"{path}: a binary gmsh 2.2 file with node tags other than 1..{n} "
+                                        "(meshio reads only those): save it as gmsh 4.1 or ASCII")
+                else:
+                    nodes = None
             continue
         hdr = np.frombuffer(raw, dtype="<u8", count=4, offset=pos) if pos + 32 <= len(raw) else None
         if hdr is None:
@@ -174,17 +196,25 @@ def _binary(path: Path, raw: bytes, v41: bool, size: int, tag_limit: int) -> np.
                 raise bad("block size", count)
             pos += 20
             if section == b"$Nodes\n":
-                pos += 8 * count + 8 * 3 * count  # tags, then coordinates (non-parametric)
                 if third:
                     raise MeshError(f"{path}: parametric node blocks are not supported")
+                if nodes is not None and pos + 8 * count <= len(raw):
+                    nodes.append(np.frombuffer(raw, dtype="<u8", count=count, offset=pos).astype(np.int64))
+                else:
+                    nodes = None
+                pos += 8 * count + 8 * 3 * count  # tags, then coordinates (non-parametric)
             else:
                 nodes_per = _GMSH_NODES.get(int(third))
                 if nodes_per is None or pos + 8 * count * (1 + nodes_per) > len(raw):
-                    return None  # unknown element type or a short file: meshio reports it
+                    return MshTags(None, _joined(nodes))  # unknown type or a short file: meshio reports it
                 elements.append(np.frombuffer(raw, dtype="<u8", count=count * (1 + nodes_per), offset=pos)
                                 .reshape(count, 1 + nodes_per)[:, 0].astype(np.int64))
                 pos += 8 * count * (1 + nodes_per)
-    return np.concatenate(elements) if elements else np.zeros(0, np.int64)
+    return MshTags(np.concatenate(elements) if elements else np.zeros(0, np.int64), _joined(nodes))
+
+
+def _joined(parts: list[np.ndarray] | None) -> np.ndarray | None:
+    return None if parts is None else (np.concatenate(parts) if parts else np.zeros(0, np.int64))
 
 
 def _binary22_elements(raw: bytes, pos: int, n: int, out: list) -> int | None:

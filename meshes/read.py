@@ -143,7 +143,8 @@ def _read(path: Path, units: str, merge_tolerance: float | None, fix_orientation
         mesh = read_surface(path)
         surface = True
     elif suffix == ".msh":
-        mesh = _read_meshio(path, "gmsh", scan_msh(path))
+        tags = scan_msh(path)
+        mesh = _read_meshio(path, "gmsh", tags.elements, tags.nodes)
     else:
         mesh = _read_meshio(path, None)
     if not scaled_by_reader and scale != 1.0:
@@ -203,7 +204,8 @@ def _scale(mesh: Mesh, units: str) -> None:
         mesh.deck.scale(L, F)
 
 
-def _read_meshio(path: Path, fmt: str | None, element_tags: np.ndarray | None = None) -> Mesh:
+def _read_meshio(path: Path, fmt: str | None, element_tags: np.ndarray | None = None,
+                 node_tags: np.ndarray | None = None) -> Mesh:
     import meshio
 
     src = str(path)
@@ -223,7 +225,10 @@ def _read_meshio(path: Path, fmt: str | None, element_tags: np.ndarray | None = 
     except Exception as e:  # noqa: BLE001 - any parser failure means a bad or foreign file
         msg = str(e).splitlines()[0][:200] if str(e) else ""
         raise MeshError(f"{src}: cannot read as {what}: {type(e).__name__}: {msg}") from None
-    return _from_meshio(m, src, element_tags)
+    mesh = _from_meshio(m, src, element_tags)
+    if node_tags is not None and len(node_tags) == mesh.n_nodes and len(np.unique(node_tags)) == len(node_tags):
+        mesh.node_ids = node_tags  # gmsh's node tags (meshio numbers the points 0..N-1 in file order)
+    return mesh
 
 
 def _from_meshio(m: Any, src: str, element_tags: np.ndarray | None = None) -> Mesh:

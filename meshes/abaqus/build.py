@@ -209,7 +209,8 @@ def _thick_shells(st: DeckState, regions: dict, cells: dict, xyz: np.ndarray) ->
             x = xyz[cells[kind]]
             d1 = x[:, a] - x[:, 0] if kind == "tri3" else x[:, 2] - x[:, 0]
             d2 = x[:, b] - x[:, 0] if kind == "tri3" else x[:, 3] - x[:, 1]
-            area += 0.5 * float(np.linalg.norm(np.cross(d1, d2), axis=1).sum())
+            with np.errstate(over="ignore", invalid="ignore"):  # absurd coordinates: validate names them
+                area += 0.5 * float(np.linalg.norm(np.cross(d1, d2), axis=1).sum())
     if not area > 0:
         return
     size = float(np.sqrt(area))

@@ -280,6 +280,11 @@ def build_mesh(st: NastranState, control: Control, has_case_control: bool) -> Me
 
 def _shell_area(xyz: np.ndarray, cells: dict[str, np.ndarray]) -> float:
     """Total area of the shell cells (deck units squared; quads from their diagonals)."""
+    with np.errstate(over="ignore", invalid="ignore"):  # absurd coordinates: validate names them
+        return _area(xyz, cells)
+
+
+def _area(xyz: np.ndarray, cells: dict[str, np.ndarray]) -> float:
     a = 0.0
     if "tri3" in cells:
         x = xyz[cells["tri3"]]
