@@ -310,3 +310,28 @@ def test_app_checks_read_only_what_they_declare(folder, monkeypatch):
     design = parse_design(_toml(BASES["file"]), folder / "d.toml")
     with pytest.raises(UndeclaredKeyError, match="stage 'mesh' reads geometry.sections"):
         run_design(design, folder / "checks", quiet=True, stop_after="mesh")
+
+
+#: Project modules a stage module imports that its fingerprint leaves out, with the reason.
+NOT_FINGERPRINTED = {
+    "flexgage.errors": "error classes: messages, never a value",
+    "flexgage.schema": "defaults and checks, resolved into the hashed inputs",
+    "fem.modal_data": "mesh stage: file_sha256 hashes the inputs, it computes nothing",
+}
+
+
+def test_app_stage_fingerprints_cover_the_stage_modules_imports():
+    """Every project module a stage module imports (at any level, imports inside functions
+    included) is part of its key's code fingerprint (Stage.code, base, serialize, itself), or
+    listed above: a helper module moved out of a stage cannot fall out of its key."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_app_layout import _graph, _modules
+
+    graph = _graph(_modules())
+    for name, stage in REGISTRY.items():
+        covered = (*stage.code, "flexgage.stages.base", "flexgage.serialize", stage.module)
+        missing = {m for m in graph[stage.module]
+                   if not any(m == c or m.startswith(c + ".") for c in covered)}
+        assert missing <= set(NOT_FINGERPRINTED), (name, sorted(missing - set(NOT_FINGERPRINTED)))
