@@ -44,7 +44,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SectionConstants", "nastran_section", "abaqus_section", "NASTRAN_SHAPES", "ABAQUS_SHAPES",
+__all__ = ["SectionConstants", "nastran_section", "abaqus_section", "arbitrary_section", "NASTRAN_SHAPES",
+           "ABAQUS_SHAPES",
            "principal_axes"]
 
 
@@ -227,6 +228,57 @@ def abaqus_section(shape: str, dims) -> SectionConstants:
         return SectionConstants(c.A, c.I2, c.I1, c.I12, c.J, (c.centroid[1], c.centroid[0]))
     a, b, t1, t2 = d  # L: leg of length a along 1 (= y, thickness t1), leg b along 2 (= z, t2)
     return _l_shape(b, a, t2, t1, s)
+
+
+def arbitrary_section(points, thickness) -> tuple[SectionConstants, bool]:
+    """Abaqus' ``SECTION=ARBITRARY``: a thin-walled polyline of ``points`` (k + 1, 2) in (local
+    1 = y, local 2 = z) with wall ``thickness`` (k,) per segment; closed when the last point is
+    the first (one cell). Returns the constants (centroid relative to the origin) and whether
+    the section is closed.
+
+    Thin strips: A = sum l t; second moments of each strip about its centre,
+    ``l t (l^2 u u^T + t^2 n n^T) / 12`` (u along, n across the strip), moved to the centroid;
+    torsion: closed - Bredt, ``4 A_m^2 / sum(l / t)`` (A_m the area inside the midline; refused
+    where the walls' own ``sum(l t^3) / 3`` exceeds :data:`OPEN_BOX` of it, as for BOX); open -
+    ``sum(l t^3) / 3``.
+    """
+    P = np.asarray(points, dtype=float).reshape(-1, 2)
+    t = np.asarray(thickness, dtype=float).reshape(-1)
+    if len(P) < 2 or len(t) != len(P) - 1:
+        raise SectionError("ARBITRARY: needs at least one segment and one thickness per segment")
+    if not (np.all(np.isfinite(P)) and np.all(np.abs(P) < 1e60)):
+        raise SectionError("ARBITRARY: point coordinates must be finite (and of a physical size)")
+    if not np.all((t > 0) & (t < 1e60)):
+        raise SectionError(f"ARBITRARY: wall thicknesses must be > 0, got {t.tolist()}")
+    d = np.diff(P, axis=0)
+    ln = np.linalg.norm(d, axis=1)
+    if not np.all(ln > 0):
+        raise SectionError("ARBITRARY: a segment of zero length (two equal points in a row)")
+    span = float(np.ptp(P, axis=0).max())
+    closed = len(P) > 3 and float(np.linalg.norm(P[-1] - P[0])) <= 1e-9 * span
+    u = d / ln[:, None]
+    a = ln * t
+    c = 0.5 * (P[1:] + P[:-1])
+    A = float(a.sum())
+    yc, zc = (a[:, None] * c).sum(axis=0) / A
+    dy, dz = c[:, 0] - yc, c[:, 1] - zc
+    own_yy = ln * t * (ln**2 * u[:, 0] ** 2 + t**2 * u[:, 1] ** 2) / 12
+    own_zz = ln * t * (ln**2 * u[:, 1] ** 2 + t**2 * u[:, 0] ** 2) / 12
+    own_yz = ln * t * (ln**2 - t**2) * u[:, 0] * u[:, 1] / 12
+    I1 = float((own_yy + a * dy**2).sum())
+    I2 = float((own_zz + a * dz**2).sum())
+    I12 = float((own_yz + a * dy * dz).sum())
+    j_open = float((ln * t**3).sum() / 3)
+    if closed:
+        Am = 0.5 * abs(float(np.sum(P[:-1, 0] * P[1:, 1] - P[1:, 0] * P[:-1, 1])))
+        J = 4 * Am**2 / float((ln / t).sum())
+        if j_open > OPEN_BOX * J:
+            raise SectionError(f"ARBITRARY: a closed section that twists as an open one: Bredt's J = {J:.4g} is "
+                               f"not {1 / OPEN_BOX:.0f} x the walls' own torsion {j_open:.4g} - its torsion needs "
+                               "warping and a shear centre off the centroid, which flexgage's beams do not have")
+    else:
+        J = j_open
+    return SectionConstants(A, I1, I2, I12, J, (float(yc), float(zc))), closed
 
 
 #: Nastran PBARL/PBEAML shapes -> number of dimensions

@@ -9,7 +9,7 @@ from ..errors import MeshError
 from ..ids import IdIndex
 from ..mesh import SHELL_KINDS, Mesh
 from ..cards import BeamSectionCard
-from ..sections import SectionError, abaqus_section
+from ..sections import SectionError, abaqus_section, arbitrary_section
 from ..split import split_elements
 from .discrete import NORMAL_TOL_DEG, check_normals, resolve_discrete, resolve_distributing
 from .state import CELL_NODES, DeckState, ElementBlock
@@ -384,7 +384,12 @@ def _beam_sections(st: DeckState, regions: dict, cells: dict, coords: np.ndarray
             A, Iz, Iy, Iyz, J = A * L**2, I22 * L**4, I11 * L**4, I12 * L**4, J * L**4
         else:
             try:
-                c = abaqus_section(rec["shape"], rec["dims"])
+                if rec["shape"] == "ARBITRARY":
+                    c, closed = arbitrary_section(rec["points"], rec["thickness"])
+                    if not closed:
+                        open_sections.add("ARBITRARY")
+                else:
+                    c = abaqus_section(rec["shape"], rec["dims"])
             except SectionError as e:
                 raise MeshError(f"{rec['where']}: {e}") from None
             A, Iz, Iy, Iyz, J = c.A * L**2, c.I1 * L**4, c.I2 * L**4, c.I12 * L**4, c.J * L**4

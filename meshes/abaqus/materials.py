@@ -10,7 +10,7 @@ from ..errors import MeshError
 from ..mesh import Material, ShellSectionCard
 from ..sections import ABAQUS_SHAPES
 from .state import DeckState
-from .tokens import Card, isnum, to_float
+from .tokens import Card, isnum, to_float, to_int
 
 __all__ = ["HANDLERS"]
 
@@ -128,8 +128,8 @@ def _beam(st: DeckState, card: Card, general: bool) -> None:
         raise MeshError(f"{card.where()}: *{card.name} needs ELSET=")
     shape = card.params.get("SECTION", "GENERAL" if general else "").upper()
     if shape == "ARBITRARY":
-        raise MeshError(f"{card.where()}: *{card.name}, SECTION=ARBITRARY is not supported; give A, I, J "
-                        "with *BEAM GENERAL SECTION")
+        _arbitrary(st, card, general)
+        return
     if shape not in ABAQUS_SHAPES and not (general and shape == "GENERAL"):
         raise MeshError(f"{card.where()}: *{card.name}, SECTION={shape or '(missing)'} is not supported; use "
                         f"{', '.join(ABAQUS_SHAPES)}" + (" or GENERAL" if general else ""))
@@ -175,6 +175,38 @@ def _beam(st: DeckState, card: Card, general: bool) -> None:
         if len(rows) > 3:
             raise MeshError(f"{card.where(3)}: *BEAM SECTION: too many data lines")
     st.beam_sections.append(rec)
+
+
+def _arbitrary(st: DeckState, card: Card, general: bool) -> None:
+    """``SECTION=ARBITRARY``: ``n, y1, z1, y2, z2, t12`` then ``y, z, t`` for each further
+    segment (local 1, 2; deck lengths), then the n1 line (optional)."""
+    if not card.params.get("MATERIAL"):
+        raise MeshError(f"{card.where()}: *{card.name}, SECTION=ARBITRARY needs MATERIAL=")
+    rows = [[t for t in r if t] for r in card.data]
+    if not rows or len(rows[0]) != 6:
+        raise MeshError(f"{card.where(0)}: *{card.name}, SECTION=ARBITRARY: expected 'number of segments, "
+                        "y1, z1, y2, z2, t' on the first data line")
+    n = to_int(rows[0][0], card, 0, "number of segments")
+    if not 1 <= n <= 10_000 or len(rows) < n or len(rows) > n + 1:
+        raise MeshError(f"{card.where(0)}: *{card.name}, SECTION=ARBITRARY: {n} segment(s) need {n} data lines "
+                        f"(and the n1 line), got {len(rows)}")
+    first = [to_float(x, card, 0, "section value") for x in rows[0][1:]]
+    pts, thick = [first[0:2], first[2:4]], [first[4]]
+    for k in range(1, n):
+        if len(rows[k]) != 3:
+            raise MeshError(f"{card.where(k)}: *{card.name}, SECTION=ARBITRARY: expected 'y, z, t'")
+        y, z, t = (to_float(x, card, k, "section value") for x in rows[k])
+        pts.append([y, z])
+        thick.append(t)
+    n1 = np.array([0.0, 0.0, -1.0])
+    if len(rows) == n + 1:
+        if len(rows[n]) != 3:
+            raise MeshError(f"{card.where(n)}: *{card.name}: expected the n1 direction 'n1x, n1y, n1z'")
+        n1 = np.array([to_float(x, card, n, "n1 component") for x in rows[n]])
+        if not np.linalg.norm(n1) > 0:
+            raise MeshError(f"{card.where(n)}: *{card.name}: n1 is a zero vector")
+    st.beam_sections.append({"elset": card.params["ELSET"], "shape": "ARBITRARY", "points": pts, "thickness": thick,
+                             "n1": n1, "where": card.where(), "material_name": card.params["MATERIAL"]})
 
 
 def orientation(st: DeckState, card: Card) -> None:

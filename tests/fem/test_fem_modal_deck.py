@@ -134,7 +134,7 @@ def test_include_and_b31_lines(tmp_path):
          "*END STEP\n", r"d\.inp:8: \*FREQUENCY step with PERTURBATION after a loaded step \(.*d\.inp:5\)"),
         ("*NODE\n1, 0, 0, 0\n*PART, NAME=P\n", r"d\.inp:3: \*PART: parts and instances"),
         ("*NODE\n1, 0, 0, 0\n*BEAM SECTION, ELSET=B, MATERIAL=M, SECTION=ARBITRARY\n1\n",
-         r"d\.inp:3: \*BEAM SECTION, SECTION=ARBITRARY is not supported"),
+         r"d\.inp:\d+: \*BEAM SECTION, SECTION=ARBITRARY: expected 'number of segments, y1, z1, y2, z2, t'"),
         ("*NODE\n1, 0, 0, 0\n*STEP\n*FREQUENCY\n3\n", r"\*STEP without \*END STEP"),
         ("*NODE\n1, 0, 0, 0\n1, 1, 0, 0\n", r"node id\(s\) \[1\] defined twice"),
         ("*NODE\nnan, 0, 0, 0\n", r"d\.inp:2: \*NODE: node id 'nan' is not an integer"),

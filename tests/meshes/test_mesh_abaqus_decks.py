@@ -290,3 +290,21 @@ def test_open_beam_sections_noted(tmp_path):
     notes = read(tmp_path / "angle.inp").info["notes"]
     assert any(s.startswith("open sections (L): Saint-Venant torsion only") for s in notes)
     assert not any("open sections" in s for s in read(DECKS / "beam_b31_b32.inp").info["notes"])
+
+
+def test_arbitrary_beam_section_in_a_deck(tmp_path):
+    """SECTION=ARBITRARY as Abaqus/CAE writes it: a thin-walled rectangle 4 x 1 mm (midline), a
+    closed one-cell section: bending as the strip sums, the n1 line after the points."""
+    text = (DECKS / "beam_b31_b32.inp").read_text().replace(
+        "*BEAM SECTION, ELSET=STRIP, MATERIAL=STEEL, SECTION=RECT\n0.004, 0.001\n0., 1., 0.",
+        "*BEAM SECTION, ELSET=STRIP, MATERIAL=STEEL, SECTION=ARBITRARY\n4, -0.002, -0.0005, 0.002, -0.0005, 1e-4\n"
+        "0.002, 0.0005, 1e-4\n-0.002, 0.0005, 1e-4\n-0.002, -0.0005, 1e-4\n0., 1., 0.", 1)
+    (tmp_path / "arb.inp").write_text(text)
+    mesh = read(tmp_path / "arb.inp")
+    sec = mesh.deck.beam_sections[0]
+    t, a, b = 1e-4, 0.004, 0.001
+    assert sec.A == pytest.approx(2 * (a + b) * t, rel=1e-12)
+    assert sec.J == pytest.approx(4 * (a * b) ** 2 / (2 * (a + b) / t), rel=1e-12)
+    assert not any("open sections" in s for s in mesh.info["notes"])
+    ma, _ = _solve(tmp_path / "arb.inp", n=2)
+    assert ma.frequencies_hz[0] > 0

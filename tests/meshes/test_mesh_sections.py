@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from meshes.sections import SectionError, abaqus_section, nastran_section, principal_axes
+from meshes.sections import SectionError, abaqus_section, arbitrary_section, nastran_section, principal_axes
 
 
 def _raster(inside, ylim, zlim, n=8):
@@ -122,3 +122,29 @@ def test_box_that_twists_as_an_open_section_refused():
                                            r"J = 10\.38 is not 20 x the walls' own torsion 846"):
         abaqus_section("BOX", [25.0, 50.0, 0.0001, 3.0, 3.0, 3.0])
     assert abaqus_section("BOX", [50.0, 50.0, 3.0, 3.0, 3.0, 3.0]).J == pytest.approx(3 * 47.0**3, rel=1e-12)
+
+
+def test_arbitrary_thin_walled_sections():
+    """Abaqus' SECTION=ARBITRARY: a closed square midline (side b, wall t) is BOX's tube - same A
+    and Bredt J exactly, I within the corner overlap (t/b)^2; an open channel is the thin-strip
+    sums with J = sum(l t^3) / 3 and its centroid off the origin."""
+    b, t = 0.05, 0.001
+    sq = [(-b / 2, -b / 2), (b / 2, -b / 2), (b / 2, b / 2), (-b / 2, b / 2), (-b / 2, -b / 2)]
+    c, closed = arbitrary_section(sq, [t] * 4)
+    box = abaqus_section("BOX", [b + t, b + t, t, t, t, t])
+    assert closed and c.A == pytest.approx(box.A, rel=1e-12) and c.J == pytest.approx(box.J, rel=1e-12)
+    np.testing.assert_allclose([c.I1, c.I2], [box.I1, box.I2], rtol=(t / b) ** 2)
+    assert abs(c.I12) < 1e-12 * c.I1 and np.allclose(c.centroid, 0.0, atol=1e-15)
+    # channel: web along z at y = 0 (height h), flanges of width w along +y at z = +-h/2
+    h, w = 0.04, 0.02
+    c, closed = arbitrary_section([(w, -h / 2), (0, -h / 2), (0, h / 2), (w, h / 2)], [t, t, t])
+    A = (2 * w + h) * t
+    assert not closed and c.A == pytest.approx(A, rel=1e-12)
+    assert c.centroid[0] == pytest.approx(2 * w * t * (w / 2) / A, rel=1e-12) and c.centroid[1] == pytest.approx(0, abs=1e-15)
+    assert c.J == pytest.approx((2 * w + h) * t**3 / 3, rel=1e-12)
+    I2 = t * h**3 / 12 + 2 * (w * t * (h / 2) ** 2 + w * t**3 / 12)  # about the y axis through the centroid
+    assert c.I2 == pytest.approx(I2, rel=1e-12)
+    with pytest.raises(SectionError, match="zero length"):
+        arbitrary_section([(0, 0), (0, 0), (1, 0)], [t, t])
+    with pytest.raises(SectionError, match="twists as an open one"):  # one wall 1e-5 of the others
+        arbitrary_section(sq, [t, t, t, t * 1e-5])
