@@ -9,10 +9,14 @@ Printed per executor: wall time, speedup over serial, the stage tasks (distinct,
 reused: the dedup of the shared stages -- the effort weight shares mesh, modes and
 placement), the summed task time, the executor overhead per variant
 ``(wall - sum(task seconds) / workers) / variants``, the CPU time of driver and workers
-(load-independent: what the executor costs in work, not in waiting) and, from a second run on the full
-cache (every task a hit), the cost per variant of a resumed study. Then whether the three
+(load-independent: what the executor costs in work, not in waiting), the task CPU time by
+worker process (the load balance) and, from a second run on the full cache (every task a hit), the cost per variant of a resumed study. Then whether the three
 tables are byte-identical. ``uptime`` is printed before and after: the reference machine
-is shared, so absolute times are noisy and the ratios of one run are what counts.
+is shared, so absolute times are noisy and the ratios of one run are what counts. When the
+machine is loaded by other sessions (Linux schedules by session: two workers in one session
+get the CPU share of one) the wall-time speedup cannot show; the estimate from CPU times,
+serial CPU / (busiest worker's task CPU + driver CPU), is what the executor would give on
+free cores, assuming no waiting on the file system.
 
 The serial run is held to one CPU (the placement stage would otherwise use a thread per
 CPU in its tasks): the speedup is that of the executor over one core.
@@ -71,11 +75,11 @@ def _uptime() -> str:
         return "uptime unavailable"
 
 
-def _cpu_seconds() -> float:
-    """User + system CPU seconds of this process and of its reaped children (the pool's and
-    a LocalCluster's worker processes are reaped when the executor closes)."""
+def _cpu_seconds() -> tuple[float, float]:
+    """User + system CPU seconds (s) of this process (the driver) and of its reaped children
+    (the pool's and a LocalCluster's worker processes are reaped when the executor closes)."""
     own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+    return own.ru_utime + own.ru_stime, kids.ru_utime + kids.ru_stime
 
 
 @contextmanager
@@ -113,7 +117,7 @@ def main(argv=None) -> int:
     print(f"load before: {_uptime()}")
     print(f"study: {n} variants ({len(hinge) * len(rail)} geometries x 2 effort weights), "
           f"through {args.through}, {'coarse mesh' if args.quick else 'the bundled suspension'}")
-    results = {}
+    results, cpu_runs = {}, {}
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.executors.split(","):
             out = Path(tmp) / name
@@ -122,14 +126,18 @@ def main(argv=None) -> int:
                 t0, c0 = time.perf_counter(), _cpu_seconds()
                 res = run_study(design, study, out, executor=name,
                                 workers=None if name == "serial" else args.workers, quiet=True)
-                wall, cpu = time.perf_counter() - t0, _cpu_seconds() - c0
+                c1 = _cpu_seconds()
+                wall, driver_cpu = time.perf_counter() - t0, c1[0] - c0[0]
+                cpu = driver_cpu + c1[1] - c0[1]
                 t0 = time.perf_counter()
                 again = run_study(design, study, out, executor=name,
                                   workers=None if name == "serial" else args.workers, quiet=True)
                 warm = time.perf_counter() - t0
             results[name] = (res, wall, again, warm, (out / "study.csv").read_bytes(),
-                             (out / "study.parquet").read_bytes())
+                             (out / "study.parquet").read_bytes(), cpu)
             task_s = sum(s["seconds"] for s in res.counts["stages"].values())
+            task_cpu = sum(s["cpu_seconds"] for s in res.counts["stages"].values())
+            per_worker = sorted(res.counts["worker_cpu_seconds"].values(), reverse=True)
             w = 1 if name == "serial" else args.workers
             print(f"{name}: {res.executor}")
             print(f"  wall {wall:8.1f} s  (summed task time {task_s:.1f} s)  "
@@ -144,7 +152,10 @@ def main(argv=None) -> int:
             print(f"  executor overhead per variant: {(eng - task_s / w) / n:6.3f} s "
                   f"(engine time - task time / workers)")
             print(f"  CPU time (driver + workers) {cpu:.1f} s = {cpu / n:.2f} s per variant; "
-                  f"CPU / wall = {cpu / wall:.2f} cores")
+                  f"CPU / wall = {cpu / wall:.2f} cores; driver {driver_cpu:.1f} s")
+            print(f"  task CPU {task_cpu:.1f} s, by worker process "
+                  f"{', '.join(f'{c:.1f}' for c in per_worker)} s")
+            cpu_runs[name] = (cpu, driver_cpu, per_worker)
             print(f"  rerun on the full cache: {warm:.1f} s, engine {again.engine_seconds:.1f} s = "
                   f"{again.engine_seconds / n:.3f} s per variant ({again.counts['reused']} tasks "
                   f"reused, {again.counts['computed']} computed)")
@@ -153,7 +164,18 @@ def main(argv=None) -> int:
     if base:
         print()
         for name, (res, wall, *_rest) in results.items():
-            print(f"speedup {name:<8} {base[1] / wall:5.2f}x")
+            print(f"speedup {name:<8} {base[1] / wall:5.2f}x (wall time: measures the load "
+                  f"of the machine as much as the executor)")
+        serial_cpu = cpu_runs["serial"][0]
+        print("\nfrom CPU times (load-independent: what each core would have to do):")
+        for name, (cpu, driver_cpu, per_worker) in cpu_runs.items():
+            if name == "serial":
+                continue
+            busiest = per_worker[0] if per_worker else 0.0
+            print(f"  {name:<8} executor CPU overhead {(cpu - serial_cpu) / n:+6.3f} s per "
+                  f"variant; estimated speedup on {args.workers} free cores "
+                  f"{serial_cpu / (busiest + driver_cpu):5.2f}x = serial CPU / (busiest "
+                  f"worker's task CPU + all driver CPU)")
     tables = {k: (v[4], v[5]) for k, v in results.items()}
     same = len({t for t in tables.values()}) == 1
     print(f"tables byte-identical across {', '.join(tables)}: {same}")

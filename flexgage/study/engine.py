@@ -56,7 +56,8 @@ class _Node:
 @dataclass
 class StageCounts:
     """Per stage: ``variants`` using it, unique ``tasks``, how many were ``computed``,
-    ``reused`` from the cache, ``failed``, and the summed worker ``seconds``."""
+    ``reused`` from the cache, ``failed``, the summed worker ``seconds`` (wall) and
+    ``cpu_seconds`` (user + system of the worker processes over their tasks)."""
 
     variants: int = 0
     tasks: int = 0
@@ -64,6 +65,7 @@ class StageCounts:
     reused: int = 0
     failed: int = 0
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
 
 
 class Engine:
@@ -83,6 +85,7 @@ class Engine:
         self.errors: list[TaskResult] = []
         self.warnings: set[str] = set()
         self.counts: dict[str, StageCounts] = {}
+        self.worker_cpu: dict[str, float] = {}  # task CPU seconds by worker process
         self.driver_seconds = 0.0
         self.label = ""  # shown before the task counts (an optimizer's generation)
 
@@ -170,6 +173,8 @@ class Engine:
         c.tasks += 1
         c.variants += len(node.variants)
         c.seconds += r.seconds
+        c.cpu_seconds += r.cpu_seconds
+        self.worker_cpu[r.worker] = self.worker_cpu.get(r.worker, 0.0) + r.cpu_seconds
         if r.status != "ok":
             c.failed += 1
         elif r.reused:
@@ -235,11 +240,13 @@ class Engine:
         return row
 
     def summary(self) -> dict[str, Any]:
-        """Task counts per stage and in total (the dedup and resume figures)."""
+        """Task counts per stage and in total (the dedup and resume figures), and the task
+        CPU seconds by worker process (``worker_cpu_seconds``: the load balance)."""
         per = {s: vars(c).copy() for s, c in self.counts.items()}
         return {"stages": per,
                 "tasks": sum(c.tasks for c in self.counts.values()),
                 "computed": sum(c.computed for c in self.counts.values()),
                 "reused": sum(c.reused for c in self.counts.values()),
                 "failed": sum(c.failed for c in self.counts.values()),
-                "errors": len(self.errors)}
+                "errors": len(self.errors),
+                "worker_cpu_seconds": dict(sorted(self.worker_cpu.items()))}

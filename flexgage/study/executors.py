@@ -127,6 +127,24 @@ class Executor:
             self.abort()
 
 
+def _pool_context() -> Any:
+    """The multiprocessing context of the pool: ``forkserver`` where there is one (Linux).
+
+    Not ``fork``: a driver that has computed anything before the study (a design run, a
+    notebook, the serial study of a benchmark) holds running OpenMP thread pools, and a
+    forked child of a process whose GNU OpenMP pool has started deadlocks in its first
+    parallel region (CHOLMOD's supernodal factorization in the modes stage: measured, the
+    workers hung for good). The fork server is a fresh process that has imported
+    :mod:`flexgage.study.tasks` once (preload) and computed nothing; workers forked from it
+    start in milliseconds, clean. It exits when the driver dies, and the workers with it
+    (``PR_SET_PDEATHSIG`` in :func:`_init_worker`)."""
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["flexgage.study.tasks"])
+        return ctx
+    return multiprocessing.get_context("spawn")  # pragma: no cover - not POSIX
+
+
 class ProcessExecutor(Executor):
     """A :class:`concurrent.futures.ProcessPoolExecutor` of ``workers`` processes."""
 
@@ -134,7 +152,7 @@ class ProcessExecutor(Executor):
 
     def __init__(self, workers: int) -> None:
         super().__init__(workers)
-        ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+        ctx = _pool_context()
         pin = workers <= _cpus()  # more workers than CPUs: leave the scheduling to the OS
         self.pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
                                            initializer=_init_worker,

@@ -12,6 +12,8 @@ travel back.
 from __future__ import annotations
 
 import logging
+import os
+import socket
 import time
 import traceback
 import warnings
@@ -41,6 +43,9 @@ class TaskResult:
     geometry, no certificate, a mesh error; ``reason`` is its one line) or ``error`` (a bug:
     ``reason`` holds the exception and ``detail`` the traceback). ``reused`` is True when
     the value came from the cache (resumed studies, stages shared across studies).
+    ``seconds`` is the task's wall time (s) and ``cpu_seconds`` the CPU time (user + system,
+    s) of the process that ran it, over the task; ``worker`` names that process
+    (``host:pid``). Neither enters the study's table.
     """
 
     stage: str
@@ -51,6 +56,8 @@ class TaskResult:
     detail: str = ""
     reused: bool = False
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
+    worker: str = ""
     warnings: list[str] = field(default_factory=list)
 
 
@@ -141,8 +148,8 @@ def run_stage(stage: str, key: str, inputs: dict[str, Any], upstream: dict[str, 
 
     Never raises for a failing stage: errors come back in :class:`TaskResult`.
     """
-    t0 = time.perf_counter()
-    res = TaskResult(stage, key, "ok")
+    t0, c0 = time.perf_counter(), time.process_time()
+    res = TaskResult(stage, key, "ok", worker=f"{socket.gethostname()}:{os.getpid()}")
     log = logging.getLogger("flexgage")
     level = log.level
     log.setLevel(logging.ERROR)  # quiet workers: the driver reports
@@ -160,7 +167,7 @@ def run_stage(stage: str, key: str, inputs: dict[str, Any], upstream: dict[str, 
         res.detail = traceback.format_exc()
     finally:
         log.setLevel(level)
-    res.seconds = time.perf_counter() - t0
+    res.seconds, res.cpu_seconds = time.perf_counter() - t0, time.process_time() - c0
     return res
 
 

@@ -66,3 +66,16 @@ def write_strip(folder: Path) -> Path:
     (folder / "strip.inp").write_text(strip_deck())
     (folder / "design.toml").write_text(STRIP_DESIGN)
     return folder / "design.toml"
+
+
+def cholmod_laplacian(n: int = 150) -> float:
+    """log det of the 5-point Laplacian on an n x n grid by CHOLMOD's supernodal Cholesky
+    (scikit-sparse): a factorization that runs GNU OpenMP parallel regions (starting the
+    OpenMP thread pool of the process that calls it)."""
+    import scipy.sparse as sp
+    from sksparse.cholmod import cholesky
+
+    t = sp.diags([-1.0, 4.0, -1.0], [-1, 0, 1], shape=(n, n))
+    s = sp.diags([-1.0, -1.0], [-1, 1], shape=(n, n))
+    a = (sp.kron(sp.eye(n), t) + sp.kron(s, sp.eye(n))).tocsc()
+    return float(cholesky(a, mode="supernodal").logdet())

@@ -6,6 +6,7 @@ scaling of plate frequencies."""
 from __future__ import annotations
 
 import json
+import os
 import tomllib
 
 import numpy as np
@@ -51,6 +52,12 @@ def test_sweep_of_a_synthesis_key_computes_the_shared_stages_once(effort_grid, s
     assert {k: (v["variants"], v["tasks"], v["computed"]) for k, v in st.items()} == {
         "mesh": (3, 1, 1), "modes": (3, 1, 1), "placement": (3, 1, 1), "synthesis": (3, 3, 3)}
     assert [r["status"] for r in res.rows] == ["ok"] * 3
+    # the serial executor runs the tasks in the driver: its CPU time is all in this process
+    import socket
+
+    cpu = sum(v["cpu_seconds"] for v in st.values())
+    assert res.counts["worker_cpu_seconds"] == pytest.approx({f"{socket.gethostname()}:{os.getpid()}": cpu})
+    assert 0 < cpu
     # the same modes and gage for all, and a costlier VCM voltage gives a larger PES
     assert len({r["f_T1_hz"] for r in res.rows}) == 1 and len({r["gage_element"] for r in res.rows}) == 1
     pes = [r["pes_sigma_nm"] for r in res.rows]
@@ -118,6 +125,11 @@ bounds = [180e9, 200e9]
 """), d)
     res = run_study(d, s, strip.parent / "lhs", executor="process", workers=2, quiet=True)
     assert res.counts["stages"]["mesh"]["tasks"] == 1 and res.counts["stages"]["modes"]["tasks"] == 5
+    # task CPU by worker process: the pool's workers, not the driver, summed per stage too
+    by_worker = res.counts["worker_cpu_seconds"]
+    assert 1 <= len(by_worker) <= 2 and not any(w.endswith(f":{os.getpid()}") for w in by_worker)
+    assert sum(by_worker.values()) == pytest.approx(
+        sum(v["cpu_seconds"] for v in res.counts["stages"].values()))
     t = np.array([r["geometry.sections.strip.thickness"] for r in res.rows])
     e = np.array([r["materials.steel.E"] for r in res.rows])
     f = np.array([r["f_B1_hz"] for r in res.rows])
@@ -233,3 +245,29 @@ def test_study_html_in_chromium(effort_grid, strip, tmp_path):
             assert rows == 2
     finally:
         chrome.close()
+
+
+def test_process_pool_after_openmp_ran_in_the_driver():
+    """A driver that has already computed (a design run or a serial study before the sweep,
+    in a script or notebook) holds a started GNU OpenMP pool; workers *forked* from it hang
+    for good in their first OpenMP region (CHOLMOD's supernodal factorization of the modes
+    stage; measured: > 60 s against 6 s). The pool's workers come from a clean fork server."""
+    pytest.importorskip("sksparse.cholmod")
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    here = str(Path(__file__).parent)
+    script = f"""
+import sys
+sys.path.insert(0, {here!r})
+from study_fixtures import cholmod_laplacian
+from flexgage.study.executors import make_executor
+ref = cholmod_laplacian()  # starts the OpenMP pool of the driver
+with make_executor("process", 2) as ex:
+    futs = [ex.submit(cholmod_laplacian, key=str(i)) for i in range(2)]
+    assert [ex.result(f) for f in futs] == [ref, ref]
+print("ok")
+"""
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr[-2000:]
