@@ -25,12 +25,14 @@ HELP = "natural modes of a deck or mesh file (or of a design, up to the modes st
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from flexgage.argtypes import integer, real
+
     parser.add_argument("input", nargs="?", default=None,
                         help="deck (.inp, .bdf, .dat, .nas, .blk) or mesh to solve, or a design file "
                              "(TOML); default: the bundled design")
     parser.add_argument("--units", default="m",
                         help="length unit of the file (decks: their consistent system, e.g. mm-tonne-s-MPa)")
-    parser.add_argument("--thickness", type=float, default=None, help="shell thickness of a mesh, m")
+    parser.add_argument("--thickness", type=real(0, open_low=True), default=None, help="shell thickness of a mesh, m")
     parser.add_argument("--material", default=None,
                         help="material of a mesh: stainless, steel, aluminium, titanium, copper, polyimide "
                              "or E,nu,rho (SI)")
@@ -39,11 +41,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--mass", choices=("consistent", "lumped"), default=None,
                         help="element mass (default: the deck's - Nastran lumped unless PARAM,COUPMASS - "
                              "else consistent)")
-    parser.add_argument("--n", type=int, default=None,
+    parser.add_argument("--n", type=integer(1), default=None,
                         help="number of modes (default: the count of *FREQUENCY)")
-    parser.add_argument("--f-max", type=float, default=None, dest="f_max",
+    parser.add_argument("--f-max", type=real(0, open_low=True), default=None, dest="f_max",
                         help="all modes below this frequency, Hz (default: the deck's upper band limit)")
-    parser.add_argument("--zeta", type=float, default=0.0, help="constant modal damping ratio for --modal")
+    parser.add_argument("--zeta", type=real(0, 1, open_high=True), default=0.0, help="constant modal damping ratio for --modal")
     parser.add_argument("--json", default=None, help="write frequencies and run data to this JSON file")
     parser.add_argument("--modal", default=None, help="write ModalData (.npz + .json sidecar)")
     parser.add_argument("--overwrite", action="store_true",
@@ -51,10 +53,33 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-sturm", action="store_true", help="skip the Sturm-sequence check")
     parser.add_argument("--out", default=None, help="results folder (design mode only)")
     parser.add_argument("--force", action="store_true", help="ignore the stage cache (design mode only)")
+    parser.add_argument("--cache", default=None, metavar="DIR",
+                        help="stage cache root (design mode only; default: $FLEXGAGE_CACHE, "
+                             "else OUT/.flexgage-cache)")
+
+
+#: Options of the deck mode with their defaults, and those of the design mode.
+_DECK_ONLY = {"units": "m", "thickness": None, "material": None, "clamp": None, "mass": None,
+              "n": None, "f_max": None, "zeta": 0.0, "json": None, "modal": None,
+              "overwrite": False, "no_sturm": False}
+_DESIGN_ONLY = {"out": None, "force": False, "cache": None}
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.input is None or str(args.input).lower().endswith(".toml"):
+    from flexgage.errors import DesignError
+
+    design_mode = args.input is None or str(args.input).lower().endswith(".toml")
+    unused = _DECK_ONLY if design_mode else _DESIGN_ONLY
+    given = [_flag(k) for k, default in unused.items() if getattr(args, k) != default]
+    if given:  # an option the chosen mode does not read is an error, not silence
+        what = "a design file (.toml)" if design_mode else f"a deck or mesh ({args.input})"
+        raise DesignError(f"flexgage modes on {what} does not use {', '.join(given)} "
+                          f"(options of the {'deck' if design_mode else 'design'} mode)")
+    if design_mode:
         from .run import execute
 
         args.design = args.input
@@ -67,11 +92,11 @@ def solve_deck(args: argparse.Namespace) -> int:
 
     from fem.damping import modal_damping
     from fem.files import atomic_write_text
-    from fem.errors import FemError
     from fem.file_model import frequency_table, model_from_file
     from fem.modal_analysis import modal_analysis
     from fem.modal_data import file_sha256, save_modal
     from flexgage.errors import DesignError
+    from flexgage.stages.modes import modal_data
 
     path = Path(args.input)
     modal_out = json_out = None
@@ -89,6 +114,13 @@ def solve_deck(args: argparse.Namespace) -> int:
     model, n_deck, band, notes = model_from_file(path, args.units, thickness=args.thickness,
                                                  material=args.material, clamp=args.clamp, mass=args.mass)
     t_read = time.perf_counter() - t0
+    from fem.conditioning import material_problem
+
+    unlike_si = material_problem(model, si=True)
+    if unlike_si is not None and modal_out is not None:  # modal data is SI: strains, centroids
+        raise DesignError(f"{unlike_si}; --modal data is in SI units")
+    if unlike_si is not None:  # frequencies do not depend on a consistent unit system
+        notes.append(f"{unlike_si} (the frequencies hold in any consistent unit system)")
     n = args.n if args.n is not None else n_deck
     f_max = args.f_max if args.f_max is not None else (band[1] if band else None)
     f_min = band[0] if band and band[0] is not None and args.f_max is None else None
@@ -112,11 +144,7 @@ def solve_deck(args: argparse.Namespace) -> int:
     timings = {"read": t_read, **{k: float(v) for k, v in ma.timings.items()}}
     if args.modal:
         t = time.perf_counter()
-        try:
-            data = ma.to_modal_data(source=str(path))
-        except FemError:
-            raise
-        data.meta["units_input"] = args.units
+        data = modal_data(ma, source=str(path.absolute()), units=args.units)  # as the design run's modes stage
         data.meta["written_by"] = "flexgage"  # flexgage.outputs.WRITTEN_BY: reruns may replace it
         save_modal(data, modal_out)
         timings["modal_data"] = time.perf_counter() - t
