@@ -26,6 +26,7 @@ from .mesh import MeshValue
 
 if TYPE_CHECKING:  # fem is imported where it runs (a cached run needs none of it)
     import fem
+    import fem.modal_analysis
 
 __all__ = ["STAGE", "ModesValue", "build_model", "modal_data"]
 
