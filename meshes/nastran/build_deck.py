@@ -145,7 +145,8 @@ def _shell_sections(st, deck, shell_rows, material, notes, shell_area: float = 0
             raise MeshError(f"{pw}: PSHELL {pid} with MID3 (Nastran's plate with transverse shear flexibility) is "
                             f"thick: T = {t_max:g} is {t_max / np.sqrt(shell_area):.2g} of the model's size "
                             f"sqrt(shell area) = {np.sqrt(shell_area):.4g}; flexgage's Kirchhoff shells neglect "
-                            f"the transverse shear, which changes these modes (thin shells only, t/L <= 1/20)")
+                            f"the transverse shear, which changes these modes (thin shells only, t/L <= 1/20; with MID3 "
+                            "blank Nastran's plate has no transverse shear flexibility either)")
         zo = np.where(np.isnan(zo), 0.0, zo)
         sec = ShellSectionCard(region, m1.name, float(T) if not np.isnan(T) else float(np.nanmean(t_el)),
                                element_thickness=t_el if np.isfinite(t_el).any() else None,
