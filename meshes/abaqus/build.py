@@ -11,7 +11,7 @@ from ..mesh import SHELL_KINDS, Mesh
 from ..cards import BeamSectionCard
 from ..sections import SectionError, abaqus_section, arbitrary_section
 from ..split import split_elements
-from .discrete import NORMAL_TOL_DEG, check_normals, resolve_discrete, resolve_distributing
+from .discrete import NORMAL_TOL_DEG, check_normals, resolve_couplings, resolve_discrete, resolve_distributing
 from .state import CELL_NODES, DeckState, ElementBlock
 
 __all__ = ["build_mesh"]
@@ -97,6 +97,9 @@ def build_mesh(st: DeckState) -> Mesh:
         n_c = resolve_distributing(deck, st.distributing, st.discrete, elsets, node_sets, nodes)
         st.notes.append(f"{n_c} *DISTRIBUTING COUPLING(s): the reference node's translations are the weighted mean "
                         "of its nodes' (CalculiX; rotations not coupled)")
+    n_k = resolve_couplings(st, deck, nodes)
+    if n_k:
+        st.notes.append(f"{n_k} kinematic coupling(s): the coupled DOFs follow the reference node rigidly")
     if st.skipped:
         st.notes.append("cards that do not change the modes of the *FREQUENCY step, skipped: "
                         + ", ".join(f"{k} x{v}" if v > 1 else k for k, v in sorted(st.skipped.items())))

@@ -20,8 +20,8 @@ from ..mesh import DeckCards
 from .tokens import Card, to_float, to_int
 
 __all__ = ["MassCard", "SpringCard", "RigidBodyCard", "AbaqusDeckCards", "DISCRETE_TYPES",
-           "DISCRETE_UNITS", "NORMAL_TOL_DEG", "resolve_discrete", "resolve_distributing", "check_normals",
-           "HANDLERS"]
+           "DISCRETE_UNITS", "NORMAL_TOL_DEG", "resolve_discrete", "resolve_distributing", "resolve_couplings",
+           "check_normals", "HANDLERS"]
 
 #: discrete element types -> number of nodes
 DISCRETE_TYPES = {"MASS": 1, "SPRING1": 1, "SPRING2": 2, "DCOUP3D": 1}
@@ -336,5 +336,126 @@ def rigid_body(st, card: Card) -> None:
 
 
 
+def surface(st, card: Card) -> None:
+    """``*SURFACE, NAME= [, TYPE=NODE|ELEMENT]``: kept for the couplings that use it (a surface no
+    coupling uses cannot change the modes: noted)."""
+    name = card.params.get("NAME")
+    if not name:
+        raise MeshError(f"{card.where()}: *SURFACE needs NAME=")
+    rows = [[t for t in r if t] for r in card.data]
+    st.surfaces[name.upper()] = (card.params.get("TYPE", "ELEMENT").upper(), rows, card.where())
+
+
+def _dofs(toks: list[str], card: Card, k: int | None) -> tuple[int, ...]:
+    """``first[, last]`` (1..6) -> 0-based DOFs; none given: all six."""
+    if not toks:
+        return tuple(range(6))
+    a = to_int(toks[0], card, k, "first DOF")
+    b = to_int(toks[1], card, k, "last DOF") if len(toks) > 1 and toks[1] else a
+    if not 1 <= a <= b <= 6:
+        raise MeshError(f"{card.where(k)}: *{card.name}: DOFs {a}..{b} not within 1..6")
+    return tuple(range(a - 1, b))
+
+
+def kinematic_coupling(st, card: Card) -> None:
+    """``*KINEMATIC COUPLING, REF NODE=``: ``node or node set, first DOF[, last DOF]`` - the
+    listed DOFs of the nodes follow the reference node rigidly (as an RBE2)."""
+    bad = set(card.params) - {"REF NODE"}
+    if bad or not card.params.get("REF NODE"):
+        raise MeshError(f"{card.where()}: *KINEMATIC COUPLING needs REF NODE= (ORIENTATION= is not supported)")
+    ref = to_int(card.params["REF NODE"], card, None, "REF NODE")
+    targets = []
+    for k, row in enumerate(card.data):
+        toks = [t for t in row if t]
+        if not 2 <= len(toks) <= 3:
+            raise MeshError(f"{card.where(k)}: *KINEMATIC COUPLING: expected 'node or node set, first[, last]'")
+        targets.append((toks[0], _dofs(toks[1:], card, k)))
+    if not targets:
+        raise MeshError(f"{card.where()}: *KINEMATIC COUPLING without nodes")
+    st.couplings.append((card.where(), ref, targets))
+
+
+def coupling(st, card: Card) -> None:
+    """``*COUPLING, CONSTRAINT NAME=, REF NODE=, SURFACE=`` followed by ``*KINEMATIC``."""
+    if st.open_coupling is not None:
+        raise MeshError(f"{st.open_coupling[0].where()}: *COUPLING without *KINEMATIC or *DISTRIBUTING")
+    bad = set(card.params) - {"CONSTRAINT NAME", "REF NODE", "SURFACE"}
+    if bad:
+        raise MeshError(f"{card.where()}: *COUPLING parameter(s) {sorted(bad)} not supported (ORIENTATION=, "
+                        "INFLUENCE RADIUS=)")
+    if not card.params.get("REF NODE") or not card.params.get("SURFACE"):
+        raise MeshError(f"{card.where()}: *COUPLING needs REF NODE= and SURFACE=")
+    st.open_coupling = (card, to_int(card.params["REF NODE"], card, None, "REF NODE"), card.params["SURFACE"])
+
+
+def kinematic(st, card: Card) -> None:
+    """``*KINEMATIC`` after ``*COUPLING``: ``first[, last]`` lines (none: all six DOFs)."""
+    if st.open_coupling is None:
+        raise MeshError(f"{card.where()}: *KINEMATIC without a *COUPLING before it")
+    cpl, ref, surf = st.open_coupling
+    st.open_coupling = None
+    dofs: set[int] = set()
+    for k, row in enumerate(card.data):
+        dofs.update(_dofs([t for t in row if t], card, k))
+    st.couplings.append((cpl.where(), ref, [("@" + surf, tuple(sorted(dofs)) if card.data else tuple(range(6)))]))
+
+
+def distributing(st, card: Card) -> None:
+    raise MeshError(f"{card.where()}: *COUPLING with *DISTRIBUTING is not supported (CalculiX's form is: "
+                    "*DISTRIBUTING COUPLING with a DCOUP3D element)")
+
+
+def resolve_couplings(st, deck: AbaqusDeckCards, nodes: IdIndex) -> int:
+    """Kinematic couplings -> rigid links (:class:`RigidCard`, one per DOF set); returns how many
+    couplings. Node-based surfaces (``TYPE=NODE``) only."""
+    from ..cards import RigidCard
+
+    if st.open_coupling is not None:
+        raise MeshError(f"{st.open_coupling[0].where()}: *COUPLING without *KINEMATIC or *DISTRIBUTING")
+    used = set()
+    for where, ref, targets in st.couplings:
+        if ref not in nodes:
+            raise MeshError(f"{where}: coupling reference node {ref} is not defined")
+        groups: dict[tuple[int, ...], list[int]] = {}
+        for target, dofs in targets:
+            if target.startswith("@"):
+                key = target[1:].upper()
+                if key not in st.surfaces:
+                    raise MeshError(f"{where}: *COUPLING: undefined surface {target[1:]!r}")
+                typ, rows, swhere = st.surfaces[key]
+                if typ != "NODE":
+                    raise MeshError(f"{swhere}: *SURFACE, TYPE={typ} in a coupling is not supported (give the "
+                                    "coupled nodes as a TYPE=NODE surface)")
+                used.add(key)
+                members = [m for r in rows for m in _members(st, r[0], where)]
+            else:
+                members = _members(st, target, where)
+            groups.setdefault(dofs, []).extend(members)
+        for dofs, members in groups.items():
+            slaves = [n for n in dict.fromkeys(members) if n != ref]
+            bad = [n for n in slaves if n not in nodes]
+            if bad:
+                raise MeshError(f"{where}: coupling node {bad[0]} is not defined")
+            framed = [n for n in [ref, *slaves] if n in deck.node_frames]
+            if framed:
+                raise MeshError(f"{where}: a coupling on node {framed[0]} with a *TRANSFORM frame is not supported")
+            deck.rigid.append(RigidCard(ref, slaves, dofs, where))
+    for key in st.surfaces:
+        if key not in used:
+            st.note_skip("*SURFACE")
+    return len(st.couplings)
+
+
+def _members(st, target: str, where: str) -> list[int]:
+    ids = st.nsets.get(target)
+    if ids is not None:
+        return ids
+    if target.lstrip("+-").isdigit():
+        return [int(target)]
+    raise MeshError(f"{where}: coupling: undefined node or node set {target!r}")
+
+
 HANDLERS = {"MASS": mass_or_spring, "SPRING": mass_or_spring, "EQUATION": equation, "NORMAL": normal,
-            "RIGID BODY": rigid_body, "DISTRIBUTING COUPLING": distributing_coupling}
+            "RIGID BODY": rigid_body, "DISTRIBUTING COUPLING": distributing_coupling, "SURFACE": surface,
+            "KINEMATIC COUPLING": kinematic_coupling, "COUPLING": coupling, "KINEMATIC": kinematic,
+            "DISTRIBUTING": distributing}

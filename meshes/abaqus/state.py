@@ -73,6 +73,12 @@ class DeckState:
     nodal_thickness: list[tuple[str, float, str]] = field(default_factory=list)
     #: ``*DISTRIBUTING COUPLING`` cards: (card, elset, [(node or set, weight, data row)])
     distributing: list[tuple[Any, str, list]] = field(default_factory=list)
+    #: ``*SURFACE`` cards: upper-case name -> (TYPE, data rows, where)
+    surfaces: dict[str, tuple[str, list, str]] = field(default_factory=dict)
+    #: kinematic couplings: (where, reference node, [(node, node set or "@SURFACE", DOFs 0-based)])
+    couplings: list[tuple[str, int, list]] = field(default_factory=list)
+    #: a ``*COUPLING`` waiting for its ``*KINEMATIC``: (card, reference node, surface name)
+    open_coupling: Any = None
     nodal_thickness_sections: list[int] = field(default_factory=list)
     skipped: dict[str, int] = field(default_factory=dict)
 

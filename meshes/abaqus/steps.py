@@ -22,7 +22,7 @@ _LOADS = ("CLOAD", "DLOAD", "DSLOAD", "TEMPERATURE", "CFLUX", "DFLUX", "FILM", "
 #: output, solver and bookkeeping cards
 _QUIET = ("NODE FILE", "EL FILE", "NODE PRINT", "EL PRINT", "OUTPUT", "NODE OUTPUT", "ELEMENT OUTPUT",
           "CONTACT FILE", "CONTACT PRINT", "CONTACT OUTPUT", "ENERGY PRINT", "SECTION PRINT", "RESTART",
-          "MONITOR", "PREPRINT", "FILE FORMAT", "CONTROLS", "TIME POINTS", "AMPLITUDE", "SURFACE",
+          "MONITOR", "PREPRINT", "FILE FORMAT", "CONTROLS", "TIME POINTS", "AMPLITUDE",
           "MODAL DAMPING", "SELECT EIGENMODES", "PHYSICAL CONSTANTS", "VALUES", "DIAGNOSTICS",
           "OUTPUT CONTROLS", "RESTART FILE", "FACE PRINT", "SUBMODEL", "ELSET OUTPUT", "NODE RESPONSE")
 #: cards that change the modal problem and are not supported, with why
@@ -30,9 +30,6 @@ _REFUSED = {
     "TIE": "tied surfaces are not supported (merge the meshes or use *EQUATION)",
     "CONTACT PAIR": "contact is not supported", "SURFACE INTERACTION": "contact is not supported",
     "BUCKLE": "buckling steps are not supported",
-    "COUPLING": "*COUPLING is not supported (a distributing coupling: CalculiX's *DISTRIBUTING COUPLING with a "
-                "DCOUP3D element)",
-    "KINEMATIC COUPLING": "*KINEMATIC COUPLING is not supported (use *RIGID BODY)",
     "MPC": "*MPC is not supported (use *EQUATION or *RIGID BODY)",
     "PART": "parts and instances are not supported: write a flat input file (the assembly flattened)",
     "INSTANCE": "parts and instances are not supported: write a flat input file (the assembly flattened)",

@@ -308,3 +308,53 @@ def test_arbitrary_beam_section_in_a_deck(tmp_path):
     assert not any("open sections" in s for s in mesh.info["notes"])
     ma, _ = _solve(tmp_path / "arb.inp", n=2)
     assert ma.frequencies_hz[0] > 0
+
+
+def _coupled_tip(tmp_path: Path, name: str, form: str) -> Path:
+    """The S8R strip with its tip edge coupled kinematically to a reference node that is held."""
+    text = (DECKS / "plate_s8r.inp").read_text()
+    text = text.replace("*NSET, NSET=CLAMP", "*NODE\n9999, 0.06, 0.006, 0.\n*NSET, NSET=CLAMP", 1)
+    cpl = ("*SURFACE, NAME=TIPS, TYPE=NODE\nTIP\n*COUPLING, CONSTRAINT NAME=C1, REF NODE=9999, SURFACE=TIPS\n*KINEMATIC\n"
+           if form == "coupling" else "*KINEMATIC COUPLING, REF NODE=9999\nTIP, 1, 6\n")
+    text = text.replace("*BOUNDARY\nCLAMP, 1, 6", cpl + "*BOUNDARY\nCLAMP, 1, 6\n9999, 1, 6", 1)
+    deck = tmp_path / name
+    deck.write_text(text)
+    return deck
+
+
+def test_kinematic_coupling_agrees_with_a_clamp(tmp_path):
+    """A tip edge coupled in all six DOFs to a held reference node is a clamped edge: the same
+    modes as *BOUNDARY TIP, 1, 6 (rigid links to a fixed node, to round-off) in both Abaqus forms
+    (*COUPLING + *KINEMATIC on a node surface, *KINEMATIC COUPLING); coupled in 1-3 only, the
+    tip's translations are held and its rotations free: *BOUNDARY TIP, 1, 3. (ccx 2.20 cannot be
+    the check here: given this node surface it leaves the coupling out without a word - the
+    strip stays a cantilever, 112.4 Hz, measured.)"""
+    ma, mesh = _solve(_coupled_tip(tmp_path, "cpl.inp", "coupling"))
+    assert any("1 kinematic coupling(s)" in s for s in mesh.info["notes"])
+    mk, _ = _solve(_coupled_tip(tmp_path, "kc.inp", "kinematic coupling"))
+    clamped = tmp_path / "cc.inp"
+    clamped.write_text((DECKS / "plate_s8r.inp").read_text().replace("*BOUNDARY\nCLAMP, 1, 6", "*BOUNDARY\nCLAMP, 1, 6\n"
+                                                                       "TIP, 1, 6", 1))
+    mc, _ = _solve(clamped)
+    np.testing.assert_allclose(ma.frequencies_hz, mc.frequencies_hz, rtol=1e-8)
+    np.testing.assert_allclose(mk.frequencies_hz, mc.frequencies_hz, rtol=1e-8)
+    part = tmp_path / "kc3.inp"
+    part.write_text(_coupled_tip(tmp_path, "kc3.inp", "kinematic coupling").read_text().replace("TIP, 1, 6\n", "TIP, 1, 3\n", 1))
+    mp, _ = _solve(part)
+    pinned = tmp_path / "pp.inp"
+    pinned.write_text(clamped.read_text().replace("TIP, 1, 6", "TIP, 1, 3"))
+    np.testing.assert_allclose(mp.frequencies_hz, _solve(pinned)[0].frequencies_hz, rtol=1e-8)
+    assert mp.frequencies_hz[0] < 0.9 * mc.frequencies_hz[0]
+
+
+def test_coupling_refusals(tmp_path):
+    text = _coupled_tip(tmp_path, "d.inp", "coupling").read_text()
+    (tmp_path / "e.inp").write_text(text.replace("TYPE=NODE\nTIP", "TYPE=ELEMENT\nSHEET, SPOS"))
+    with pytest.raises(MeshError, match=r"e\.inp:\d+: \*SURFACE, TYPE=ELEMENT in a coupling is not supported"):
+        read(tmp_path / "e.inp")
+    (tmp_path / "f.inp").write_text(text.replace("*KINEMATIC\n", "*DISTRIBUTING\n"))
+    with pytest.raises(MeshError, match=r"f\.inp:\d+: \*COUPLING with \*DISTRIBUTING is not supported"):
+        read(tmp_path / "f.inp")
+    (tmp_path / "g.inp").write_text(text.replace("*KINEMATIC\n", ""))
+    with pytest.raises(MeshError, match=r"g\.inp:\d+: \*COUPLING without \*KINEMATIC"):
+        read(tmp_path / "g.inp")
