@@ -357,13 +357,19 @@ def _dofs(toks: list[str], card: Card, k: int | None) -> tuple[int, ...]:
     return tuple(range(a - 1, b))
 
 
+def _ref(card: Card) -> int | str:
+    """REF NODE=: a node id, or a node set of one node (as Abaqus/CAE writes it)."""
+    text = card.params["REF NODE"].strip()
+    return to_int(text, card, None, "REF NODE") if text.lstrip("+-").isdigit() else text
+
+
 def kinematic_coupling(st, card: Card) -> None:
     """``*KINEMATIC COUPLING, REF NODE=``: ``node or node set, first DOF[, last DOF]`` - the
     listed DOFs of the nodes follow the reference node rigidly (as an RBE2)."""
     bad = set(card.params) - {"REF NODE"}
     if bad or not card.params.get("REF NODE"):
         raise MeshError(f"{card.where()}: *KINEMATIC COUPLING needs REF NODE= (ORIENTATION= is not supported)")
-    ref = to_int(card.params["REF NODE"], card, None, "REF NODE")
+    ref = _ref(card)
     targets = []
     for k, row in enumerate(card.data):
         toks = [t for t in row if t]
@@ -385,7 +391,7 @@ def coupling(st, card: Card) -> None:
                         "INFLUENCE RADIUS=)")
     if not card.params.get("REF NODE") or not card.params.get("SURFACE"):
         raise MeshError(f"{card.where()}: *COUPLING needs REF NODE= and SURFACE=")
-    st.open_coupling = (card, to_int(card.params["REF NODE"], card, None, "REF NODE"), card.params["SURFACE"])
+    st.open_coupling = (card, _ref(card), card.params["SURFACE"])
 
 
 def kinematic(st, card: Card) -> None:
@@ -414,6 +420,12 @@ def resolve_couplings(st, deck: AbaqusDeckCards, nodes: IdIndex) -> int:
         raise MeshError(f"{st.open_coupling[0].where()}: *COUPLING without *KINEMATIC or *DISTRIBUTING")
     used = set()
     for where, ref, targets in st.couplings:
+        if isinstance(ref, str):
+            ids = st.nsets.get(ref)
+            if ids is None or len(set(ids)) != 1:
+                raise MeshError(f"{where}: coupling REF NODE={ref}: " + ("undefined node set" if ids is None else
+                                f"the set holds {len(set(ids))} nodes, not one"))
+            ref = ids[0]
         if ref not in nodes:
             raise MeshError(f"{where}: coupling reference node {ref} is not defined")
         groups: dict[tuple[int, ...], list[int]] = {}

@@ -355,6 +355,14 @@ def test_coupling_refusals(tmp_path):
     (tmp_path / "f.inp").write_text(text.replace("*KINEMATIC\n", "*DISTRIBUTING\n"))
     with pytest.raises(MeshError, match=r"f\.inp:\d+: \*COUPLING with \*DISTRIBUTING is not supported"):
         read(tmp_path / "f.inp")
+    # REF NODE= a set of one node, as Abaqus/CAE writes it: the same; a set of two: refused
+    (tmp_path / "h.inp").write_text(text.replace("REF NODE=9999", "REF NODE=RP", 1).replace(
+        "*NSET, NSET=CLAMP", "*NSET, NSET=RP\n9999\n*NSET, NSET=CLAMP", 1))
+    np.testing.assert_allclose(_solve(tmp_path / "h.inp")[0].frequencies_hz, _solve(tmp_path / "d.inp")[0].frequencies_hz,
+                               rtol=1e-12)
+    (tmp_path / "i.inp").write_text(text.replace("REF NODE=9999", "REF NODE=CLAMP", 1))
+    with pytest.raises(MeshError, match=r"i\.inp:\d+: coupling REF NODE=CLAMP: the set holds \d+ nodes, not one"):
+        read(tmp_path / "i.inp")
     (tmp_path / "g.inp").write_text(text.replace("*KINEMATIC\n", ""))
     with pytest.raises(MeshError, match=r"g\.inp:\d+: \*COUPLING without \*KINEMATIC"):
         read(tmp_path / "g.inp")
