@@ -9,9 +9,9 @@ from ..errors import MeshError
 from ..ids import IdIndex
 from ..mesh import SHELL_KINDS, Mesh
 from ..cards import BeamSectionCard
-from ..sections import SectionError, abaqus_section
+from ..sections import SectionError, abaqus_section, arbitrary_section
 from ..split import split_elements
-from .discrete import NORMAL_TOL_DEG, check_normals, resolve_discrete, resolve_distributing
+from .discrete import NORMAL_TOL_DEG, check_normals, resolve_couplings, resolve_discrete, resolve_distributing
 from .state import CELL_NODES, DeckState, ElementBlock
 
 __all__ = ["build_mesh"]
@@ -97,6 +97,9 @@ def build_mesh(st: DeckState) -> Mesh:
         n_c = resolve_distributing(deck, st.distributing, st.discrete, elsets, node_sets, nodes)
         st.notes.append(f"{n_c} *DISTRIBUTING COUPLING(s): the reference node's translations are the weighted mean "
                         "of its nodes' (CalculiX; rotations not coupled)")
+    n_k = resolve_couplings(st, deck, nodes)
+    if n_k:
+        st.notes.append(f"{n_k} kinematic coupling(s): the coupled DOFs follow the reference node rigidly")
     if st.skipped:
         st.notes.append("cards that do not change the modes of the *FREQUENCY step, skipped: "
                         + ", ".join(f"{k} x{v}" if v > 1 else k for k, v in sorted(st.skipped.items())))
@@ -209,7 +212,8 @@ def _thick_shells(st: DeckState, regions: dict, cells: dict, xyz: np.ndarray) ->
             x = xyz[cells[kind]]
             d1 = x[:, a] - x[:, 0] if kind == "tri3" else x[:, 2] - x[:, 0]
             d2 = x[:, b] - x[:, 0] if kind == "tri3" else x[:, 3] - x[:, 1]
-            area += 0.5 * float(np.linalg.norm(np.cross(d1, d2), axis=1).sum())
+            with np.errstate(over="ignore", invalid="ignore"):  # absurd coordinates: validate names them
+                area += 0.5 * float(np.linalg.norm(np.cross(d1, d2), axis=1).sum())
     if not area > 0:
         return
     size = float(np.sqrt(area))
@@ -362,6 +366,7 @@ def _beam_sections(st: DeckState, regions: dict, cells: dict, coords: np.ndarray
     """``*BEAM SECTION`` / ``*BEAM GENERAL SECTION`` -> :class:`BeamSectionCard` (n1 = local 1 =
     the beam's y axis; a section origin off its centroid becomes a rigid offset)."""
     deck = st.deck
+    open_sections: set[str] = set()
     for rec in st.beam_sections:
         key = rec["elset"].upper()
         if key not in elsets.names or elsets.names[key] not in regions or "line2" not in regions[elsets.names[key]]:
@@ -382,11 +387,18 @@ def _beam_sections(st: DeckState, regions: dict, cells: dict, coords: np.ndarray
             A, Iz, Iy, Iyz, J = A * L**2, I22 * L**4, I11 * L**4, I12 * L**4, J * L**4
         else:
             try:
-                c = abaqus_section(rec["shape"], rec["dims"])
+                if rec["shape"] == "ARBITRARY":
+                    c, closed = arbitrary_section(rec["points"], rec["thickness"])
+                    if not closed:
+                        open_sections.add("ARBITRARY")
+                else:
+                    c = abaqus_section(rec["shape"], rec["dims"])
             except SectionError as e:
                 raise MeshError(f"{rec['where']}: {e}") from None
             A, Iz, Iy, Iyz, J = c.A * L**2, c.I1 * L**4, c.I2 * L**4, c.I12 * L**4, c.J * L**4
             cy, cz = c.centroid[0] * L, c.centroid[1] * L
+            if rec["shape"] in ("I", "L"):
+                open_sections.add(rec["shape"])
             if rec["shape"] == "BOX" and rec.get("calculix_form"):
                 st.notes.append(f"{rec['where']}: CalculiX's BOX beam section: torsion from Bredt's J = {c.J:.4g} "
                                 f"(deck units); CalculiX 2.11-2.20 come out stiffer in torsion, as with J = I1 + I2 "
@@ -406,6 +418,11 @@ def _beam_sections(st: DeckState, regions: dict, cells: dict, coords: np.ndarray
                                                   offset_a=off, offset_b=off, where=rec["where"]))
     if st.beam_sections:
         st.notes.append("beams: Euler-Bernoulli (B31's transverse shear flexibility neglected: slender beams)")
+    if open_sections:
+        st.notes.append(f"open sections ({', '.join(sorted(open_sections))}): Saint-Venant torsion only - no warping "
+                        "stiffness, the shear centre on the centroid (no bending-torsion coupling); torsion modes of "
+                        "short open-section beams can differ from codes that model them (CalculiX expands beams "
+                        "into bricks)")
 
 
 def _transforms(st: DeckState, node_sets: dict, coords: np.ndarray) -> None:

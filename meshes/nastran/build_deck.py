@@ -145,7 +145,8 @@ def _shell_sections(st, deck, shell_rows, material, notes, shell_area: float = 0
             raise MeshError(f"{pw}: PSHELL {pid} with MID3 (Nastran's plate with transverse shear flexibility) is "
                             f"thick: T = {t_max:g} is {t_max / np.sqrt(shell_area):.2g} of the model's size "
                             f"sqrt(shell area) = {np.sqrt(shell_area):.4g}; flexgage's Kirchhoff shells neglect "
-                            f"the transverse shear, which changes these modes (thin shells only, t/L <= 1/20)")
+                            f"the transverse shear, which changes these modes (thin shells only, t/L <= 1/20; with MID3 "
+                            "blank Nastran's plate has no transverse shear flexibility either)")
         zo = np.where(np.isnan(zo), 0.0, zo)
         sec = ShellSectionCard(region, m1.name, float(T) if not np.isnan(T) else float(np.nanmean(t_el)),
                                element_thickness=t_el if np.isfinite(t_el).any() else None,
@@ -159,8 +160,13 @@ def _shell_sections(st, deck, shell_rows, material, notes, shell_area: float = 0
 
 
 # -- bars, beams, rods --------------------------------------------------------------------
+#: open thin-walled PBARL/PBEAML shapes: their torsion involves warping and (but for I) a shear
+#: centre off the centroid, which flexgage's beams do not model (noted)
+OPEN_SHAPES = ("I", "T", "CHAN", "L")
+
+
 def _beam_sections(st, deck, grids, line_regions, material, notes) -> None:
-    shear, ignored, unknown_k = 0, 0, set()
+    shear, ignored, unknown_k, open_sections = 0, 0, set(), set()
     for region, ks in line_regions.items():
         rows = [st.lines[k] for k in ks]
         r0 = rows[0]
@@ -190,6 +196,8 @@ def _beam_sections(st, deck, grids, line_regions, material, notes) -> None:
             K = (0.9, 0.9) if p["shape"] == "ROD" else (0.0, 0.0)
             if p["shape"] != "ROD":
                 unknown_k.add(f"{card} {p['shape']}")
+            if p["shape"] in OPEN_SHAPES:
+                open_sections.add(f"{card} {p['shape']}")
         if not rod and any(K):
             shear += 1
         if not A > 0:
@@ -243,6 +251,10 @@ def _beam_sections(st, deck, grids, line_regions, material, notes) -> None:
     if unknown_k:
         notes.append(f"transverse shear flexibility neglected for {', '.join(sorted(unknown_k))} (Nastran "
                      "derives shear factors from the section shape; Euler-Bernoulli here)")
+    if open_sections:
+        notes.append(f"open sections ({', '.join(sorted(open_sections))}): Saint-Venant torsion only - no warping "
+                     "stiffness, the shear centre on the centroid (no bending-torsion coupling); torsion modes of "
+                     "short open-section beams can differ from codes that model them")
 
 
 # -- masses, springs, rigid elements --------------------------------------------------------
