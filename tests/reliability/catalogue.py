@@ -18,6 +18,8 @@ file that was not flexgage's unchanged. It is ``poor`` when that promise holds b
 line does not name the option or key the user typed, or a refusal that should be immediate
 took tens of seconds of CPU. Not a timed test (about 5 minutes on a quiet
 machine); the same promises are tested case by case in ``tests/reliability/test_rel_*.py``.
+Run it on a tree nobody edits meanwhile (a copy: ``git archive HEAD | tar -x -C DIR``): the
+cache cases corrupt entries of a warm run made at the start, and stage keys hold the code.
 """
 
 from __future__ import annotations
@@ -243,6 +245,17 @@ def _(t):
     (w / "modes.json").write_text('{"my": "edit"}')
     ok, seen = one_line(fg(t, "run", "small.toml", "--out", w), "modes.json", "changed")
     return ok and (w / "modes.json").read_text() == '{"my": "edit"}', seen
+
+
+@case("A10", "example --out onto a folder with the user's report.html: refused, nothing touched")
+def _(t):
+    d = t / "mine"
+    d.mkdir()
+    (d / "report.html").write_text("<p>my report</p>")
+    a = one_line(fg(t, "example", "chen_rpt", "--out", d), "not a flexgage", "--overwrite")
+    b = one_line(fg(t, "example", "chen_rpt", "--out", d, "--overwrite"), "report.html",
+                 "not written by flexgage")
+    return a[0] and b[0] and snapshot(d) == {"report.html": hashlib.sha256(b"<p>my report</p>").hexdigest()}, b[1]
 
 
 # -- B: cache -----------------------------------------------------------------------------
@@ -587,6 +600,18 @@ def _(t):
     r = subprocess.run([*pre, sys.executable, "-m", "flexgage", "modes", str(t / "secret.inp")],
                        capture_output=True, text=True, env=env(), timeout=300, check=False)
     return one_line(Result(r.returncode, r.stdout, r.stderr), str(t / "secret.inp"))
+
+
+@case("F8", "--cache, --out or --json through a file: one line naming it, before any work")
+def _(t):
+    (t / "small.toml").write_text(SMALL)
+    (t / "f").write_text("x")
+    t0 = time.perf_counter()
+    a = one_line(fg(t, "run", "small.toml", "--out", "R", "--cache", "f"), "cache folder", "--cache")
+    b = one_line(fg(t, "run", "small.toml", "--out", "f/R"), "f is a file", "--out")
+    c = one_line(fg(t, "modes", DECK, "--json", "f/x.json"), "--json", "is not a folder")
+    quick = time.perf_counter() - t0 < 120  # refused at the door: no mesh, no solve
+    return a[0] and b[0] and c[0] and quick and not (t / "R").exists(), f"{a[1]} | {b[1]} | {c[1]}"
 
 
 @case("F7", "a missing design file is named")
