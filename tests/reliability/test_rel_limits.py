@@ -95,6 +95,43 @@ def warm(tmp_path_factory):
     return d
 
 
+def test_rel_every_real_cached_file_is_verified(warm, tmp_path):
+    """Each kind of file the stages really store (mesh, modes, placement, synthesis, report
+    entries of a full run: JSON, npz, parquet, PNG, ...), one byte changed, is a miss naming
+    that file, never loaded; the untouched entries still load (issue 15: "a test corrupts
+    each kind of cached file"; here on the files the stages write, test_rel_cache.py on a
+    synthetic entry). A stage that stored a file outside the entry's hashes fails here."""
+    import shutil
+
+    from flexgage.cache import Cache
+    from flexgage.stages import REGISTRY
+
+    stages = dict(REGISTRY)
+    entries = [e for e in Cache(warm / "cache").entries() if e.problem is None]
+    assert {e.stage for e in entries} >= {"mesh", "modes", "placement", "synthesis", "report"}
+    kinds = set()
+    for e in entries:
+        files = sorted(f for f in e.path.rglob("*") if f.is_file() and f.name != "entry.json")
+        assert files, e.path
+        for f in files:
+            root = tmp_path / f"{e.stage}-{len(kinds)}"
+            shutil.copytree(warm / "cache", root)
+            g = root / e.path.name / f.relative_to(e.path)
+            data = bytearray(g.read_bytes())
+            data[len(data) // 2] ^= 0x01  # one bit in the middle of the file
+            g.write_bytes(bytes(data))
+            cache = Cache(root)
+            with cache:
+                assert cache.fetch(e.stage, e.key, stages[e.stage].load) is None, g
+                rel = f.relative_to(e.path).as_posix()
+                assert cache.last_miss == f"{rel} changed since it was written", cache.last_miss
+                other = next(o for o in entries if o.stage != e.stage)
+                assert cache.fetch(other.stage, other.key, stages[other.stage].load) is not None
+            shutil.rmtree(root)
+            kinds.add(f.suffix)
+    assert {".json", ".npz", ".png", ".parquet", ".csv", ".vtu"} <= kinds, kinds
+
+
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 @pytest.mark.parametrize("at", range(6))
 def test_rel_signal_at_every_step_of_run(warm, tmp_path, monkeypatch, sig, at):
