@@ -52,6 +52,7 @@ def build_mesh(st: DeckState) -> Mesh:
         raise MeshError(f"{src}: node id(s) {sorted(set(nid[dup].tolist()))[:10]} defined twice")
     _element_index(st)  # ids unique over all (parent) elements
     n_deck_nodes = len(nid)
+    parents = [(b.ids, b.conn, b.card.params.get("TYPE", "").upper()) for b in st.elements]  # before the split
     nid, coords, nodes = _split(st, nid, coords, nodes)
     elements = _Elements(st)
     resolve_discrete(deck, st.discrete, st.discrete_props, st.elsets, nodes, st.units, st.length)
@@ -97,7 +98,7 @@ def build_mesh(st: DeckState) -> Mesh:
         n_c = resolve_distributing(deck, st.distributing, st.discrete, elsets, node_sets, nodes)
         st.notes.append(f"{n_c} *DISTRIBUTING COUPLING(s): the reference node's translations are the weighted mean "
                         "of its nodes' (CalculiX; rotations not coupled)")
-    n_k = resolve_couplings(st, deck, nodes)
+    n_k = resolve_couplings(st, deck, nodes, parents)
     if n_k:
         st.notes.append(f"{n_k} kinematic coupling(s): the coupled DOFs follow the reference node rigidly")
     if st.skipped:

@@ -411,9 +411,53 @@ def distributing(st, card: Card) -> None:
                     "*DISTRIBUTING COUPLING with a DCOUP3D element)")
 
 
-def resolve_couplings(st, deck: AbaqusDeckCards, nodes: IdIndex) -> int:
+#: shell edges of Abaqus' element surfaces (``E1``..``E4``): 0-based node positions per element
+#: type family (corners, then the mid-side node of quadratic elements)
+_EDGES = {4: ((0, 1), (1, 2), (2, 3), (3, 0)), 3: ((0, 1), (1, 2), (2, 0))}
+
+
+def _face_nodes(rows: list, st, parents: list, where: str) -> list[int]:
+    """Nodes of an element-based ``*SURFACE`` on shells: ``element or element set, SPOS|SNEG|E1..E4``
+    (faces: all the element's nodes; edges: that edge's corner and mid-side nodes)."""
+    by_id = {}
+    for ids, conn, typ in parents:
+        for k, e in enumerate(ids.tolist()):
+            by_id[e] = (conn[k], typ)
+    out: list[int] = []
+    for r in rows:
+        if len(r) != 2:
+            raise MeshError(f"{where}: element *SURFACE line {r!r}: expected 'element or element set, face'")
+        ids = st.elsets.get(r[0])
+        if ids is None:
+            if not r[0].lstrip("+-").isdigit():
+                raise MeshError(f"{where}: element *SURFACE: undefined element set {r[0]!r}")
+            ids = [int(r[0])]
+        face = r[1].upper()
+        for e in ids:
+            if e not in by_id:
+                raise MeshError(f"{where}: element *SURFACE: undefined element {e}")
+            conn, typ = by_id[e]
+            if not typ.startswith(("S", "US3")) or typ.startswith("SPRING"):
+                raise MeshError(f"{where}: element *SURFACE on a {typ} element is not supported in a coupling "
+                                "(shell faces and edges only)")
+            corners = 4 if typ.startswith(("S4", "S8", "S9")) else 3
+            if face in ("SPOS", "SNEG"):
+                out.extend(conn.tolist())
+            elif face in {f"E{i + 1}" for i in range(corners)}:
+                i = int(face[1:]) - 1
+                out.extend(int(conn[j]) for j in _EDGES[corners][i])
+                if len(conn) > corners + i:  # the edge's mid-side node of a quadratic element
+                    out.append(int(conn[corners + i]))
+            else:
+                raise MeshError(f"{where}: element *SURFACE face {r[1]!r} of a shell is not supported "
+                                f"(SPOS, SNEG, E1..E{corners})")
+    return out
+
+
+def resolve_couplings(st, deck: AbaqusDeckCards, nodes: IdIndex, parents: list | None = None) -> int:
     """Kinematic couplings -> rigid links (:class:`RigidCard`, one per DOF set); returns how many
-    couplings. Node-based surfaces (``TYPE=NODE``) only."""
+    couplings. Surfaces: node-based (``TYPE=NODE``) or element-based on shells (faces SPOS/SNEG,
+    edges E1..E4; ``parents`` = (ids, connectivity, type) of the deck's element blocks)."""
     from ..cards import RigidCard
 
     if st.open_coupling is not None:
@@ -435,11 +479,11 @@ def resolve_couplings(st, deck: AbaqusDeckCards, nodes: IdIndex) -> int:
                 if key not in st.surfaces:
                     raise MeshError(f"{where}: *COUPLING: undefined surface {target[1:]!r}")
                 typ, rows, swhere = st.surfaces[key]
-                if typ != "NODE":
-                    raise MeshError(f"{swhere}: *SURFACE, TYPE={typ} in a coupling is not supported (give the "
-                                    "coupled nodes as a TYPE=NODE surface)")
+                if typ not in ("NODE", "ELEMENT"):
+                    raise MeshError(f"{swhere}: *SURFACE, TYPE={typ} in a coupling is not supported (NODE, ELEMENT)")
                 used.add(key)
-                members = [m for r in rows for m in _members(st, r[0], where)]
+                members = ([m for r in rows for m in _members(st, r[0], where)] if typ == "NODE"
+                           else _face_nodes(rows, st, parents or [], swhere))
             else:
                 members = _members(st, target, where)
             groups.setdefault(dofs, []).extend(members)

@@ -349,9 +349,16 @@ def test_kinematic_coupling_agrees_with_a_clamp(tmp_path):
 
 def test_coupling_refusals(tmp_path):
     text = _coupled_tip(tmp_path, "d.inp", "coupling").read_text()
-    (tmp_path / "e.inp").write_text(text.replace("TYPE=NODE\nTIP", "TYPE=ELEMENT\nSHEET, SPOS"))
-    with pytest.raises(MeshError, match=r"e\.inp:\d+: \*SURFACE, TYPE=ELEMENT in a coupling is not supported"):
-        read(tmp_path / "e.inp")
+    # the tip edge as Abaqus/CAE writes it: an element surface on the edges E2 of the tip elements
+    # (corner and mid-side nodes: the TIP node set) - the same rigid links
+    (tmp_path / "e.inp").write_text(text.replace("*SURFACE, NAME=TIPS, TYPE=NODE\nTIP",
+                                                 "*ELSET, ELSET=TIPEL\n12, 24, 36\n*SURFACE, NAME=TIPS, TYPE=ELEMENT\n"
+                                                 "TIPEL, E2", 1))
+    np.testing.assert_allclose(_solve(tmp_path / "e.inp")[0].frequencies_hz,
+                               _solve(tmp_path / "d.inp")[0].frequencies_hz, rtol=1e-12)
+    (tmp_path / "e2.inp").write_text((tmp_path / "e.inp").read_text().replace("TIPEL, E2", "TIPEL, S3"))
+    with pytest.raises(MeshError, match=r"e2\.inp:\d+: element \*SURFACE face 'S3' of a shell is not supported"):
+        read(tmp_path / "e2.inp")
     (tmp_path / "f.inp").write_text(text.replace("*KINEMATIC\n", "*DISTRIBUTING\n"))
     with pytest.raises(MeshError, match=r"f\.inp:\d+: \*COUPLING with \*DISTRIBUTING is not supported"):
         read(tmp_path / "f.inp")
