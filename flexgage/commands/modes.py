@@ -110,9 +110,16 @@ def solve_deck(args: argparse.Namespace) -> int:
             check_output_file(npz.with_suffix(".json"), args.overwrite, "--modal", inputs)
         if args.json:
             json_out = check_output_file(args.json, args.overwrite, "--json", inputs)
+    from flexgage.progress import Progress
+
+    # a long read or solve is not a silent hang: elapsed time on a terminal (as git, only
+    # there: piped stderr keeps one line per error)
+    prog = Progress("modes", quiet=bool(getattr(args, "quiet", False)) or not sys.stderr.isatty())
     t0 = time.perf_counter()
-    model, n_deck, band, notes = model_from_file(path, args.units, thickness=args.thickness,
-                                                 material=args.material, clamp=args.clamp, mass=args.mass)
+    with prog.ticker(f"reading {path.name}"):
+        model, n_deck, band, notes = model_from_file(path, args.units, thickness=args.thickness,
+                                                     material=args.material, clamp=args.clamp,
+                                                     mass=args.mass)
     t_read = time.perf_counter() - t0
     from fem.conditioning import material_problem
 
@@ -129,7 +136,9 @@ def solve_deck(args: argparse.Namespace) -> int:
     if args.zeta < 0:
         raise DesignError(f"--zeta must be >= 0, got {args.zeta}")
     modal_damping([1.0], args.zeta)
-    ma = modal_analysis(model, n=n, f_max=f_max, damping=args.zeta, check=not args.no_sturm)
+    asked = f"{n} modes" if n is not None else f"the modes below {f_max:g} Hz"
+    with prog.ticker(f"solving for {asked} ({model.mesh.n_nodes:,} nodes)"):
+        ma = modal_analysis(model, n=n, f_max=f_max, damping=args.zeta, check=not args.no_sturm)
     f = ma.frequencies_hz
     shown = np.arange(f.size) if f_min is None else np.flatnonzero(f >= f_min)
     quiet = bool(getattr(args, "quiet", False))

@@ -203,3 +203,27 @@ def test_rel_example_output_rules(tmp_path, monkeypatch, capsys):
     assert cli(["example", "chen_rpt", "--out", out], capsys)[0] == 0  # a rerun: notes kept
     assert (out / "notes.txt").read_text() == "mine"
     assert [p.name for p in tmp_path.rglob("*") if ".tmp" in p.name] == []
+
+
+def test_rel_modes_deck_reports_progress_on_a_terminal(monkeypatch, capsys):
+    """``flexgage modes DECK`` said nothing while it read and solved (a large deck: minutes of
+    silence); on a terminal the steps now tick with the elapsed time on stderr; piped, stderr
+    stays empty (one line per error) and the table on stdout is unchanged."""
+    import sys
+
+    deck = Path(__file__).resolve().parents[2] / "meshes" / "data" / "cantilever_plate.inp"
+    shown = []
+    real = progress.Progress.ticker
+
+    def ticker(self, what):
+        if not self.quiet:
+            shown.append(what)
+        return real(self, what)
+
+    monkeypatch.setattr(progress.Progress, "ticker", ticker)
+    code, out, err = cli(["modes", deck, "--n", "3"], capsys)
+    assert code == 0 and err == "" and shown == [] and "0.6883286E+01" in out, err
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    code, out_tty, err = cli(["modes", deck, "--n", "3"], capsys)
+    assert code == 0 and out_tty == out
+    assert shown == ["reading cantilever_plate.inp", "solving for 3 modes (121 nodes)"], shown
