@@ -227,3 +227,21 @@ def test_rel_modes_deck_reports_progress_on_a_terminal(monkeypatch, capsys):
     code, out_tty, err = cli(["modes", deck, "--n", "3"], capsys)
     assert code == 0 and out_tty == out
     assert shown == ["reading cantilever_plate.inp", "solving for 3 modes (121 nodes)"], shown
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_rel_example_signal_leaves_nothing(tmp_path, monkeypatch, capsys, sig):
+    """A signal while ``flexgage example`` writes (after results.json, before the report):
+    128 + signal, no results folder, no temporary file or folder."""
+    from flexgage import examples
+
+    real = examples.write_report
+
+    def killed(*a, **k):
+        os.kill(os.getpid(), sig)
+        return real(*a, **k)
+
+    monkeypatch.setattr(examples, "write_report", killed)
+    code = cli(["example", "chen_rpt", "--out", tmp_path / "ex"], capsys)[0]
+    assert code == (130 if sig == signal.SIGINT else 143)
+    assert list(tmp_path.iterdir()) == []
