@@ -338,12 +338,15 @@ def load_design(path: str | Path | None) -> Design:
     if path is None:
         return default_design()
     p = Path(path)
+    if p.is_dir():
+        raise DesignError(f"{p}: is a folder, not a design file; give the .toml file")
     if not p.is_file():
         raise DesignError(f"{p}: no such design file")
     try:
         text = p.read_text(encoding="utf-8")
     except UnicodeDecodeError:
         raise DesignError(f"{p}: not a UTF-8 text file") from None
+    text = text.removeprefix("\ufeff")  # a UTF-8 byte-order mark (Windows editors), as in decks
     d = parse_design(text, p)
     d.path = p
     return d

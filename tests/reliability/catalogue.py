@@ -614,6 +614,19 @@ def _(t):
     return a[0] and b[0] and c[0] and quick and not (t / "R").exists(), f"{a[1]} | {b[1]} | {c[1]}"
 
 
+@case("F9", "a design file with a UTF-8 byte-order mark is read")
+def _(t):
+    (t / "bom.toml").write_bytes(b"\xef\xbb\xbf" + SMALL.encode())
+    r = fg(t, "-q", "run", "bom.toml", "--out", "R", "--stage", "mesh")
+    return r.rc == 0 and "Invalid" not in r.err, f"exit {r.rc}: {r.last[:100]}"
+
+
+@case("F10", "a folder given as the design file is 'a folder', not 'no such file'")
+def _(t):
+    (t / "d.toml").mkdir()
+    return one_line(fg(t, "run", "d.toml"), "is a folder")
+
+
 @case("F7", "a missing design file is named")
 def _(t):
     return one_line(fg(t, "run", "nope.toml"), "nope.toml")

@@ -134,3 +134,21 @@ def test_rel_unwritable_outputs_refused_before_any_work(tmp_path, monkeypatch, c
     with pytest.raises(OSError) as e:  # the one atomic writer names the file asked for
         meshes.files.atomic_write_text(blocker / "sub" / "x.txt", "hi")
     assert e.value.filename == str(blocker / "sub" / "x.txt")
+
+
+def test_rel_design_file_messages(tmp_path):
+    """A folder given as the design file is a folder ("no such design file" before); a UTF-8
+    byte-order mark (Windows editors) is skipped as in the decks ("Invalid statement" before)."""
+    from rel_helpers import SMALL
+
+    from flexgage.design import load_design
+    from flexgage.errors import DesignError
+
+    (tmp_path / "d.toml").mkdir()
+    with pytest.raises(DesignError, match=r"d\.toml: is a folder, not a design file"):
+        load_design(tmp_path / "d.toml")
+    bom = tmp_path / "bom.toml"
+    bom.write_bytes(b"\xef\xbb\xbf" + SMALL.encode())
+    plain = tmp_path / "plain.toml"
+    plain.write_text(SMALL)
+    assert load_design(bom).data == load_design(plain).data
