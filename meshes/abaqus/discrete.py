@@ -301,7 +301,44 @@ def equation(st, card: Card) -> None:
         for _, d_, _ in terms:
             if not 1 <= d_ <= 6:
                 raise MeshError(f"{card.where(start)}: *EQUATION: DOF {d_} not within 1..6")
-        st.deck.equations.append((terms, card.where(start)))
+        if _rigid_link_shape(terms):  # write_abaqus's rigid links: fem.deck_abaqus maps them to rigid bodies
+            st.deck.equations.append((terms, card.where(start)))
+        else:
+            st.deck.constraints.append(_linear_constraint(terms, st.length, card.where(start)))
+
+
+def _rigid_link_shape(terms: list[tuple[int, int, float]]) -> bool:
+    """The shapes of the rigid-link equations :func:`meshes.abaqus.write_abaqus` writes: a
+    rotation equal to another node's (2 terms, DOFs 4-6), or ``u_s,d - u_m,d - (theta x r)_d``
+    with theta the translations of a ROT NODE or the rotations of ``m`` (4 terms)."""
+    (s_, d, c), *rest = terms
+    if c == 0 or rest[0][2] != -c:
+        return False
+    if len(terms) == 2:
+        return 4 <= d <= 6 and rest[0][1] == d and rest[0][0] != s_
+    if len(terms) != 4 or not 1 <= d <= 3 or rest[0][1] != d or rest[1][1] == rest[2][1]:
+        return False
+    on_rot = rest[1][0] == rest[2][0] and rest[1][0] not in (s_, rest[0][0]) and all(1 <= t[1] <= 3 for t in rest[1:])
+    on_knot = rest[1][0] == rest[2][0] == rest[0][0] and all(4 <= t[1] <= 6 for t in rest[1:])
+    return on_rot or on_knot
+
+
+def _linear_constraint(terms: list[tuple[int, int, float]], length: float, where: str) -> LinearConstraintCard:
+    """Abaqus' ``sum c_i u_i = 0`` with the first term's DOF eliminated (as Abaqus and CalculiX
+    do): ``u_0 = -sum_{i>0} (c_i / c_0) u_i``, DOFs in the nodes' frames; a rotation's coefficient
+    in an equation for a translation (and the reverse) carries the deck's length unit."""
+    (n0, d0, c0), *rest = terms
+    if c0 == 0:
+        raise MeshError(f"{where}: *EQUATION: the first coefficient (its dependent DOF) must not be 0")
+    out = []
+    for n, d, c in rest:
+        f = -c / c0
+        if d0 <= 3 < d:
+            f *= length  # m per rad
+        elif d <= 3 < d0:
+            f /= length
+        out.append((n, d - 1, f))
+    return LinearConstraintCard((n0, d0 - 1), out, where)
 
 
 def normal(st, card: Card) -> None:

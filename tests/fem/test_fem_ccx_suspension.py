@@ -195,10 +195,14 @@ def test_discrete_reader_errors_name_file_and_line(tmp_path, extra, match):
         read_abaqus(_deck(tmp_path, extra))
 
 
-def test_foreign_equations_are_refused(tmp_path):
+def test_foreign_equations_are_linear_constraints(tmp_path):
+    """An *EQUATION that is not one of write_abaqus's rigid links is a linear constraint (the
+    first term's DOF eliminated, as Abaqus and ccx do; checked against ccx in
+    tests/meshes/test_mesh_abaqus_decks.py)."""
     pin = "*EQUATION\n2\n5, 1, 1.0, 2, 1, -1.0\n"
-    with pytest.raises(FemError, match=r"d\.inp:\d+: \*EQUATION is not supported"):
-        model_from_deck(read_abaqus(_deck(tmp_path, pin)))
+    model, _ = model_from_deck(read_abaqus(_deck(tmp_path, pin)))
+    (c,) = model.constraints
+    assert c.dependent[1] == 0 and [(d, v) for _, d, v in c.terms] == [(0, 1.0)]
     # a rigid-link equation whose lever does not match the node positions
     wrong = "*EQUATION\n4\n2, 1, 1.0, 5, 1, -1.0\n6, 2, -0.3, 6, 3, 0.0\n"
     wrong += "4\n2, 2, 1.0, 5, 2, -1.0\n6, 3, 1.0, 6, 1, 0.0\n4\n2, 3, 1.0, 5, 3, -1.0\n6, 1, 0.5, 6, 2, -1.0\n"

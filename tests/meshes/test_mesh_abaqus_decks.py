@@ -373,3 +373,20 @@ def test_coupling_refusals(tmp_path):
     (tmp_path / "g.inp").write_text(text.replace("*KINEMATIC\n", ""))
     with pytest.raises(MeshError, match=r"g\.inp:\d+: \*COUPLING without \*KINEMATIC"):
         read(tmp_path / "g.inp")
+
+
+def test_general_equations_agree_with_ccx(tmp_path):
+    """*EQUATION ties of the tip nodes' z translations to node 25's (u_z,n - u_z,25 = 0) and one
+    with a rotation term (u_z,50 - u_z,25 - 0.003 theta_x,25 = 0: the length unit on the
+    coefficient) - linear constraints, the first term's DOF dependent; against ccx within 2 %."""
+    eq = "*EQUATION\n" + "".join(f"2\n{n}, 3, 1., 25, 3, -1.\n" for n in (75, 100, 125, 150, 175))
+    eq += "3\n50, 3, 1., 25, 3, -1., 25, 4, -0.003\n"
+    text = (DECKS / "plate_s8r.inp").read_text().replace("*BOUNDARY\nCLAMP, 1, 6", eq + "*BOUNDARY\nCLAMP, 1, 6", 1)
+    deck = tmp_path / "eq.inp"
+    deck.write_text(text)
+    ma, mesh = _solve(deck)
+    assert len(mesh.deck.constraints) == 6 and not mesh.deck.equations
+    free, _ = _solve(DECKS / "plate_s8r.inp")
+    assert not np.allclose(ma.frequencies_hz, free.frequencies_hz, rtol=0.02)  # the ties change the modes
+    (tmp_path / "ccx").mkdir()
+    np.testing.assert_allclose(ma.frequencies_hz, _ccx(deck, tmp_path / "ccx"), rtol=0.02)
