@@ -21,9 +21,10 @@ classed as
 
 Usage::
 
-    python benchmarks/third_party_decks.py [--decks DIR] [--ccx-tests DIR] [--json out.json]
+    python -m benchmarks.third_party_decks [--decks DIR] [--ccx-tests DIR] [--json out.json]
 
-Prints one line per deck and the count ``solved/refused/gap/wrong of N``.
+(from the repository root). Prints one line per deck and the count ``solved/refused/gap/wrong of
+N``; decks that are not there are counted as missing and make the exit status 1.
 """
 
 from __future__ import annotations
