@@ -13,13 +13,15 @@ refused with ``file:line`` and the card (docs/meshes.md has the full table):
 ``*NSET / *ELSET``        ids or set names (nested), ``GENERATE`` (first, last, step)
 ``*MATERIAL, NAME=``      with ``*ELASTIC`` (isotropic ``E, nu``) and ``*DENSITY``
 ``*SHELL SECTION``        ``ELSET=, MATERIAL= [, OFFSET=]``; data line: thickness
-``*BEAM SECTION``         RECT, CIRC, PIPE, BOX, I, L with n1; ``*BEAM GENERAL SECTION``
+``*BEAM SECTION``         RECT, CIRC, PIPE, BOX, I, L, ARBITRARY with n1; ``*BEAM GENERAL SECTION``
 ``*BOUNDARY``             ``node|set, first[, last[, value]]`` or ``ENCASTRE``/``PINNED``
 ``*TRANSFORM``            node output frames (R, C)
 ``*MASS, *SPRING``        properties of the discrete elements
 ``*RIGID BODY``           ``NSET=, REF NODE= [, ROT NODE=]``
-``*EQUATION``             terms ``node, dof, coefficient`` (the rigid-link form of
-                          :func:`write_abaqus`)
+``*EQUATION``             terms ``node, dof, coefficient``: the rigid-link form of
+                          :func:`write_abaqus` as rigid bodies, any other as a linear constraint
+``*KINEMATIC COUPLING``   and ``*COUPLING`` + ``*KINEMATIC`` on a ``*SURFACE``: rigid links;
+                          CalculiX's ``*DISTRIBUTING COUPLING`` (DCOUP3D): weighted means
 ``*NORMAL``               within 2 deg of the element normal (knot tilts), ignored with a note
 ``*STEP`` ... ``*END STEP``  one ``*FREQUENCY`` (``n[, f_min[, f_max]]``, Hz); other steps skipped
 ``*INCLUDE, INPUT=``      another file, relative to the including one
