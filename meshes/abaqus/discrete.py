@@ -20,8 +20,8 @@ from ..mesh import DeckCards
 from .tokens import Card, to_float, to_int
 
 __all__ = ["MassCard", "SpringCard", "RigidBodyCard", "AbaqusDeckCards", "DISCRETE_TYPES",
-           "DISCRETE_UNITS", "NORMAL_TOL_DEG", "resolve_discrete", "resolve_distributing", "check_normals",
-           "HANDLERS"]
+           "DISCRETE_UNITS", "NORMAL_TOL_DEG", "resolve_discrete", "resolve_distributing", "resolve_couplings",
+           "check_normals", "HANDLERS"]
 
 #: discrete element types -> number of nodes
 DISCRETE_TYPES = {"MASS": 1, "SPRING1": 1, "SPRING2": 2, "DCOUP3D": 1}
@@ -301,7 +301,44 @@ def equation(st, card: Card) -> None:
         for _, d_, _ in terms:
             if not 1 <= d_ <= 6:
                 raise MeshError(f"{card.where(start)}: *EQUATION: DOF {d_} not within 1..6")
-        st.deck.equations.append((terms, card.where(start)))
+        if _rigid_link_shape(terms):  # write_abaqus's rigid links: fem.deck_abaqus maps them to rigid bodies
+            st.deck.equations.append((terms, card.where(start)))
+        else:
+            st.deck.constraints.append(_linear_constraint(terms, st.length, card.where(start)))
+
+
+def _rigid_link_shape(terms: list[tuple[int, int, float]]) -> bool:
+    """The shapes of the rigid-link equations :func:`meshes.abaqus.write_abaqus` writes: a
+    rotation equal to another node's (2 terms, DOFs 4-6), or ``u_s,d - u_m,d - (theta x r)_d``
+    with theta the translations of a ROT NODE or the rotations of ``m`` (4 terms)."""
+    (s_, d, c), *rest = terms
+    if c == 0 or rest[0][2] != -c:
+        return False
+    if len(terms) == 2:
+        return 4 <= d <= 6 and rest[0][1] == d and rest[0][0] != s_
+    if len(terms) != 4 or not 1 <= d <= 3 or rest[0][1] != d or rest[1][1] == rest[2][1]:
+        return False
+    on_rot = rest[1][0] == rest[2][0] and rest[1][0] not in (s_, rest[0][0]) and all(1 <= t[1] <= 3 for t in rest[1:])
+    on_knot = rest[1][0] == rest[2][0] == rest[0][0] and all(4 <= t[1] <= 6 for t in rest[1:])
+    return on_rot or on_knot
+
+
+def _linear_constraint(terms: list[tuple[int, int, float]], length: float, where: str) -> LinearConstraintCard:
+    """Abaqus' ``sum c_i u_i = 0`` with the first term's DOF eliminated (as Abaqus and CalculiX
+    do): ``u_0 = -sum_{i>0} (c_i / c_0) u_i``, DOFs in the nodes' frames; a rotation's coefficient
+    in an equation for a translation (and the reverse) carries the deck's length unit."""
+    (n0, d0, c0), *rest = terms
+    if c0 == 0:
+        raise MeshError(f"{where}: *EQUATION: the first coefficient (its dependent DOF) must not be 0")
+    out = []
+    for n, d, c in rest:
+        f = -c / c0
+        if d0 <= 3 < d:
+            f *= length  # m per rad
+        elif d <= 3 < d0:
+            f /= length
+        out.append((n, d - 1, f))
+    return LinearConstraintCard((n0, d0 - 1), out, where)
 
 
 def normal(st, card: Card) -> None:
@@ -336,5 +373,182 @@ def rigid_body(st, card: Card) -> None:
 
 
 
+def surface(st, card: Card) -> None:
+    """``*SURFACE, NAME= [, TYPE=NODE|ELEMENT]``: kept for the couplings that use it (a surface no
+    coupling uses cannot change the modes: noted)."""
+    name = card.params.get("NAME")
+    if not name:
+        raise MeshError(f"{card.where()}: *SURFACE needs NAME=")
+    rows = [[t for t in r if t] for r in card.data]
+    st.surfaces[name.upper()] = (card.params.get("TYPE", "ELEMENT").upper(), rows, card.where())
+
+
+def _dofs(toks: list[str], card: Card, k: int | None) -> tuple[int, ...]:
+    """``first[, last]`` (1..6) -> 0-based DOFs; none given: all six."""
+    if not toks:
+        return tuple(range(6))
+    a = to_int(toks[0], card, k, "first DOF")
+    b = to_int(toks[1], card, k, "last DOF") if len(toks) > 1 and toks[1] else a
+    if not 1 <= a <= b <= 6:
+        raise MeshError(f"{card.where(k)}: *{card.name}: DOFs {a}..{b} not within 1..6")
+    return tuple(range(a - 1, b))
+
+
+def _ref(card: Card) -> int | str:
+    """REF NODE=: a node id, or a node set of one node (as Abaqus/CAE writes it)."""
+    text = card.params["REF NODE"].strip()
+    return to_int(text, card, None, "REF NODE") if text.lstrip("+-").isdigit() else text
+
+
+def kinematic_coupling(st, card: Card) -> None:
+    """``*KINEMATIC COUPLING, REF NODE=``: ``node or node set, first DOF[, last DOF]`` - the
+    listed DOFs of the nodes follow the reference node rigidly (as an RBE2)."""
+    bad = set(card.params) - {"REF NODE"}
+    if bad or not card.params.get("REF NODE"):
+        raise MeshError(f"{card.where()}: *KINEMATIC COUPLING needs REF NODE= (ORIENTATION= is not supported)")
+    ref = _ref(card)
+    targets = []
+    for k, row in enumerate(card.data):
+        toks = [t for t in row if t]
+        if not 2 <= len(toks) <= 3:
+            raise MeshError(f"{card.where(k)}: *KINEMATIC COUPLING: expected 'node or node set, first[, last]'")
+        targets.append((toks[0], _dofs(toks[1:], card, k)))
+    if not targets:
+        raise MeshError(f"{card.where()}: *KINEMATIC COUPLING without nodes")
+    st.couplings.append((card.where(), ref, targets))
+
+
+def coupling(st, card: Card) -> None:
+    """``*COUPLING, CONSTRAINT NAME=, REF NODE=, SURFACE=`` followed by ``*KINEMATIC``."""
+    if st.open_coupling is not None:
+        raise MeshError(f"{st.open_coupling[0].where()}: *COUPLING without *KINEMATIC or *DISTRIBUTING")
+    bad = set(card.params) - {"CONSTRAINT NAME", "REF NODE", "SURFACE"}
+    if bad:
+        raise MeshError(f"{card.where()}: *COUPLING parameter(s) {sorted(bad)} not supported (ORIENTATION=, "
+                        "INFLUENCE RADIUS=)")
+    if not card.params.get("REF NODE") or not card.params.get("SURFACE"):
+        raise MeshError(f"{card.where()}: *COUPLING needs REF NODE= and SURFACE=")
+    st.open_coupling = (card, _ref(card), card.params["SURFACE"])
+
+
+def kinematic(st, card: Card) -> None:
+    """``*KINEMATIC`` after ``*COUPLING``: ``first[, last]`` lines (none: all six DOFs)."""
+    if st.open_coupling is None:
+        raise MeshError(f"{card.where()}: *KINEMATIC without a *COUPLING before it")
+    cpl, ref, surf = st.open_coupling
+    st.open_coupling = None
+    dofs: set[int] = set()
+    for k, row in enumerate(card.data):
+        dofs.update(_dofs([t for t in row if t], card, k))
+    st.couplings.append((cpl.where(), ref, [("@" + surf, tuple(sorted(dofs)) if card.data else tuple(range(6)))]))
+
+
+def distributing(st, card: Card) -> None:
+    raise MeshError(f"{card.where()}: *COUPLING with *DISTRIBUTING is not supported (CalculiX's form is: "
+                    "*DISTRIBUTING COUPLING with a DCOUP3D element)")
+
+
+#: shell edges of Abaqus' element surfaces (``E1``..``E4``): 0-based node positions per element
+#: type family (corners, then the mid-side node of quadratic elements)
+_EDGES = {4: ((0, 1), (1, 2), (2, 3), (3, 0)), 3: ((0, 1), (1, 2), (2, 0))}
+
+
+def _face_nodes(rows: list, st, parents: list, where: str) -> list[int]:
+    """Nodes of an element-based ``*SURFACE`` on shells: ``element or element set, SPOS|SNEG|E1..E4``
+    (faces: all the element's nodes; edges: that edge's corner and mid-side nodes)."""
+    by_id = {}
+    for ids, conn, typ in parents:
+        for k, e in enumerate(ids.tolist()):
+            by_id[e] = (conn[k], typ)
+    out: list[int] = []
+    for r in rows:
+        if len(r) != 2:
+            raise MeshError(f"{where}: element *SURFACE line {r!r}: expected 'element or element set, face'")
+        ids = st.elsets.get(r[0])
+        if ids is None:
+            if not r[0].lstrip("+-").isdigit():
+                raise MeshError(f"{where}: element *SURFACE: undefined element set {r[0]!r}")
+            ids = [int(r[0])]
+        face = r[1].upper()
+        for e in ids:
+            if e not in by_id:
+                raise MeshError(f"{where}: element *SURFACE: undefined element {e}")
+            conn, typ = by_id[e]
+            if not typ.startswith(("S", "US3")) or typ.startswith("SPRING"):
+                raise MeshError(f"{where}: element *SURFACE on a {typ} element is not supported in a coupling "
+                                "(shell faces and edges only)")
+            corners = 4 if typ.startswith(("S4", "S8", "S9")) else 3
+            if face in ("SPOS", "SNEG"):
+                out.extend(conn.tolist())
+            elif face in {f"E{i + 1}" for i in range(corners)}:
+                i = int(face[1:]) - 1
+                out.extend(int(conn[j]) for j in _EDGES[corners][i])
+                if len(conn) > corners + i:  # the edge's mid-side node of a quadratic element
+                    out.append(int(conn[corners + i]))
+            else:
+                raise MeshError(f"{where}: element *SURFACE face {r[1]!r} of a shell is not supported "
+                                f"(SPOS, SNEG, E1..E{corners})")
+    return out
+
+
+def resolve_couplings(st, deck: AbaqusDeckCards, nodes: IdIndex, parents: list | None = None) -> int:
+    """Kinematic couplings -> rigid links (:class:`RigidCard`, one per DOF set); returns how many
+    couplings. Surfaces: node-based (``TYPE=NODE``) or element-based on shells (faces SPOS/SNEG,
+    edges E1..E4; ``parents`` = (ids, connectivity, type) of the deck's element blocks)."""
+    from ..cards import RigidCard
+
+    if st.open_coupling is not None:
+        raise MeshError(f"{st.open_coupling[0].where()}: *COUPLING without *KINEMATIC or *DISTRIBUTING")
+    used = set()
+    for where, ref, targets in st.couplings:
+        if isinstance(ref, str):
+            ids = st.nsets.get(ref)
+            if ids is None or len(set(ids)) != 1:
+                raise MeshError(f"{where}: coupling REF NODE={ref}: " + ("undefined node set" if ids is None else
+                                f"the set holds {len(set(ids))} nodes, not one"))
+            ref = ids[0]
+        if ref not in nodes:
+            raise MeshError(f"{where}: coupling reference node {ref} is not defined")
+        groups: dict[tuple[int, ...], list[int]] = {}
+        for target, dofs in targets:
+            if target.startswith("@"):
+                key = target[1:].upper()
+                if key not in st.surfaces:
+                    raise MeshError(f"{where}: *COUPLING: undefined surface {target[1:]!r}")
+                typ, rows, swhere = st.surfaces[key]
+                if typ not in ("NODE", "ELEMENT"):
+                    raise MeshError(f"{swhere}: *SURFACE, TYPE={typ} in a coupling is not supported (NODE, ELEMENT)")
+                used.add(key)
+                members = ([m for r in rows for m in _members(st, r[0], where)] if typ == "NODE"
+                           else _face_nodes(rows, st, parents or [], swhere))
+            else:
+                members = _members(st, target, where)
+            groups.setdefault(dofs, []).extend(members)
+        for dofs, members in groups.items():
+            slaves = [n for n in dict.fromkeys(members) if n != ref]
+            bad = [n for n in slaves if n not in nodes]
+            if bad:
+                raise MeshError(f"{where}: coupling node {bad[0]} is not defined")
+            framed = [n for n in [ref, *slaves] if n in deck.node_frames]
+            if framed:
+                raise MeshError(f"{where}: a coupling on node {framed[0]} with a *TRANSFORM frame is not supported")
+            deck.rigid.append(RigidCard(ref, slaves, dofs, where))
+    for key in st.surfaces:
+        if key not in used:
+            st.note_skip("*SURFACE")
+    return len(st.couplings)
+
+
+def _members(st, target: str, where: str) -> list[int]:
+    ids = st.nsets.get(target)
+    if ids is not None:
+        return ids
+    if target.lstrip("+-").isdigit():
+        return [int(target)]
+    raise MeshError(f"{where}: coupling: undefined node or node set {target!r}")
+
+
 HANDLERS = {"MASS": mass_or_spring, "SPRING": mass_or_spring, "EQUATION": equation, "NORMAL": normal,
-            "RIGID BODY": rigid_body, "DISTRIBUTING COUPLING": distributing_coupling}
+            "RIGID BODY": rigid_body, "DISTRIBUTING COUPLING": distributing_coupling, "SURFACE": surface,
+            "KINEMATIC COUPLING": kinematic_coupling, "COUPLING": coupling, "KINEMATIC": kinematic,
+            "DISTRIBUTING": distributing}

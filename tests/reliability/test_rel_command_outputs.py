@@ -167,3 +167,81 @@ def test_rel_synth_signal_leaves_nothing(tmp_path, modal, monkeypatch, capsys, s
     code = cli(_synth(modal, tmp_path / "new"), capsys)[0]
     assert code != 0 and not (tmp_path / "new").exists()
     assert [p.name for p in tmp_path.rglob("*") if ".tmp" in p.name] == []
+
+
+def test_rel_example_output_rules(tmp_path, monkeypatch, capsys):
+    """``flexgage example NAME --out DIR`` wrote straight into DIR: a user's ``report.html``
+    there was kept and taken for the example's (which then skipped its own), other files
+    overwritten, an error left half a folder. Now DIR is a results folder like ``run``'s."""
+    from flexgage import examples
+
+    user = tmp_path / "mine"
+    user.mkdir()
+    (user / "report.html").write_text("<p>my report</p>")
+    one_line_error(*cli(["example", "chen_rpt", "--out", user], capsys)[::2],
+                   "not a flexgage results folder", "--overwrite")
+    one_line_error(*cli(["example", "chen_rpt", "--out", user, "--overwrite"], capsys)[::2],
+                   "report.html exists and was not written by flexgage")
+    assert [p.name for p in user.iterdir()] == ["report.html"]
+    assert (user / "report.html").read_text() == "<p>my report</p>"
+
+    out = tmp_path / "ex"
+    assert cli(["example", "chen_rpt", "--out", out], capsys)[0] == 0
+    assert {"results.json", "report.html", "manifest.json"} <= {p.name for p in out.iterdir()}
+    (out / "notes.txt").write_text("mine")
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    real = examples.write_report
+
+    def broken(*a, **k):  # the example fails after it wrote results.json
+        raise OSError(5, "Input/output error")
+
+    monkeypatch.setattr(examples, "write_report", broken)
+    code, _, err = cli(["example", "chen_rpt", "--out", out], capsys)
+    assert code == 2 and str(out) in err and "Traceback" not in err, err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing partial
+    monkeypatch.setattr(examples, "write_report", real)
+    assert cli(["example", "chen_rpt", "--out", out], capsys)[0] == 0  # a rerun: notes kept
+    assert (out / "notes.txt").read_text() == "mine"
+    assert [p.name for p in tmp_path.rglob("*") if ".tmp" in p.name] == []
+
+
+def test_rel_modes_deck_reports_progress_on_a_terminal(monkeypatch, capsys):
+    """``flexgage modes DECK`` said nothing while it read and solved (a large deck: minutes of
+    silence); on a terminal the steps now tick with the elapsed time on stderr; piped, stderr
+    stays empty (one line per error) and the table on stdout is unchanged."""
+    import sys
+
+    deck = Path(__file__).resolve().parents[2] / "meshes" / "data" / "cantilever_plate.inp"
+    shown = []
+    real = progress.Progress.ticker
+
+    def ticker(self, what):
+        if not self.quiet:
+            shown.append(what)
+        return real(self, what)
+
+    monkeypatch.setattr(progress.Progress, "ticker", ticker)
+    code, out, err = cli(["modes", deck, "--n", "3"], capsys)
+    assert code == 0 and err == "" and shown == [] and "0.6883286E+01" in out, err
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    code, out_tty, err = cli(["modes", deck, "--n", "3"], capsys)
+    assert code == 0 and out_tty == out
+    assert shown == ["reading cantilever_plate.inp", "solving for 3 modes (121 nodes)"], shown
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_rel_example_signal_leaves_nothing(tmp_path, monkeypatch, capsys, sig):
+    """A signal while ``flexgage example`` writes (after results.json, before the report):
+    128 + signal, no results folder, no temporary file or folder."""
+    from flexgage import examples
+
+    real = examples.write_report
+
+    def killed(*a, **k):
+        os.kill(os.getpid(), sig)
+        return real(*a, **k)
+
+    monkeypatch.setattr(examples, "write_report", killed)
+    code = cli(["example", "chen_rpt", "--out", tmp_path / "ex"], capsys)[0]
+    assert code == (130 if sig == signal.SIGINT else 143)
+    assert list(tmp_path.iterdir()) == []
