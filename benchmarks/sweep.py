@@ -8,8 +8,8 @@ The study: hinge thickness (4 values) x rail height (4 values) x VCM effort weig
 Printed per executor: wall time, speedup over serial, the stage tasks (distinct, computed,
 reused: the dedup of the shared stages -- the effort weight shares mesh, modes and
 placement), the summed task time, the executor overhead per variant
-``(wall - sum(task seconds) / workers) / variants``, the CPU time of driver and workers
-(load-independent: what the executor costs in work, not in waiting), the task CPU time by
+``(wall - sum(task seconds) / workers) / variants``, the CPU time of the driver and of the
+tasks (load-independent: what the executor costs in work, not in waiting), the task CPU time by
 worker process (the load balance) and, from a second run on the full cache (every task a hit), the cost per variant of a resumed study. Then whether the three
 tables are byte-identical. ``uptime`` is printed before and after: the reference machine
 is shared, so absolute times are noisy and the ratios of one run are what counts. When the
@@ -127,17 +127,19 @@ def main(argv=None) -> int:
                 res = run_study(design, study, out, executor=name,
                                 workers=None if name == "serial" else args.workers, quiet=True)
                 c1 = _cpu_seconds()
-                wall, driver_cpu = time.perf_counter() - t0, c1[0] - c0[0]
-                cpu = driver_cpu + c1[1] - c0[1]
+                wall, driver_cpu, reaped_cpu = time.perf_counter() - t0, c1[0] - c0[0], c1[1] - c0[1]
                 t0 = time.perf_counter()
                 again = run_study(design, study, out, executor=name,
                                   workers=None if name == "serial" else args.workers, quiet=True)
                 warm = time.perf_counter() - t0
             results[name] = (res, wall, again, warm, (out / "study.csv").read_bytes(),
-                             (out / "study.parquet").read_bytes(), cpu)
+                             (out / "study.parquet").read_bytes())
             task_s = sum(s["seconds"] for s in res.counts["stages"].values())
             task_cpu = sum(s["cpu_seconds"] for s in res.counts["stages"].values())
             per_worker = sorted(res.counts["worker_cpu_seconds"].values(), reverse=True)
+            # serial: the tasks ran in the driver; otherwise the driver plus the workers' task
+            # CPU (a fork-server pool's workers are not the driver's children: rusage misses them)
+            cpu = driver_cpu if name == "serial" else driver_cpu + task_cpu
             w = 1 if name == "serial" else args.workers
             print(f"{name}: {res.executor}")
             print(f"  wall {wall:8.1f} s  (summed task time {task_s:.1f} s)  "
@@ -151,10 +153,12 @@ def main(argv=None) -> int:
                   f"{wall - eng - res.startup_seconds:.1f} s")
             print(f"  executor overhead per variant: {(eng - task_s / w) / n:6.3f} s "
                   f"(engine time - task time / workers)")
-            print(f"  CPU time (driver + workers) {cpu:.1f} s = {cpu / n:.2f} s per variant; "
+            print(f"  CPU time (driver + tasks) {cpu:.1f} s = {cpu / n:.2f} s per variant; "
                   f"CPU / wall = {cpu / wall:.2f} cores; driver {driver_cpu:.1f} s")
             print(f"  task CPU {task_cpu:.1f} s, by worker process "
-                  f"{', '.join(f'{c:.1f}' for c in per_worker)} s")
+                  f"{', '.join(f'{c:.1f}' for c in per_worker)} s; by stage "
+                  + ", ".join(f"{k} {c['cpu_seconds']:.1f}" for k, c in res.counts["stages"].items())
+                  + f" s; reaped child processes {reaped_cpu:.1f} s")
             cpu_runs[name] = (cpu, driver_cpu, per_worker)
             print(f"  rerun on the full cache: {warm:.1f} s, engine {again.engine_seconds:.1f} s = "
                   f"{again.engine_seconds / n:.3f} s per variant ({again.counts['reused']} tasks "

@@ -127,6 +127,14 @@ class Executor:
             self.abort()
 
 
+#: Imported once by the fork server, so that its workers start with what the stage tasks
+#: import (2.5 s of CPU per worker otherwise, on its first task). Imports only: the fork
+#: server computes nothing (no OpenMP pool). A missing optional module is skipped.
+_PRELOAD = ("flexgage.study.tasks", "flexgage.pipeline", "flexgage.stages", "meshes.read",
+            "meshes.suspension_gmsh", "fem.modal_analysis", "fem.file_model", "fem.factor",
+            "placement.run", "placement.lqg", "synthesis", "synthesis.plant", "synthesis.lqg")
+
+
 def _pool_context() -> Any:
     """The multiprocessing context of the pool: ``forkserver`` where there is one (Linux).
 
@@ -134,13 +142,13 @@ def _pool_context() -> Any:
     notebook, the serial study of a benchmark) holds running OpenMP thread pools, and a
     forked child of a process whose GNU OpenMP pool has started deadlocks in its first
     parallel region (CHOLMOD's supernodal factorization in the modes stage: measured, the
-    workers hung for good). The fork server is a fresh process that has imported
-    :mod:`flexgage.study.tasks` once (preload) and computed nothing; workers forked from it
-    start in milliseconds, clean. It exits when the driver dies, and the workers with it
+    workers hung for good). The fork server is a fresh process that has imported the stage
+    code once (:data:`_PRELOAD`) and computed nothing; workers forked from it start in
+    milliseconds, clean. It exits when the driver dies, and the workers with it
     (``PR_SET_PDEATHSIG`` in :func:`_init_worker`)."""
     if "forkserver" in multiprocessing.get_all_start_methods():
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["flexgage.study.tasks"])
+        ctx.set_forkserver_preload(list(_PRELOAD))
         return ctx
     return multiprocessing.get_context("spawn")  # pragma: no cover - not POSIX
 
