@@ -9,9 +9,9 @@ from ..errors import MeshError
 from ..ids import IdIndex
 from ..mesh import SHELL_KINDS, Mesh
 from ..cards import BeamSectionCard
-from ..sections import SectionError, abaqus_section
+from ..sections import SectionError, abaqus_section, arbitrary_section
 from ..split import split_elements
-from .discrete import NORMAL_TOL_DEG, check_normals, resolve_discrete, resolve_distributing
+from .discrete import NORMAL_TOL_DEG, check_normals, resolve_couplings, resolve_discrete, resolve_distributing
 from .state import CELL_NODES, DeckState, ElementBlock
 
 __all__ = ["build_mesh"]
@@ -52,6 +52,7 @@ def build_mesh(st: DeckState) -> Mesh:
         raise MeshError(f"{src}: node id(s) {sorted(set(nid[dup].tolist()))[:10]} defined twice")
     _element_index(st)  # ids unique over all (parent) elements
     n_deck_nodes = len(nid)
+    parents = [(b.ids, b.conn, b.card.params.get("TYPE", "").upper()) for b in st.elements]  # before the split
     nid, coords, nodes = _split(st, nid, coords, nodes)
     elements = _Elements(st)
     resolve_discrete(deck, st.discrete, st.discrete_props, st.elsets, nodes, st.units, st.length)
@@ -97,6 +98,9 @@ def build_mesh(st: DeckState) -> Mesh:
         n_c = resolve_distributing(deck, st.distributing, st.discrete, elsets, node_sets, nodes)
         st.notes.append(f"{n_c} *DISTRIBUTING COUPLING(s): the reference node's translations are the weighted mean "
                         "of its nodes' (CalculiX; rotations not coupled)")
+    n_k = resolve_couplings(st, deck, nodes, parents)
+    if n_k:
+        st.notes.append(f"{n_k} kinematic coupling(s): the coupled DOFs follow the reference node rigidly")
     if st.skipped:
         st.notes.append("cards that do not change the modes of the *FREQUENCY step, skipped: "
                         + ", ".join(f"{k} x{v}" if v > 1 else k for k, v in sorted(st.skipped.items())))
@@ -384,7 +388,12 @@ def _beam_sections(st: DeckState, regions: dict, cells: dict, coords: np.ndarray
             A, Iz, Iy, Iyz, J = A * L**2, I22 * L**4, I11 * L**4, I12 * L**4, J * L**4
         else:
             try:
-                c = abaqus_section(rec["shape"], rec["dims"])
+                if rec["shape"] == "ARBITRARY":
+                    c, closed = arbitrary_section(rec["points"], rec["thickness"])
+                    if not closed:
+                        open_sections.add("ARBITRARY")
+                else:
+                    c = abaqus_section(rec["shape"], rec["dims"])
             except SectionError as e:
                 raise MeshError(f"{rec['where']}: {e}") from None
             A, Iz, Iy, Iyz, J = c.A * L**2, c.I1 * L**4, c.I2 * L**4, c.I12 * L**4, c.J * L**4

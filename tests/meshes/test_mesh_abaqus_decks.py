@@ -290,3 +290,103 @@ def test_open_beam_sections_noted(tmp_path):
     notes = read(tmp_path / "angle.inp").info["notes"]
     assert any(s.startswith("open sections (L): Saint-Venant torsion only") for s in notes)
     assert not any("open sections" in s for s in read(DECKS / "beam_b31_b32.inp").info["notes"])
+
+
+def test_arbitrary_beam_section_in_a_deck(tmp_path):
+    """SECTION=ARBITRARY as Abaqus/CAE writes it: a thin-walled rectangle 4 x 1 mm (midline), a
+    closed one-cell section: bending as the strip sums, the n1 line after the points."""
+    text = (DECKS / "beam_b31_b32.inp").read_text().replace(
+        "*BEAM SECTION, ELSET=STRIP, MATERIAL=STEEL, SECTION=RECT\n0.004, 0.001\n0., 1., 0.",
+        "*BEAM SECTION, ELSET=STRIP, MATERIAL=STEEL, SECTION=ARBITRARY\n4, -0.002, -0.0005, 0.002, -0.0005, 1e-4\n"
+        "0.002, 0.0005, 1e-4\n-0.002, 0.0005, 1e-4\n-0.002, -0.0005, 1e-4\n0., 1., 0.", 1)
+    (tmp_path / "arb.inp").write_text(text)
+    mesh = read(tmp_path / "arb.inp")
+    sec = mesh.deck.beam_sections[0]
+    t, a, b = 1e-4, 0.004, 0.001
+    assert sec.A == pytest.approx(2 * (a + b) * t, rel=1e-12)
+    assert sec.J == pytest.approx(4 * (a * b) ** 2 / (2 * (a + b) / t), rel=1e-12)
+    assert not any("open sections" in s for s in mesh.info["notes"])
+    ma, _ = _solve(tmp_path / "arb.inp", n=2)
+    assert ma.frequencies_hz[0] > 0
+
+
+def _coupled_tip(tmp_path: Path, name: str, form: str) -> Path:
+    """The S8R strip with its tip edge coupled kinematically to a reference node that is held."""
+    text = (DECKS / "plate_s8r.inp").read_text()
+    text = text.replace("*NSET, NSET=CLAMP", "*NODE\n9999, 0.06, 0.006, 0.\n*NSET, NSET=CLAMP", 1)
+    cpl = ("*SURFACE, NAME=TIPS, TYPE=NODE\nTIP\n*COUPLING, CONSTRAINT NAME=C1, REF NODE=9999, SURFACE=TIPS\n*KINEMATIC\n"
+           if form == "coupling" else "*KINEMATIC COUPLING, REF NODE=9999\nTIP, 1, 6\n")
+    text = text.replace("*BOUNDARY\nCLAMP, 1, 6", cpl + "*BOUNDARY\nCLAMP, 1, 6\n9999, 1, 6", 1)
+    deck = tmp_path / name
+    deck.write_text(text)
+    return deck
+
+
+def test_kinematic_coupling_agrees_with_a_clamp(tmp_path):
+    """A tip edge coupled in all six DOFs to a held reference node is a clamped edge: the same
+    modes as *BOUNDARY TIP, 1, 6 (rigid links to a fixed node, to round-off) in both Abaqus forms
+    (*COUPLING + *KINEMATIC on a node surface, *KINEMATIC COUPLING); coupled in 1-3 only, the
+    tip's translations are held and its rotations free: *BOUNDARY TIP, 1, 3. (ccx 2.20 cannot be
+    the check here: given this node surface it leaves the coupling out without a word - the
+    strip stays a cantilever, 112.4 Hz, measured.)"""
+    ma, mesh = _solve(_coupled_tip(tmp_path, "cpl.inp", "coupling"))
+    assert any("1 kinematic coupling(s)" in s for s in mesh.info["notes"])
+    mk, _ = _solve(_coupled_tip(tmp_path, "kc.inp", "kinematic coupling"))
+    clamped = tmp_path / "cc.inp"
+    clamped.write_text((DECKS / "plate_s8r.inp").read_text().replace("*BOUNDARY\nCLAMP, 1, 6", "*BOUNDARY\nCLAMP, 1, 6\n"
+                                                                       "TIP, 1, 6", 1))
+    mc, _ = _solve(clamped)
+    np.testing.assert_allclose(ma.frequencies_hz, mc.frequencies_hz, rtol=1e-8)
+    np.testing.assert_allclose(mk.frequencies_hz, mc.frequencies_hz, rtol=1e-8)
+    part = tmp_path / "kc3.inp"
+    part.write_text(_coupled_tip(tmp_path, "kc3.inp", "kinematic coupling").read_text().replace("TIP, 1, 6\n", "TIP, 1, 3\n", 1))
+    mp, _ = _solve(part)
+    pinned = tmp_path / "pp.inp"
+    pinned.write_text(clamped.read_text().replace("TIP, 1, 6", "TIP, 1, 3"))
+    np.testing.assert_allclose(mp.frequencies_hz, _solve(pinned)[0].frequencies_hz, rtol=1e-8)
+    assert mp.frequencies_hz[0] < 0.9 * mc.frequencies_hz[0]
+
+
+def test_coupling_refusals(tmp_path):
+    text = _coupled_tip(tmp_path, "d.inp", "coupling").read_text()
+    # the tip edge as Abaqus/CAE writes it: an element surface on the edges E2 of the tip elements
+    # (corner and mid-side nodes: the TIP node set) - the same rigid links
+    (tmp_path / "e.inp").write_text(text.replace("*SURFACE, NAME=TIPS, TYPE=NODE\nTIP",
+                                                 "*ELSET, ELSET=TIPEL\n12, 24, 36\n*SURFACE, NAME=TIPS, TYPE=ELEMENT\n"
+                                                 "TIPEL, E2", 1))
+    np.testing.assert_allclose(_solve(tmp_path / "e.inp")[0].frequencies_hz,
+                               _solve(tmp_path / "d.inp")[0].frequencies_hz, rtol=1e-12)
+    (tmp_path / "e2.inp").write_text((tmp_path / "e.inp").read_text().replace("TIPEL, E2", "TIPEL, S3"))
+    with pytest.raises(MeshError, match=r"e2\.inp:\d+: element \*SURFACE face 'S3' of a shell is not supported"):
+        read(tmp_path / "e2.inp")
+    (tmp_path / "f.inp").write_text(text.replace("*KINEMATIC\n", "*DISTRIBUTING\n"))
+    with pytest.raises(MeshError, match=r"f\.inp:\d+: \*COUPLING with \*DISTRIBUTING is not supported"):
+        read(tmp_path / "f.inp")
+    # REF NODE= a set of one node, as Abaqus/CAE writes it: the same; a set of two: refused
+    (tmp_path / "h.inp").write_text(text.replace("REF NODE=9999", "REF NODE=RP", 1).replace(
+        "*NSET, NSET=CLAMP", "*NSET, NSET=RP\n9999\n*NSET, NSET=CLAMP", 1))
+    np.testing.assert_allclose(_solve(tmp_path / "h.inp")[0].frequencies_hz, _solve(tmp_path / "d.inp")[0].frequencies_hz,
+                               rtol=1e-12)
+    (tmp_path / "i.inp").write_text(text.replace("REF NODE=9999", "REF NODE=CLAMP", 1))
+    with pytest.raises(MeshError, match=r"i\.inp:\d+: coupling REF NODE=CLAMP: the set holds \d+ nodes, not one"):
+        read(tmp_path / "i.inp")
+    (tmp_path / "g.inp").write_text(text.replace("*KINEMATIC\n", ""))
+    with pytest.raises(MeshError, match=r"g\.inp:\d+: \*COUPLING without \*KINEMATIC"):
+        read(tmp_path / "g.inp")
+
+
+def test_general_equations_agree_with_ccx(tmp_path):
+    """*EQUATION ties of the tip nodes' z translations to node 25's (u_z,n - u_z,25 = 0) and one
+    with a rotation term (u_z,50 - u_z,25 - 0.003 theta_x,25 = 0: the length unit on the
+    coefficient) - linear constraints, the first term's DOF dependent; against ccx within 2 %."""
+    eq = "*EQUATION\n" + "".join(f"2\n{n}, 3, 1., 25, 3, -1.\n" for n in (75, 100, 125, 150, 175))
+    eq += "3\n50, 3, 1., 25, 3, -1., 25, 4, -0.003\n"
+    text = (DECKS / "plate_s8r.inp").read_text().replace("*BOUNDARY\nCLAMP, 1, 6", eq + "*BOUNDARY\nCLAMP, 1, 6", 1)
+    deck = tmp_path / "eq.inp"
+    deck.write_text(text)
+    ma, mesh = _solve(deck)
+    assert len(mesh.deck.constraints) == 6 and not mesh.deck.equations
+    free, _ = _solve(DECKS / "plate_s8r.inp")
+    assert not np.allclose(ma.frequencies_hz, free.frequencies_hz, rtol=0.02)  # the ties change the modes
+    (tmp_path / "ccx").mkdir()
+    np.testing.assert_allclose(ma.frequencies_hz, _ccx(deck, tmp_path / "ccx"), rtol=0.02)
