@@ -300,10 +300,14 @@ def load_config(path: str | Path | None) -> PlacementConfig:
     if path is None:
         return PlacementConfig()
     path = Path(path)
+    if path.is_dir():
+        raise PlacementError(f"{path}: is a folder, not a placement config file")
     if not path.is_file():
         raise PlacementError(f"{path}: no such placement config file")
-    try:
-        raw = tomllib.loads(path.read_text())
+    try:  # a UTF-8 byte-order mark (Windows editors) is skipped, as in design files and decks
+        raw = tomllib.loads(path.read_text(encoding="utf-8").removeprefix("\ufeff"))
+    except UnicodeDecodeError:
+        raise PlacementError(f"{path}: not a UTF-8 text file") from None
     except tomllib.TOMLDecodeError as exc:
         raise PlacementError(f"{path}: invalid TOML ({exc})") from None
     return parse_config(raw, str(path))

@@ -94,6 +94,9 @@ class Gage:
     def __post_init__(self) -> None:
         if self.surface not in ("top", "bottom"):
             raise SynthesisError(f"gage surface must be 'top' or 'bottom', got {self.surface!r}")
+        if not np.isfinite(self.theta_deg):  # not a NaN plant matrix C later
+            raise SynthesisError(f"gage {self.element}:{self.surface}: the angle THETA must be a "
+                                 f"finite number of degrees, got {self.theta_deg!r}")
         if not (self.noise > 0):
             raise SynthesisError(f"gage {self.label}: noise intensity must be > 0, got {self.noise!r}")
 

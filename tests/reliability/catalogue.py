@@ -627,6 +627,20 @@ def _(t):
     return one_line(fg(t, "run", "d.toml"), "is a folder")
 
 
+@case("F11", "place --config: a folder is 'a folder', a byte-order mark is read")
+def _(t):
+    m = modal(t)
+    (t / "cfg").mkdir()
+    a = one_line(fg(t, "place", m, "--config", "cfg", "--out", "o"), "is a folder")
+    (t / "bom.toml").write_bytes(b"\xef\xbb\xbf" + PLACE_CFG.encode())
+    r = fg(t, "-q", "place", m, "--config", "bom.toml", "--out", "P")
+    return a[0] and r.rc == 0, f"{a[1]} | bom: exit {r.rc} {r.last[:80]}"
+
+
+case("F12", "synth --gage 1:top:nan: the angle named, not 'plant matrix C contains NaN'")(
+    lambda t: _synth_option(t, "the angle THETA", "--gage", "2:top:nan"))
+
+
 @case("F7", "a missing design file is named")
 def _(t):
     return one_line(fg(t, "run", "nope.toml"), "nope.toml")

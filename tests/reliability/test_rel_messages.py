@@ -152,3 +152,24 @@ def test_rel_design_file_messages(tmp_path):
     plain = tmp_path / "plain.toml"
     plain.write_text(SMALL)
     assert load_design(bom).data == load_design(plain).data
+
+
+def test_rel_placement_config_and_gage_messages(tmp_path, capsys):
+    """A folder as ``--config`` is a folder, a BOM in it is skipped; a gage angle of NaN is
+    named at the door (it was "plant matrix C contains NaN or inf" after the model was built)."""
+    from rel_helpers import cli, modal_arrays, one_line_error, write_modal
+
+    from placement.config import load_config
+    from placement.errors import PlacementError
+
+    (tmp_path / "cfg").mkdir()
+    with pytest.raises(PlacementError, match=r"cfg: is a folder, not a placement config file"):
+        load_config(tmp_path / "cfg")
+    (tmp_path / "bom.toml").write_bytes(b"\xef\xbb\xbftheta_step_deg = 30.0\n")
+    assert load_config(tmp_path / "bom.toml").theta_deg == [0.0, 30.0, 60.0, 90.0, 120.0, 150.0]
+    m = write_modal(tmp_path / "m.npz", modal_arrays())
+    for theta in ("nan", "inf"):
+        one_line_error(*cli(["synth", m, "--gage", f"1:top:{theta}", "--method", "h2",
+                             "--arm-length", "0.02", "--out", tmp_path / "S"], capsys)[::2],
+                       "gage 1:top: the angle THETA must be a finite number")
+    assert not (tmp_path / "S").exists()
