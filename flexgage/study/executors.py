@@ -214,6 +214,8 @@ class DaskExecutor(Executor):
                 n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                 scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR)
             self.client = distributed.Client(self.cluster)
+            if workers <= _cpus():  # as the pool: one CPU per worker, else the OS schedules
+                self.client.register_plugin(_pin_plugin(distributed), name="flexgage-pin")
         self.scheduler = scheduler or self.cluster.scheduler_address
         self.workers = len(self.client.scheduler_info().get("workers", {})) or workers
 
@@ -239,6 +241,36 @@ class DaskExecutor(Executor):
         # closing the client releases its futures: the scheduler forgets the tasks (a
         # LocalCluster is shut down with it)
         self.close()
+
+
+def _pin_threads(index: int) -> None:
+    """Bind every thread of this process to the ``index``-th CPU (round robin) of those it
+    may use: the placement stage sizes its thread pool by the CPUs the calling thread may
+    use, and would otherwise run a thread per core in each single-threaded worker."""
+    cpus = sorted(os.sched_getaffinity(0))
+    cpu = {cpus[index % len(cpus)]}
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            os.sched_setaffinity(int(tid), cpu)
+        except OSError:  # pragma: no cover - a thread that ended, a restricted container
+            pass
+
+
+def _pin_plugin(distributed: Any) -> Any:
+    """A worker plugin binding each worker of a ``LocalCluster`` (named 0, 1, ...) to one
+    CPU (:func:`_pin_threads`). Only for the cluster the study starts itself: the workers of
+    a user's scheduler are left as the user started them."""
+
+    class PinToOneCPU(distributed.WorkerPlugin):
+        def setup(self, worker: Any) -> None:
+            if hasattr(os, "sched_setaffinity") and os.path.isdir("/proc/self/task"):
+                try:
+                    index = int(worker.name)
+                except (TypeError, ValueError):
+                    return
+                _pin_threads(index)
+
+    return PinToOneCPU()
 
 
 def _cpus() -> int:

@@ -145,3 +145,20 @@ linspace = [0.08e-3, 0.12e-3, 6]
     fresh = _sweep(design, study, tmp_path / "fresh", "--executor", "serial")
     assert "7 computed, 0 reused" in fresh.stdout
     assert (out / "study.csv").read_bytes() == (tmp_path / "fresh" / "study.csv").read_bytes()
+
+
+def test_local_cluster_workers_are_bound_to_one_cpu_each():
+    """Like the pool's workers, a LocalCluster's: the placement stage sizes its thread pool
+    by the CPUs the task's thread may use (two threads per worker on two cores otherwise)."""
+    if not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("needs 2 CPUs")
+    from placement.run import default_workers
+
+    from flexgage.study.executors import make_executor
+
+    with make_executor("dask", 2) as ex:
+        futs = [ex.submit(os.sched_getaffinity, 0, key=f"cpus-{i}") for i in range(4)]
+        cpus = [ex.result(f) for f in futs]
+        threads = ex.result(ex.submit(default_workers, key="threads"))
+    assert all(len(c) == 1 for c in cpus), cpus
+    assert threads == 1
