@@ -232,6 +232,9 @@ def design_from_mapping(raw: dict[str, Any], path: str | Path | None = None,
         for k in ("file", "head_node_set"):
             if geo[k]:
                 raise DesignError(f'geometry.{k} is only allowed with geometry.kind = "file"')
+        if g.get("units", "m") != "m":  # the generator never reads it: an error, not silence
+            raise DesignError(f'geometry.units = "{g["units"]}" is only read with geometry.kind = '
+                              '"file" (the suspension generator\'s parameters are in metres)')
         for k in ("head_point", "pivot"):
             if geo[k]:
                 raise DesignError(f'geometry.{k} is only allowed with geometry.kind = "file" '

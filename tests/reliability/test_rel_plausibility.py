@@ -85,6 +85,10 @@ def test_rel_materials_the_geometry_does_not_use(tmp_path):
     with pytest.raises(DesignError, match=r"materials.steel: \[materials\] tables are only read "
                                           r"with geometry.kind = \"file\".*youngs_modulus"):
         load_design(d)
+    d.write_text('[geometry]\nunits = "mm"\n' + SMALL)  # the generator works in metres
+    with pytest.raises(DesignError, match=r'geometry.units = "mm" is only read with '
+                                          r'geometry.kind = "file"'):
+        load_design(d)
     # with a file geometry a table no section names is a spare, as in a materials library
     raw = {"geometry": {"kind": "file", "file": str(DECK)},
            "materials": {"alu": {"E": 7e10, "nu": 0.33, "rho": 2700.0}},
