@@ -127,6 +127,14 @@ class Executor:
             self.abort()
 
 
+#: Imported once by the fork server, so that its workers start with what the stage tasks
+#: import (2.5 s of CPU per worker otherwise, on its first task). Imports only: the fork
+#: server computes nothing (no OpenMP pool). A missing optional module is skipped.
+_PRELOAD = ("flexgage.study.tasks", "flexgage.pipeline", "flexgage.stages", "meshes.read",
+            "meshes.suspension_gmsh", "fem.modal_analysis", "fem.file_model", "fem.factor",
+            "placement.run", "placement.lqg", "synthesis", "synthesis.plant", "synthesis.lqg")
+
+
 def _pool_context() -> Any:
     """The multiprocessing context of the pool: ``forkserver`` where there is one (Linux).
 
@@ -134,13 +142,13 @@ def _pool_context() -> Any:
     notebook, the serial study of a benchmark) holds running OpenMP thread pools, and a
     forked child of a process whose GNU OpenMP pool has started deadlocks in its first
     parallel region (CHOLMOD's supernodal factorization in the modes stage: measured, the
-    workers hung for good). The fork server is a fresh process that has imported
-    :mod:`flexgage.study.tasks` once (preload) and computed nothing; workers forked from it
-    start in milliseconds, clean. It exits when the driver dies, and the workers with it
+    workers hung for good). The fork server is a fresh process that has imported the stage
+    code once (:data:`_PRELOAD`) and computed nothing; workers forked from it start in
+    milliseconds, clean. It exits when the driver dies, and the workers with it
     (``PR_SET_PDEATHSIG`` in :func:`_init_worker`)."""
     if "forkserver" in multiprocessing.get_all_start_methods():
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["flexgage.study.tasks"])
+        ctx.set_forkserver_preload(list(_PRELOAD))
         return ctx
     return multiprocessing.get_context("spawn")  # pragma: no cover - not POSIX
 
@@ -206,6 +214,8 @@ class DaskExecutor(Executor):
                 n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                 scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR)
             self.client = distributed.Client(self.cluster)
+            if workers <= _cpus():  # as the pool: one CPU per worker, else the OS schedules
+                self.client.register_plugin(_pin_plugin(distributed), name="flexgage-pin")
         self.scheduler = scheduler or self.cluster.scheduler_address
         self.workers = len(self.client.scheduler_info().get("workers", {})) or workers
 
@@ -231,6 +241,36 @@ class DaskExecutor(Executor):
         # closing the client releases its futures: the scheduler forgets the tasks (a
         # LocalCluster is shut down with it)
         self.close()
+
+
+def _pin_threads(index: int) -> None:
+    """Bind every thread of this process to the ``index``-th CPU (round robin) of those it
+    may use: the placement stage sizes its thread pool by the CPUs the calling thread may
+    use, and would otherwise run a thread per core in each single-threaded worker."""
+    cpus = sorted(os.sched_getaffinity(0))
+    cpu = {cpus[index % len(cpus)]}
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            os.sched_setaffinity(int(tid), cpu)
+        except OSError:  # pragma: no cover - a thread that ended, a restricted container
+            pass
+
+
+def _pin_plugin(distributed: Any) -> Any:
+    """A worker plugin binding each worker of a ``LocalCluster`` (named 0, 1, ...) to one
+    CPU (:func:`_pin_threads`). Only for the cluster the study starts itself: the workers of
+    a user's scheduler are left as the user started them."""
+
+    class PinToOneCPU(distributed.WorkerPlugin):
+        def setup(self, worker: Any) -> None:
+            if hasattr(os, "sched_setaffinity") and os.path.isdir("/proc/self/task"):
+                try:
+                    index = int(worker.name)
+                except (TypeError, ValueError):
+                    return
+                _pin_threads(index)
+
+    return PinToOneCPU()
 
 
 def _cpus() -> int:
