@@ -12,9 +12,9 @@ evaluated by its own protocol, and flexgage's robust multi-rate design for all n
   PES rate (the order of the provided one, 14 states), with the benchmark's multi-rate filters,
   by the multi-model design of :func:`synthesis.multimodel.multimodel_syn` over LT and HT
   with PZT +5 %, minimizing the worst case's 3σ on the fast grid under ``|S| ≤ 7.4 dB`` and
-  disk margin ``≥ 0.55``; then all nine cases are checked and any that misses a bound joins
-  the design (none did). Targets of flexgage issue 14: 3σ ≤ 7.5 %, ``|S|`` ≤ 8 dB, disk
-  margin ≥ 0.5 on all nine cases. Every figure of the result is recomputed independently of
+  disk margin ``≥ 0.55``; then all nine cases are checked and any that misses the issue's
+  bounds (8 dB, 0.5) joins the design (none did). Targets of flexgage issue 14: 3σ ≤ 7.5 %,
+  ``|S|`` ≤ 8 dB, disk margin ≥ 0.5 on all nine cases. Every figure of the result is recomputed independently of
   the design grid: ``|S|`` and the disk margin by hinfnorm of the lifted loop's state space,
   the 3σ by the exact periodic-Lyapunov expectation where it is well conditioned, otherwise by
   quadrature on a 10× finer grid (see :func:`synthesis.hdd.ieej_design.evaluate`).

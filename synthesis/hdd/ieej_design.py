@@ -161,11 +161,14 @@ DESIGN_CASES = (3, 5)
 @small_dense_kernel(_small)
 def robust_design(cases=DESIGN_CASES, s_max_db: float = 7.4, disk_alpha: float = 0.55,
                   extra_poles=(), max_iter: int = 8, rounds: int = 3, step_hz: float = 100.0,
-                  fan_step_hz: float = 8.0, verbose: bool = False):
+                  fan_step_hz: float = 8.0, accept_s_db: float = 8.0, accept_alpha: float = 0.5,
+                  verbose: bool = False):
     """The multi-model design from the benchmark's controller, by rounds: a design over the
     working set ``cases``, then every one of the nine cases evaluated from state space
-    (:func:`evaluate`); the cases that miss ``s_max_db`` or ``disk_alpha`` join the set and the
-    design continues from the current controller (at most ``rounds`` rounds).
+    (:func:`synthesis.multimodel.check_multimodel`); the cases that miss the acceptance bounds
+    ``accept_s_db`` / ``accept_alpha`` (the issue's 8 dB and 0.5; the design bounds
+    ``s_max_db`` / ``disk_alpha`` are tighter, a margin for the cases outside the set) join the
+    set and the design continues from the current controller (at most ``rounds`` rounds).
 
     Returns ``(MultiModelResult, [LiftedCase] of all nine cases, log)``, ``log`` a list of
     ``{"cases", "iterations", "worst_cost", "violating"}`` per round; the controller keeps the
@@ -187,8 +190,8 @@ def robust_design(cases=DESIGN_CASES, s_max_db: float = 7.4, disk_alpha: float =
         K = res.K
         history += res.history if not history else res.history[1:]
         checks = check_multimodel([lc.G0 for lc in lcs], K)
-        bad = [c for c, ch in enumerate(checks) if not ch.stable or ch.s_peak > 10 ** (s_max_db / 20) * 1.001
-               or ch.disk_alpha < disk_alpha * 0.999]
+        bad = [c for c, ch in enumerate(checks) if not ch.stable or ch.s_peak > 10 ** (accept_s_db / 20)
+               or ch.disk_alpha < accept_alpha]
         log.append({"cases": list(work), "iterations": int(res.info["iterations"]),
                     "worst_cost": float(res.history[-1]), "violating": bad})
         new = [c for c in bad if c not in work]

@@ -91,3 +91,20 @@ def test_flexgage_example_ieej_quick(tmp_path):
     assert worst["three_sigma_pct"] < 0.6 * res["worst_benchmark"]["three_sigma_pct"]
     for f in ("report.html", "results.json", "ieej_bode.png", "ieej_sensitivity.png", "ieej_pes_spectrum.png"):
         assert (tmp_path / f).stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_robust_design_reproduces_the_stored_controller():
+    """The full run's design path (``flexgage example ieej`` without ``--quick``): one round
+    over LT/HT with PZT +5 %, no case of the nine misses a bound afterwards (checked inside
+    by hinfnorm of every lifted loop), the worst-case cost never increases, and the result has
+    the stored controller's |S| peaks (the stored file is this run's output)."""
+    res, lcs, log = d.robust_design()
+    assert [r["cases"] for r in log] == [[3, 5]] and log[0]["violating"] == []
+    assert all(np.diff(res.history) <= 1e-12 * res.history[0])
+    assert res.history[-1] < 0.25 * res.history[0]          # variance: 3σ halved at least
+    from synthesis.multimodel import check_multimodel
+    new = check_multimodel([lc.G0 for lc in lcs], res.K)
+    old = check_multimodel([lc.G0 for lc in lcs], _stored())
+    for a, b in zip(new, old):
+        assert a.stable and 20 * np.log10(a.s_peak) == pytest.approx(20 * np.log10(b.s_peak), abs=0.05)
