@@ -59,6 +59,7 @@ import hashlib
 import json
 import logging
 import os
+import re
 import shutil
 import socket
 import time
@@ -82,6 +83,9 @@ CACHE_ENV = "FLEXGAGE_CACHE"
 #: Version of the ``entry.json`` layout; entries of another format are misses.
 FORMAT = 2
 _META = "entry.json"
+#: Names of entry folders (:meth:`Cache._dir`); any other folder in the root is not flexgage's
+#: and is never listed, verified or removed (``--cache ~`` must not prune a home folder).
+_ENTRY_NAME = re.compile(r"[a-z][a-z0-9_]*-[0-9a-f]{20}")
 
 T = TypeVar("T")
 
@@ -361,8 +365,8 @@ class Cache:
         if not self.root.is_dir():
             return out
         for d in sorted(self.root.iterdir()):
-            if d.name.startswith(".") or not d.is_dir() or d.is_symlink():
-                continue
+            if not _ENTRY_NAME.fullmatch(d.name) or not d.is_dir() or d.is_symlink():
+                continue  # not an entry: a user's folder or file is never touched
             stage, _, _ = d.name.rpartition("-")
             try:
                 meta = json.loads((d / _META).read_text(encoding="utf-8"))

@@ -150,6 +150,28 @@ def test_rel_prune_and_info(tmp_path):
         c.prune(keep=-1)
 
 
+def test_rel_prune_never_touches_folders_it_did_not_create(tmp_path, capsys):
+    """``--cache`` (or $FLEXGAGE_CACHE) pointed at a user's folder: ``prune --all`` removed every
+    folder there as an "invalid entry" (no entry.json). Only folders named like entries
+    (``STAGE-<20 hex>``) are entries; a torn one of those is still removed."""
+    from rel_helpers import cli
+
+    home = tmp_path / "home"
+    (home / "photos").mkdir(parents=True)
+    (home / "photos" / "a.jpg").write_bytes(b"jpg")
+    (home / "src-code").mkdir()
+    (home / "notes.txt").write_text("mine")
+    c = Cache(home)
+    entry = c.put("modes", KEY, _writer)
+    torn = home / f"mesh-{'ab' * 10}"
+    torn.mkdir()
+    assert [e.path for e in c.entries()] == [torn, entry]
+    c.close()  # its lease on the entry it wrote would keep it (in use)
+    assert cli(["cache", "prune", "--cache", home, "--all"], capsys)[0] == 0
+    assert sorted(p.name for p in home.iterdir()) == ["notes.txt", "photos", "src-code"]
+    assert (home / "photos" / "a.jpg").read_bytes() == b"jpg"
+
+
 def test_rel_prune_keeps_entries_in_use(tmp_path):
     """A run (another Cache) holding an entry keeps it through a prune; once the run has
     ended, the prune removes it. The pruner's own leases do not keep its entries."""
