@@ -258,6 +258,18 @@ def _(t):
     return a[0] and b[0] and snapshot(d) == {"report.html": hashlib.sha256(b"<p>my report</p>").hexdigest()}, b[1]
 
 
+@case("A11", "cache prune --all with --cache pointed at a user's folder deletes nothing of theirs")
+def _(t):
+    home = t / "home"
+    (home / "photos").mkdir(parents=True)
+    (home / "photos" / "a.jpg").write_bytes(b"jpg")
+    (home / "notes.txt").write_text("mine")
+    before = snapshot(home)
+    r = fg(t, "cache", "prune", "--cache", home, "--all")
+    return r.rc == 0 and snapshot(home) == before and (home / "photos").is_dir(), \
+        f"exit {r.rc}: {r.out.strip().splitlines()[-1:] or r.last}"
+
+
 # -- B: cache -----------------------------------------------------------------------------
 def _corrupt(t: Path, stage: str, rel: str, edit: Callable[[Path], None], result: str) -> tuple[bool, str]:
     w = warm(t)
