@@ -87,9 +87,13 @@ def material_problem(model, si: bool = False) -> str | None:
             c2 = float(np.float64(m.E) / np.float64(m.rho)) if m.rho > 0 else None
         # rho = 0: massless (a deck's beams carrying concentrated masses), no wave speed
         if c2 is not None and not (np.isfinite(c2) and SPEED2_RANGE[0] <= c2 <= SPEED2_RANGE[1]):
+            # the culprit: a density or modulus no consistent unit system from um-g-s to
+            # SI gives (SI 8000 kg/m^3 is 7.8e-9 in mm-tonne-s, 7e-4 in in-lbf-s)
+            culprit = ("the density" if not 1e-15 <= m.rho <= 1e6 else
+                       "the modulus" if not 1e-3 <= m.E <= 1e14 else "the density and the modulus")
             return (f"{where}: E / rho = {c2:.4g} (Young's modulus E = {m.E:.4g}, density rho = "
                     f"{m.rho:.4g}) is no solid's in any unit system [{SPEED2_RANGE[0]:.0e}, "
-                    f"{SPEED2_RANGE[1]:.0e}]; check the density and the modulus")
+                    f"{SPEED2_RANGE[1]:.0e}]; check {culprit}")
         if si:
             for key, value, (lo, hi), unit in (("Young's modulus E", m.E, MODULUS_RANGE, "Pa"),
                                                ("density rho", m.rho, DENSITY_RANGE, "kg/m^3")):

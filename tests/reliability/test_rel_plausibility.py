@@ -38,6 +38,7 @@ def test_rel_impossible_material_refused_before_the_solve(tmp_path):
         modal_analysis(model, n=n)
     msg = str(e.value)
     assert "density rho = 1e-300" in msg and "material 'steel' (shell region 'plate')" in msg, msg
+    assert msg.endswith("check the density"), msg
 
 
 @pytest.mark.parametrize("card, value, fragment", [
