@@ -258,6 +258,18 @@ def _(t):
     return a[0] and b[0] and snapshot(d) == {"report.html": hashlib.sha256(b"<p>my report</p>").hexdigest()}, b[1]
 
 
+@case("A11", "cache prune --all with --cache pointed at a user's folder deletes nothing of theirs")
+def _(t):
+    home = t / "home"
+    (home / "photos").mkdir(parents=True)
+    (home / "photos" / "a.jpg").write_bytes(b"jpg")
+    (home / "notes.txt").write_text("mine")
+    before = snapshot(home)
+    r = fg(t, "cache", "prune", "--cache", home, "--all")
+    return r.rc == 0 and snapshot(home) == before and (home / "photos").is_dir(), \
+        f"exit {r.rc}: {r.out.strip().splitlines()[-1:] or r.last}"
+
+
 # -- B: cache -----------------------------------------------------------------------------
 def _corrupt(t: Path, stage: str, rel: str, edit: Callable[[Path], None], result: str) -> tuple[bool, str]:
     w = warm(t)
@@ -625,6 +637,20 @@ def _(t):
 def _(t):
     (t / "d.toml").mkdir()
     return one_line(fg(t, "run", "d.toml"), "is a folder")
+
+
+@case("F11", "place --config: a folder is 'a folder', a byte-order mark is read")
+def _(t):
+    m = modal(t)
+    (t / "cfg").mkdir()
+    a = one_line(fg(t, "place", m, "--config", "cfg", "--out", "o"), "is a folder")
+    (t / "bom.toml").write_bytes(b"\xef\xbb\xbf" + PLACE_CFG.encode())
+    r = fg(t, "-q", "place", m, "--config", "bom.toml", "--out", "P")
+    return a[0] and r.rc == 0, f"{a[1]} | bom: exit {r.rc} {r.last[:80]}"
+
+
+case("F12", "synth --gage 1:top:nan: the angle named, not 'plant matrix C contains NaN'")(
+    lambda t: _synth_option(t, "the angle THETA", "--gage", "2:top:nan"))
 
 
 @case("F7", "a missing design file is named")
