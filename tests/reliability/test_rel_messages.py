@@ -173,3 +173,21 @@ def test_rel_placement_config_and_gage_messages(tmp_path, capsys):
                              "--arm-length", "0.02", "--out", tmp_path / "S"], capsys)[::2],
                        "gage 1:top: the angle THETA must be a finite number")
     assert not (tmp_path / "S").exists()
+
+
+def test_rel_study_file_messages(tmp_path):
+    """``flexgage sweep``'s study file at the door like the design file: a folder is a
+    folder, a UTF-8 byte-order mark is skipped."""
+    from flexgage.design import default_design
+    from flexgage.errors import DesignError
+    from flexgage.study import load_study
+
+    d = default_design()
+    (tmp_path / "s.toml").mkdir()
+    with pytest.raises(DesignError, match=r"s\.toml: is a folder, not a study file"):
+        load_study(tmp_path / "s.toml", d)
+    text = ('[study]\nkind = "grid"\n[parameters."synthesis.method"]\nvalues = ["h2", "hinf"]\n')
+    (tmp_path / "bom.toml").write_bytes(b"\xef\xbb\xbf" + text.encode())
+    (tmp_path / "plain.toml").write_text(text)
+    bom, plain = load_study(tmp_path / "bom.toml", d), load_study(tmp_path / "plain.toml", d)
+    assert bom.points == plain.points and len(plain.points) == 2
