@@ -129,7 +129,8 @@ def test_shapes_mixed_mesh_and_geometry():
     assert g.centroids.shape == (5, 3) and g.areas.shape == (5,)
     np.testing.assert_allclose(g.areas.sum(), 2.0)
     np.testing.assert_allclose(g.normals, np.tile([0, 0, 1.0], (5, 1)))
-    assert list(g.regions) == ["plate"] * 5 and list(g.ids) == [1, 2, 1, 2, 3]
+    # element numbers name one element across kinds: the quads number on after the triangles
+    assert list(g.regions) == ["plate"] * 5 and list(g.ids) == [1, 2, 3, 4, 5]
     # linearity: one mode at a time equals the batch (also across the internal mode chunks)
     t1, _ = surface_strain(model, U[:, :, 2])
     np.testing.assert_allclose(t1, top[2])
