@@ -30,6 +30,8 @@ def run(args: argparse.Namespace) -> int:
     from flexgage.errors import DesignError
 
     path = Path(args.path)
+    if path.is_symlink():  # followed, as a symlinked --out: the link is the user's, kept
+        path = path.resolve()
     if path.exists() and not args.force:
         raise DesignError(f"{path} exists; use --force to overwrite it")
     if path.is_dir():

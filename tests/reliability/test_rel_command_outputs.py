@@ -245,3 +245,15 @@ def test_rel_example_signal_leaves_nothing(tmp_path, monkeypatch, capsys, sig):
     code = cli(["example", "chen_rpt", "--out", tmp_path / "ex"], capsys)[0]
     assert code == (130 if sig == signal.SIGINT else 143)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_rel_init_follows_a_symlink(tmp_path, capsys):
+    """``flexgage init --force LINK`` writes the link's target; the link (the user's) stays."""
+    target = tmp_path / "real.toml"
+    target.write_text("# old\n")
+    link = tmp_path / "design.toml"
+    link.symlink_to(target)
+    one_line_error(*cli(["init", link], capsys)[::2], "exists", "--force")
+    assert cli(["init", link, "--force"], capsys)[0] == 0
+    assert link.is_symlink() and "[geometry" in target.read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["design.toml", "real.toml"]
