@@ -184,16 +184,14 @@ class Study:
 def load_study(path: str | Path, design: Design) -> Study:
     """Read and validate a study file against ``design``."""
     p = Path(path)
-    if p.is_dir():
-        raise DesignError(f"{p}: is a folder, not a study file; give the .toml file")
     if not p.is_file():
-        raise DesignError(f"{p}: no such study file")
+        raise DesignError(f"{p}: " + ("is a folder, not a study file; give the .toml file"
+                                      if p.is_dir() else "no such study file"))
     try:
         text = p.read_text(encoding="utf-8")
     except UnicodeDecodeError:
         raise DesignError(f"{p}: not a UTF-8 text file") from None
-    # a UTF-8 byte-order mark (Windows editors) is skipped, as in design files and decks
-    return parse_study(text.removeprefix("\ufeff"), design, p)
+    return parse_study(text.removeprefix("\ufeff"), design, p)  # a BOM skipped, as in designs
 
 
 def _flatten(where: str, raw: Any, prefix: str = "") -> dict[str, dict]:
