@@ -231,6 +231,7 @@ def _small(*args, **kw) -> int:
 def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost: Sequence, *,
                    s_max: float | None = None, disk_alpha: float | None = None,
                    t_max: float | None = None, integral: bool | None = None,
+                   keep_integral_gain: bool = False,
                    extra_poles: Sequence[complex] = (), max_iter: int = 30, rtol: float = 1e-3, solver: str = "CLARABEL",
                    verbose: bool = False) -> MultiModelResult:
     """One discrete controller for a list of plants (see the module docstring for the method).
@@ -261,6 +262,10 @@ def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost:
     integral : bool, optional
         Keep ``Y(1) = 0`` (integral action); default: when ``K0`` has a pole at ``z = 1``.
         Channels of ``K0`` with a finite DC gain keep it finite (``X_j(1) = 0``).
+    keep_integral_gain : bool
+        Keep the integral gains ``k_j = lim (z − 1) K_j(z)`` of ``K0`` (linear: ``X_j(1) =
+        k_j Y'(1)``); else the optimizer may shrink them, leaving a closed-loop pole next to
+        ``z = 1`` (a near pole-zero cancellation: slow rejection of constant input disturbances).
     extra_poles : sequence of complex
         Further basis poles (``|z| < 1``; one of each conjugate pair): the result's order is
         ``K0``'s plus their number (with conjugates). They raise the order, not fix poles —
@@ -339,6 +344,13 @@ def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost:
         x1 = dx0 + Cx0 @ y1
         scale_x = np.abs(dx0) + np.abs(Cx0) @ np.abs(y1)
         finite_dc = [j for j in range(p) if abs(x1[j]) <= 1e-6 * max(scale_x[j], 1e-300)]
+    # integral gains (K ≈ k_j / (z − 1) near z = 1, k_j = X_j(1) / Y'(1), Y'(1) = −c_y y2)
+    # of K0 kept when asked: X_j(1) + k_j c_y y2 = 0 is linear in θ
+    keep_ki = []
+    if integral and keep_integral_gain:
+        y2 = np.linalg.solve(np.eye(n) - Ab, y1)
+        dY1 = -float(cy0 @ y2)
+        keep_ki = [(j, float(x1[j]) / dY1) for j in range(p) if j not in finite_dc]
 
     def evaluate(theta):
         v = v0 + E @ theta
@@ -396,6 +408,12 @@ def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost:
         if integral:
             ny1 = float(np.linalg.norm(y1 @ Tdir[:n]))  # row scaled: basis poles near z = 1 make y1 large
             cons.append((1.0 + y1 @ th[:n]) / ny1 == 0)
+            for j, kj in keep_ki:   # X_j(1) − k_j Y'(1) = 0
+                row = np.zeros(nth)
+                row[:n] = kj * y2
+                row[n + j] = 1.0
+                row[n + p + j * n:n + p + (j + 1) * n] = y1
+                cons.append(row @ th / float(np.linalg.norm(row @ Tdir)) == 0)
             for j in finite_dc:   # X_j(1) = d_x[j] + C_x[j] y1 = 0
                 row = np.zeros(nth)
                 row[n + j] = 1.0

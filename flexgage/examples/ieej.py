@@ -176,9 +176,10 @@ def run(out_dir: Path, design: bool = True, max_iter: int = 8) -> dict:
          "paragraphs": [
              "3σ of the head position in % of the track pitch (mean over the fast grid: the exact "
              "periodic-Lyapunov expectation where it agrees with a quadrature of the lifted "
-             "loop's spectrum within 1 %, else the quadrature — flexgage's loops keep a "
-             "closed-loop pole within 1e-4 of z = 1, a near cancellation at DC where |S| is "
-             "below 1e-7, which leaves the Lyapunov solution without digits), sensitivity peak "
+             "loop's spectrum within 1 %, else the quadrature — flexgage's controller comes "
+             "from coprime factors as a strongly non-normal realization, and with the slowest "
+             "closed-loop pole at 0.99963 (the provided controller's integral pole, kept) the "
+             "Lyapunov solution depends on the realization), sensitivity peak "
              "and symmetric disk margin of the multi-rate loop broken at "
              "the PES sampler (lifted; hinfnorm of the state space, no grid). flexgage's "
              f"controller ({K1.nstates} states, the benchmark's multi-rate filters) is one design "

@@ -162,13 +162,17 @@ DESIGN_CASES = (3, 5)
 def robust_design(cases=DESIGN_CASES, s_max_db: float = 7.4, disk_alpha: float = 0.55,
                   extra_poles=(), max_iter: int = 8, rounds: int = 3, step_hz: float = 100.0,
                   fan_step_hz: float = 8.0, accept_s_db: float = 8.0, accept_alpha: float = 0.5,
-                  verbose: bool = False):
+                  keep_integral_gain: bool = True, verbose: bool = False):
     """The multi-model design from the benchmark's controller, by rounds: a design over the
     working set ``cases``, then every one of the nine cases evaluated from state space
     (:func:`synthesis.multimodel.check_multimodel`); the cases that miss the acceptance bounds
     ``accept_s_db`` / ``accept_alpha`` (the issue's 8 dB and 0.5; the design bounds
     ``s_max_db`` / ``disk_alpha`` are tighter, a margin for the cases outside the set) join the
     set and the design continues from the current controller (at most ``rounds`` rounds).
+
+    ``keep_integral_gain`` keeps the provided controller's integral gain (without it the
+    optimizer shrank it: a closed-loop pole at z = 0.9999928 in every case, a near
+    cancellation; with it the slowest pole is the provided controller's, 0.999626).
 
     Returns ``(MultiModelResult, [LiftedCase] of all nine cases, log)``, ``log`` a list of
     ``{"cases", "iterations", "worst_cost", "violating"}`` per round; the controller keeps the
@@ -186,7 +190,7 @@ def robust_design(cases=DESIGN_CASES, s_max_db: float = 7.4, disk_alpha: float =
         res = multimodel_syn([lcs[c].G0 for c in work], K, omega, [costs[c] for c in work],
                              s_max=10 ** (s_max_db / 20), disk_alpha=disk_alpha,
                              extra_poles=extra_poles if res is None else (), max_iter=max_iter,
-                             verbose=verbose)
+                             keep_integral_gain=keep_integral_gain, verbose=verbose)
         K = res.K
         history += res.history if not history else res.history[1:]
         checks = check_multimodel([lc.G0 for lc in lcs], K)
@@ -224,8 +228,8 @@ def evaluate(K: ct.StateSpace, cases=range(9), lifted=None) -> list[dict]:
 
     The 3σ is the exact expectation on the fast grid (:func:`.ieej.expected_3sigma`: periodic
     Lyapunov and RRO steady state) when it agrees with the quadrature of
-    :func:`quadrature_3sigma` within 1 %; otherwise (closed-loop poles within 1e-4 of z = 1
-    with strongly non-normal realizations make the Lyapunov solution lose its digits) the
+    :func:`quadrature_3sigma` within 1 %; otherwise (slow closed-loop poles with strongly
+    non-normal controller realizations make the Lyapunov solution depend on the realization) the
     quadrature, with both in the row (``three_sigma_lyapunov_pct``, ``three_sigma_quadrature_pct``,
     ``three_sigma_method``).
     """

@@ -82,3 +82,31 @@ def test_multimodel_falls_back_when_the_cone_solver_fails():
     assert res.cost.max() < res.cost_initial.max()
     for c in check_multimodel(plants, res.K):
         assert c.stable and c.s_peak <= s_max * (1 + 2e-3) and c.disk_alpha >= 0.5 * (1 - 2e-3)
+
+
+def _integral_gain(K):
+    """lim (z − 1) K(z) at z → 1: the residue C v wᵀ B / (wᵀ v) of K's pole at 1."""
+    import scipy.linalg as sla
+
+    lam, W, V = sla.eig(np.asarray(K.A), left=True, right=True)
+    i = int(np.argmin(abs(lam - 1.0)))
+    assert abs(lam[i] - 1.0) < 1e-9
+    v, w = V[:, i], W[:, i]
+    return float(np.real((np.asarray(K.C) @ v) * (np.conj(w) @ np.asarray(K.B))[0] / (np.conj(w) @ v))[0])
+
+
+def test_multimodel_keeps_the_integral_gain_when_asked():
+    """keep_integral_gain: the result's integral gain equals K0's (a linear equality), the
+    bounds still hold plant by plant."""
+    plants = [_plant(f) for f in (2700.0, 3300.0)]
+    K0 = _initial_controller()
+    W = ct.ss(ct.c2d(ct.tf([1.0], [1 / (2 * math.pi * 200), 1.0]), T, "zoh"))
+    om = 2 * math.pi * np.concatenate([np.logspace(0, 3, 80)[:-1], np.linspace(1000.0, 10000.0, 300)])
+    phi = np.abs(frequency_response(W, om)[:, 0, 0]) ** 2 * np.gradient(om * T) / math.pi
+    s_max = 10 ** (6 / 20)
+    res = multimodel_syn(plants, K0, om, [phi, phi], s_max=s_max, disk_alpha=0.5, max_iter=3,
+                         keep_integral_gain=True)
+    assert res.cost.max() < res.cost_initial.max()
+    assert _integral_gain(res.K) == pytest.approx(_integral_gain(K0), rel=1e-4)
+    for c in check_multimodel(plants, res.K):
+        assert c.stable and c.s_peak <= s_max * (1 + 1e-2)   # the bound holds on the grid; 1 % between
