@@ -81,7 +81,8 @@ class MultiModelResult(NamedTuple):
 
     K : control.StateSpace
         The controller at the plants' sample time (input the PES, outputs the ``p`` controls),
-        ``u = K e`` with ``e = r − y`` (negative feedback).
+        ``u = K e`` with ``e = r − y`` (negative feedback), in a well-conditioned realization
+        (real Schur form, balanced).
     cost : numpy.ndarray
         ``J_i`` per plant on the grid (the H2 cost, in the units of ``M``).
     cost_initial : numpy.ndarray
@@ -207,6 +208,24 @@ def _controller(Ab, b, cy, dx, Cx, dt, names) -> ct.StateSpace:
     A = Ab - b @ cy[None, :]
     C = Cx - dx[:, None] @ cy[None, :]
     return ct.ss(A, b, C, dx[:, None], dt, inputs=["pes"], outputs=names)
+
+
+def _conditioned(K: ct.StateSpace) -> ct.StateSpace:
+    """The same controller in a well-conditioned realization: real Schur form (orthogonal),
+    then a diagonal power-of-two balancing (:func:`synthesis._lti.balance_states`). The
+    coprime-factor realization (2) is strongly non-normal (‖A‖ ~ 1e7 on the IEEJ design);
+    this one had ‖A‖ ~ 2e4, and the periodic-Lyapunov variance of its loops agrees with a
+    frequency-domain quadrature to 3e-4 where the raw realization was 2 % off."""
+    import scipy.linalg as sla
+
+    from ._lti import balance_states
+
+    A, B, C, D = (np.atleast_2d(np.asarray(M, float)) for M in (K.A, K.B, K.C, K.D))
+    if not K.nstates:
+        return K
+    T, Z = sla.schur(A, output="real")
+    A2, B2, C2, _ = balance_states(T, Z.T @ B, C @ Z)
+    return ct.ss(A2, B2, C2, D, K.dt, inputs=list(K.input_labels), outputs=list(K.output_labels))
 
 
 def _unpack(theta, n, p):
@@ -512,7 +531,7 @@ def multimodel_syn(plants: Sequence, K0: ct.StateSpace, omega: np.ndarray, cost:
             converged = True
             break
     cy, dx, Cx = _unpack(theta, n, p)
-    K = _controller(Ab, b, cy, dx, Cx, dt, list(K0.output_labels))
+    K = _conditioned(_controller(Ab, b, cy, dx, Cx, dt, list(K0.output_labels)))
     S = [v[:, 0] / Pi for Pi in P]
     info = dict(iterations=it, halvings=halvings, converged=converged, solver=solver,
                 integral=integral, finite_dc_channels=finite_dc, fallbacks=fallbacks, solver_failures=failures,

@@ -176,10 +176,8 @@ def run(out_dir: Path, design: bool = True, max_iter: int = 8) -> dict:
          "paragraphs": [
              "3σ of the head position in % of the track pitch (mean over the fast grid: the exact "
              "periodic-Lyapunov expectation where it agrees with a quadrature of the lifted "
-             "loop's spectrum within 1 %, else the quadrature — flexgage's controller comes "
-             "from coprime factors as a strongly non-normal realization, and with the slowest "
-             "closed-loop pole at 0.99963 (the provided controller's integral pole, kept) the "
-             "Lyapunov solution depends on the realization), sensitivity peak "
+             "loop's spectrum within 1 %, else the quadrature; the method is in results.json), "
+             "sensitivity peak "
              "and symmetric disk margin of the multi-rate loop broken at "
              "the PES sampler (lifted; hinfnorm of the state space, no grid). flexgage's "
              f"controller ({K1.nstates} states, the benchmark's multi-rate filters) is one design "

@@ -45,6 +45,9 @@ def test_stored_design_meets_the_targets(case):
     3σ ≤ 7.5 % of the track pitch, |S| ≤ 8 dB, disk margin ≥ 0.5, the multi-rate loop stable."""
     r = d.evaluate(_stored(), cases=[case])[0]
     assert r["stable"] and r["spectral_radius"] < 1.0
+    # the stored realization (real Schur, balanced) is well conditioned: the exact
+    # expectation agrees with the quadrature within 1 % and is the one reported
+    assert r["three_sigma_method"] == "periodic Lyapunov"
     assert r["three_sigma_pct"] <= 7.5 and r["s_peak_db"] <= 8.0 and r["disk_alpha"] >= 0.5
     assert r["three_sigma_pct"] < 0.6 * ieej.expected_3sigma(ieej.benchmark_loop(case))["3sigma_pct"]
 
