@@ -10,6 +10,9 @@ naming the stage that was running (:func:`set_activity`, called by
 
 Python delivers signals between bytecodes: a single long call into compiled code (one
 sparse factorization, one interior-point solve) finishes before the exception is raised.
+An exception raised by the alarm where the interpreter cannot propagate it (a finalizer, a
+library's bare ``except``) is lost; so every stage boundary (:func:`set_activity`) also
+compares the clock with the deadline and stops there, naming the stage that overran.
 
 >>> import time
 >>> try:
@@ -26,11 +29,14 @@ from __future__ import annotations
 import contextlib
 import signal
 import threading
+import time
 from collections.abc import Iterator
 
-__all__ = ["Terminated", "TimeLimitExceeded", "guarded", "set_activity"]
+__all__ = ["Terminated", "TimeLimitExceeded", "check_time_limit", "guarded", "set_activity"]
 
 _activity: list[str] = [""]
+#: (monotonic deadline, timeout in s) of the guarded command, or None
+_deadline: list[tuple[float, float] | None] = [None]
 
 
 class Terminated(BaseException):
@@ -45,8 +51,25 @@ class TimeLimitExceeded(BaseException):
     """The command ran longer than ``--timeout``."""
 
 
+def _limit_message(timeout: float) -> str:
+    where = f" during the {_activity[0]} stage" if _activity[0] else ""
+    return f"time limit of {timeout:g} s reached (--timeout){where}"
+
+
+def check_time_limit() -> None:
+    """On the main thread of a guarded command whose deadline has passed, raise
+    :class:`TimeLimitExceeded` naming the activity that overran (the alarm's own exception
+    may have been lost). Called at every stage boundary and before results are committed."""
+    d = _deadline[0]
+    if d is not None and threading.current_thread() is threading.main_thread() \
+            and time.monotonic() >= d[0]:
+        raise TimeLimitExceeded(_limit_message(d[1]))
+
+
 def set_activity(name: str) -> None:
-    """Record what is running (a stage name), for the time-limit message."""
+    """Record what is running (a stage name), for the time-limit message; a stage boundary
+    (:func:`check_time_limit`)."""
+    check_time_limit()
     _activity[0] = name
 
 
@@ -62,8 +85,7 @@ def guarded(timeout: float | None = None) -> Iterator[None]:
         raise Terminated(signum)
 
     def on_alarm(signum, frame):
-        where = f" during the {_activity[0]} stage" if _activity[0] else ""
-        raise TimeLimitExceeded(f"time limit of {timeout:g} s reached (--timeout){where}")
+        raise TimeLimitExceeded(_limit_message(timeout))
 
     sigs = [signal.SIGTERM] + ([signal.SIGHUP] if hasattr(signal, "SIGHUP") else [])
     old = {s: signal.signal(s, on_term) for s in sigs}
@@ -75,10 +97,13 @@ def guarded(timeout: float | None = None) -> Iterator[None]:
         old[signal.SIGALRM] = signal.signal(signal.SIGALRM, on_alarm)
         signal.setitimer(signal.ITIMER_REAL, timeout)
     set_activity("")
+    if timed:
+        _deadline[0] = (time.monotonic() + timeout, timeout)
     try:
         yield
     finally:
         if timed:
             signal.setitimer(signal.ITIMER_REAL, 0)
+            _deadline[0] = None
         for s, h in old.items():
             signal.signal(s, h)

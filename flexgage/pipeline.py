@@ -30,6 +30,7 @@ from .design import Design, canonical_json, sha256_text, to_toml
 from .errors import DesignError
 from .outputs import (JOURNAL, MANIFEST, ResultsFolder, check_output_dir, check_writable,
                       read_manifest, remove_leftovers)
+from .limits import check_time_limit
 from .progress import Progress
 from .stages import NAMES
 from .stages.base import DesignView, Stage, environment_fingerprint, source_fingerprint, stage_key
@@ -225,6 +226,7 @@ def _run(design: Design, outp: Path, tasks: list[Any], cache: Cache, *, force: b
     inputs = [p for p in (design.path, design.mesh_file) if p is not None]
     with ResultsFolder(outp, force=force, inputs=inputs) as rf:
         _write_results(design, values, records, summary, rf)
+        check_time_limit()  # a lost alarm must not publish a run that overran --timeout
         rf.commit()
     report_path = outp / "report.html" if "report" in values else None
     prog.message(f"wrote {outp}")

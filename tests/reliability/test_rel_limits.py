@@ -212,3 +212,22 @@ def test_rel_lmi_size_refused_before_the_solve():
     with max_memory(1000), pytest.raises(ResourceLimitError, match=r"LMI\(s\) of sizes up to"):
         hinfsyn(P, 1, 1, method="lmi")
     assert hinfsyn(P, 1, 1, method="lmi")[2] > 0  # the default limit lets it run
+
+
+def test_rel_timeout_holds_when_the_alarm_is_lost():
+    """The alarm's exception can be lost where Python cannot propagate it (a finalizer, a
+    library's bare except): the next stage boundary stops the command, naming the stage that
+    overran (flaky before: a whole small run completed under --timeout 1.5 about 1 in 20)."""
+    import time
+
+    from flexgage.limits import TimeLimitExceeded, guarded, set_activity
+
+    with pytest.raises(TimeLimitExceeded, match=r"0.05 s reached \(--timeout\) during the modes stage"):
+        with guarded(timeout=0.05):
+            set_activity("modes")
+            try:
+                time.sleep(0.3)
+            except TimeLimitExceeded:
+                pass  # what a swallowing library does
+            set_activity("placement")
+    set_activity("after")  # outside the guarded command: no deadline
