@@ -405,19 +405,10 @@ def solve_modes(
 
 
 def _solve_modes(
-    K,
-    M,
-    n: int | None = None,
-    f_max: float | None = None,
-    sigma: float | None = None,
-    dense_below: int = DENSE_BELOW,
-    check: bool = True,
-    rigid_tol: float = 1e-12,
-    tol: float = 0.0,
-    max_band_modes: int = 2000,
-    dof_groups: np.ndarray | None = None,
-    backend: Backend = SUPERLU,
+    K, M, n: int | None, f_max: float | None, sigma: float | None, dense_below: int, check: bool,
+    rigid_tol: float, tol: float, max_band_modes: int, dof_groups: np.ndarray | None, backend: Backend,
 ) -> ModalResult:
+    # the body of solve_modes (its defaults and docstring), inside its one-BLAS-thread limit
     t0 = time.perf_counter()
     K = _as_csc(K, "K")
     M = _as_csc(M, "M")
