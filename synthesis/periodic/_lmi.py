@@ -1,4 +1,5 @@
-"""Small cvxpy helpers for the periodic LMIs (symmetric block matrices, sizes, solving)."""
+"""Small cvxpy helpers for the periodic LMIs (symmetric block matrices, sizes, solving) and the
+structural-zero algebra that keeps the products of the change of variables (11) affine."""
 
 from __future__ import annotations
 
@@ -88,3 +89,37 @@ def sizes(prob: cp.Problem) -> dict:
     psd = [c.args[0].shape[0] for c in prob.constraints if isinstance(c, cp.constraints.PSD)]
     return {"n_variables": int(sum(v.size for v in prob.variables())),
             "lmi_dims": psd, "n_lmis": len(psd)}
+
+
+# tiny algebra where ``None`` is a structural zero (keeps cvxpy products affine)
+def iszero(a) -> bool:
+    return a is None or (isinstance(a, np.ndarray) and not np.any(a))
+
+
+def mm(*fs):
+    if any(iszero(f) for f in fs):
+        return None
+    out = fs[0]
+    for f in fs[1:]:
+        out = out @ f
+    return out
+
+
+def ad(shape, *terms):
+    terms = [t for t in terms if not iszero(t)]
+    if not terms:
+        return np.zeros(shape)
+    out = terms[0]
+    for t in terms[1:]:
+        out = out + t
+    return out
+
+def stack2(top, bottom, n, cols):
+    """[top; bottom] with structural zeros; None if both are zero."""
+    import cvxpy as cp
+
+    if iszero(top) and iszero(bottom):
+        return None
+    t = np.zeros((n, cols)) if iszero(top) else top
+    b = np.zeros((n, cols)) if iszero(bottom) else bottom
+    return cp.vstack([t, b]) if not (isinstance(t, np.ndarray) and isinstance(b, np.ndarray)) else np.vstack([t, b])
