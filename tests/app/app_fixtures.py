@@ -1,24 +1,10 @@
-"""Constants shared by the application tests."""
+"""Fixtures shared by the application tests (the SMALL design run once per session)."""
 
-#: A small but complete design: coarse suspension mesh, 4 modes, 10° angle grid.
-SMALL = """
-[geometry.suspension]
-element_size = 0.5e-3
-hinge_element_size = 0.25e-3
-flexure_element_size = 0.15e-3
-[modes]
-count = 4
-[placement]
-theta_step_deg = 10.0
-[output]
-mode_pictures = 2
-dpi = 60
-"""
+import shutil
+from pathlib import Path
 
-import shutil  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-import pytest  # noqa: E402
+import pytest
+from designs import SMALL  # noqa: F401  (re-exported: test modules import it from here)
 
 _RUNS: dict[str, tuple] = {}
 

@@ -8,21 +8,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-
-#: A coarse suspension with few modes: the whole run takes ~10 s on a quiet machine.
-SMALL = """
-[geometry.suspension]
-element_size = 0.5e-3
-hinge_element_size = 0.25e-3
-flexure_element_size = 0.15e-3
-[modes]
-count = 4
-[placement]
-theta_step_deg = 10.0
-[output]
-mode_pictures = 2
-dpi = 60
-"""
+from designs import SMALL  # noqa: F401  (re-exported for the reliability tests)
 
 REPO = Path(__file__).resolve().parents[2]
 
