@@ -110,7 +110,8 @@ def frequency_response(G: ct.StateSpace, omega: np.ndarray) -> np.ndarray:
     eigenvectors are well conditioned, batched LU solves otherwise.
     """
     A, B, C, D = (np.atleast_2d(np.asarray(M, float)) for M in (G.A, G.B, G.C, G.D))
-    dt = G.dt if G.dt not in (None, 0, True) else (1.0 if G.dt is True else 0.0)
+    # dt = True: discrete, unit step; None/0: continuous (not `in (None, 0, True)`: 1.0 == True)
+    dt = 1.0 if G.dt is True else (float(G.dt) if G.dt else 0.0)
     s = np.exp(1j * omega * dt) if dt else 1j * np.asarray(omega)
     n = A.shape[0] if G.nstates else 0
     if n == 0:

@@ -77,6 +77,11 @@ class MultirateLoop:
         Disturbance generators on the fast grid (``dt`` time base, unit-variance white input):
         ``(q, G)`` adds ``G``'s output to plant disturbance input ``q``; ``dist_out`` entries
         (index ignored) add to the position.
+    lifted_outputs : bool
+        The controller is a periodic controller at ``T/M`` (PES sampled at ``T``) in lifted
+        form: ``p·M`` outputs, actuator-major (output ``i·M + r`` is actuator ``i``'s value
+        at the ``r``-th instant of the period, held for ``T/M``); ``filters`` are then
+        ignored (the controller replaces them).
     """
 
     plant: ct.StateSpace
@@ -86,6 +91,7 @@ class MultirateLoop:
     M: int = 1
     dist_in: Sequence = field(default_factory=list)
     dist_out: Sequence = field(default_factory=list)
+    lifted_outputs: bool = False
 
     @property
     def T(self) -> float:
@@ -97,6 +103,12 @@ class MultirateLoop:
 
     @property
     def p(self) -> int:
+        """Number of actuators."""
+        if self.lifted_outputs:
+            if self.controller.noutputs % self.M:
+                raise SynthesisError(f"MultirateLoop: a lifted controller needs p·M outputs, got "
+                                     f"{self.controller.noutputs} with M = {self.M}")
+            return self.controller.noutputs // self.M
         return self.controller.noutputs
 
     def periodic(self, open_at_pes: bool = False) -> PeriodicSS:
@@ -116,8 +128,9 @@ class MultirateLoop:
             raise SynthesisError("MultirateLoop: the plant must be strictly proper from its controls")
         q = self.plant.ninputs - p
         Ak, Bk, Ck, Dk = _dss(self.controller)
+        nd = self.controller.noutputs          # held controller outputs (p, or p·M lifted)
         filt = []
-        for i, F in enumerate(self.filters):
+        for i, F in enumerate([None] * p if self.lifted_outputs else self.filters):
             if F is None:
                 filt.append((np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))))
             else:
@@ -127,7 +140,7 @@ class MultirateLoop:
         gins = [(qi, _dss(G)) for qi, G in self.dist_in]
         gouts = [_dss(G) for _, G in self.dist_out]
         # state layout
-        sizes = [Ap.shape[0], Ak.shape[0]] + [f[0].shape[0] for f in filt] + [p, p] \
+        sizes = [Ap.shape[0], Ak.shape[0]] + [f[0].shape[0] for f in filt] + [nd, p] \
             + [g[0].shape[0] for _, g in gins] + [g[0].shape[0] for g in gouts]
         off = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
         n = int(off[-1])
@@ -180,14 +193,19 @@ class MultirateLoop:
                 A[iHd] = ud_x
                 B[iHd] = ud_w
             else:
-                ud_x, ud_w = _sel(n, iHd), np.zeros((p, m))
+                ud_x, ud_w = _sel(n, iHd), np.zeros((nd, m))
                 A[iK, iK] = np.eye(iK.stop - iK.start)
-                A[iHd, iHd] = np.eye(p)
+                A[iHd, iHd] = np.eye(nd)
             # filters
             uc_x, uc_w = np.zeros((p, n)), np.zeros((p, m))
             fires = j % (N // M) == 0
             for i, (Af, Bf, Cf, Df) in enumerate(filt):
-                if fires:
+                if fires and self.lifted_outputs:   # actuator i's value at instant r
+                    r = i * M + j // (N // M)
+                    uc_x[i], uc_w[i] = ud_x[r], ud_w[r]
+                    A[iHc.start + i] = uc_x[i]
+                    B[iHc.start + i] = uc_w[i]
+                elif fires:
                     uc_x[i] = Cf[0] @ _sel(n, iF[i]) + Df[0, 0] * ud_x[i]
                     uc_w[i] = Df[0, 0] * ud_w[i]
                     A[iF[i]] = Af @ _sel(n, iF[i]) + Bf @ ud_x[i:i + 1]
@@ -218,7 +236,8 @@ class MultirateLoop:
 
 def _order(loop, *a, **k) -> int:
     """Rough order of the loop's dense kernels (for the BLAS thread choice)."""
-    return loop.plant.nstates + loop.controller.nstates + sum(F.nstates for F in loop.filters if F is not None) \
+    filters = [] if loop.lifted_outputs else loop.filters
+    return loop.plant.nstates + loop.controller.nstates + sum(F.nstates for F in filters if F is not None) \
         + sum(G.nstates for _, G in list(loop.dist_in) + list(loop.dist_out))
 
 
@@ -278,7 +297,8 @@ def lifted_loop(loop: MultirateLoop) -> ct.StateSpace:
     """The loop broken at the PES sampler, ``L(z)`` at the slow rate ``T`` (SISO LTI by
     lifting, negative-feedback form: ``e = r - y``, ``y = L e``), disturbance generators
     removed. Its classical and disk margins are the margins of the multi-rate loop."""
-    lp = MultirateLoop(loop.plant, loop.controller, loop.filters, loop.N, loop.M)
+    lp = MultirateLoop(loop.plant, loop.controller, loop.filters, loop.N, loop.M,
+                       lifted_outputs=loop.lifted_outputs)
     H = lp.periodic(open_at_pes=True)
     # output: sampled position at the next sampling instant, i.e. y_c at fast step 0 of the
     # following period = C_0 x_{k+1}: an LTI system with input e[k]

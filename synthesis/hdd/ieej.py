@@ -119,13 +119,17 @@ def benchmark_controller():
     return K, F
 
 
-def benchmark_loop(case: int, controller=None, filters=None, disturbances_on: bool = True) -> MultirateLoop:
-    """The loop of case ``case`` with the given (default: the provided) controller/filters."""
+def benchmark_loop(case: int, controller=None, filters=None, disturbances_on: bool = True,
+                   lifted_outputs: bool = False) -> MultirateLoop:
+    """The loop of case ``case`` with the given (default: the provided) controller/filters;
+    ``lifted_outputs``: the controller is a periodic one at ``T/2`` in lifted form (four
+    outputs ``[u_vcm,0, u_vcm,1, u_pzt,0, u_pzt,1]``, no filters; :mod:`.ieej_periodic`)."""
     K0, F0 = benchmark_controller()
     K = K0 if controller is None else controller
     F = F0 if filters is None else filters
     din, dout = disturbances() if disturbances_on else ([], [])
-    return MultirateLoop(dual_stage_plant(case), K, F, data.MR_P, data.MR_F, din, dout)
+    return MultirateLoop(dual_stage_plant(case), K, F, data.MR_P, data.MR_F, din, dout,
+                         lifted_outputs=lifted_outputs)
 
 
 def _protocol_noise(n: int) -> np.ndarray:

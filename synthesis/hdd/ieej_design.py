@@ -70,30 +70,33 @@ def _small(*args, **kw) -> int:
 
 
 @small_dense_kernel(_small)
-def lifted_case(case: int, filters=None) -> LiftedCase:
-    """Lift case ``case`` with the given multi-rate filters (default: the benchmark's)."""
+def lifted_case(case: int, filters=None, lifted_outputs: bool = False) -> LiftedCase:
+    """Lift case ``case`` with the given multi-rate filters (default: the benchmark's), or with
+    ``lifted_outputs`` for a periodic controller at ``T/2`` (controls ``u`` = the four values
+    ``[u_vcm,0, u_vcm,1, u_pzt,0, u_pzt,1]`` of the period, no filters; :mod:`.ieej_periodic`)."""
     _, F0 = ieej.benchmark_controller()
     F = F0 if filters is None else filters
     din, dout = ieej.disturbances()
-    Bs = []
-    for j in range(2):
-        D = np.zeros((2, 1))
+    nu = 2 * data.MR_F if lifted_outputs else 2
+    Hs = []
+    for j in range(nu):
+        D = np.zeros((nu, 1))
         D[j, 0] = 1.0
-        Kst = ct.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((2, 0)), D, data.TS)
-        H = MultirateLoop(ieej.dual_stage_plant(case), Kst, F, data.MR_P, data.MR_F, din, dout).periodic(open_at_pes=True)
-        Bs.append(H)
-    H0, H1 = Bs
-    B = [np.hstack([b0[:, :1], b1[:, :1], b0[:, 1:]]) for b0, b1 in zip(H0.B, H1.B)]
-    D = [np.hstack([d0[:1, :1], d1[:1, :1], d0[:1, 1:]]) for d0, d1 in zip(H0.D, H1.D)]
+        Kst = ct.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((nu, 0)), D, data.TS)
+        Hs.append(MultirateLoop(ieej.dual_stage_plant(case), Kst, F, data.MR_P, data.MR_F, din, dout,
+                                lifted_outputs=lifted_outputs).periodic(open_at_pes=True))
+    H0 = Hs[0]
+    B = [np.hstack([H.B[k][:, :1] for H in Hs] + [H0.B[k][:, 1:]]) for k in range(H0.N)]
+    D = [np.hstack([H.D[k][:1, :1] for H in Hs] + [H0.D[k][:1, 1:]]) for k in range(H0.N)]
     C = [c[:1] for c in H0.C]
     L = PeriodicSS(H0.A, B, C, D, H0.dt).lift()
     N = data.MR_P
-    m = 2 + H0.ninputs - 1
-    nw = m - 2
+    m = nu + H0.ninputs - 1
+    nw = m - nu
     Phi, Bl, Cl, Dl = (np.asarray(M, float) for M in (L.A, L.B, L.C, L.D))
     # inputs: u from step 0 only (the controller output is held); w from every step
-    cols_u = [0, 1]
-    cols_w = [j * m + 2 + i for j in range(N) for i in range(nw)]
+    cols_u = list(range(nu))
+    cols_w = [j * m + nu + i for j in range(N) for i in range(nw)]
     lifted = ct.ss(Phi, Bl[:, cols_u + cols_w], Cl, Dl[:, cols_u + cols_w], data.TS)
     G0 = ct.ss(Phi, Bl[:, cols_u], Cl[:1], Dl[:1, cols_u], data.TS)
     return LiftedCase(G0, lifted, nw)
@@ -125,18 +128,20 @@ def design_grid(step_hz: float = 30.0, fan_step_hz: float = 4.0) -> tuple[np.nda
 
 @small_dense_kernel(_small)
 def cost_matrices(lc: LiftedCase, omega, weight, rro_index) -> np.ndarray:
-    """``M(ω)`` of the module docstring, shape ``(len(omega), 3, 3)``: mean head-position
-    variance over the fast grid (m²) = ``Σ_k v^H M_k v / |P_k|²``."""
+    """``M(ω)`` of the module docstring, shape ``(len(omega), 1+p, 1+p)`` (``p`` = the lifted
+    case's controls: 2, or 4 for a periodic controller): mean head-position variance over the
+    fast grid (m²) = ``Σ_k v^H M_k v / |P_k|²``."""
     N = data.MR_P
+    nu = lc.G0.ninputs
     R = np.fft.fft(data.RRO_SCALE * data.RRO) / data.NUM_SECTOR
-    out = np.zeros((omega.size, 3, 3), complex)
+    out = np.zeros((omega.size, 1 + nu, 1 + nu), complex)
     for k0 in range(0, omega.size, 256):
         sl = slice(k0, min(k0 + 256, omega.size))
         Fr = frequency_response(lc.lifted, omega[sl])        # (nk, N, 2 + N nw)
-        Gk, Hk = Fr[:, :, :2], Fr[:, :, 2:]
-        V = np.empty((Fr.shape[0], N, 3, Hk.shape[2]), complex)
+        Gk, Hk = Fr[:, :, :nu], Fr[:, :, nu:]
+        V = np.empty((Fr.shape[0], N, 1 + nu, Hk.shape[2]), complex)
         V[:, :, 0] = Hk
-        for j in range(2):
+        for j in range(nu):
             V[:, :, 1 + j] = Gk[:, :1, j, None] * Hk - Gk[:, :, j, None] * Hk[:, :1]
         M = np.einsum("zkaw,zkbw->zab", V, np.conj(V)) / N
         out[sl] = np.conj(M) * weight[sl, None, None]
@@ -144,7 +149,7 @@ def cost_matrices(lc: LiftedCase, omega, weight, rro_index) -> np.ndarray:
         sel = np.nonzero(hh > 0)[0]
         if sel.size:
             amp2 = np.abs(R[hh[sel]]) ** 2 * np.where(hh[sel] == data.NUM_SECTOR // 2, 1.0, 2.0)
-            Vr = np.zeros((sel.size, N, 3), complex)
+            Vr = np.zeros((sel.size, N, 1 + nu), complex)
             Vr[:, :, 1:] = Gk[sel]
             Mr = np.einsum("zka,zkb->zab", Vr, np.conj(Vr)) / N
             out[k0 + sel] += np.conj(Mr) * amp2[:, None, None]
@@ -162,7 +167,8 @@ DESIGN_CASES = (3, 5)
 def robust_design(cases=DESIGN_CASES, s_max_db: float = 7.4, disk_alpha: float = 0.55,
                   extra_poles=(), max_iter: int = 8, rounds: int = 3, step_hz: float = 100.0,
                   fan_step_hz: float = 8.0, accept_s_db: float = 8.0, accept_alpha: float = 0.5,
-                  keep_integral_gain: bool = True, verbose: bool = False):
+                  keep_integral_gain: bool = True, verbose: bool = False, K0: ct.StateSpace | None = None,
+                  lifted_outputs: bool = False):
     """The multi-model design from the benchmark's controller, by rounds: a design over the
     working set ``cases``, then every one of the nine cases evaluated from state space
     (:func:`synthesis.multimodel.check_multimodel`); the cases that miss the acceptance bounds
@@ -174,13 +180,17 @@ def robust_design(cases=DESIGN_CASES, s_max_db: float = 7.4, disk_alpha: float =
     optimizer shrank it: a closed-loop pole at z = 0.9999928 in every case, a near
     cancellation; with it the slowest pole is the provided controller's, 0.999626).
 
+    ``K0`` (default: the provided controller) is the initial controller; with
+    ``lifted_outputs`` it is a periodic controller at ``T/2`` in lifted form (1 input, 4
+    outputs; :mod:`.ieej_periodic`) and the design is over its four outputs, without filters.
+
     Returns ``(MultiModelResult, [LiftedCase] of all nine cases, log)``, ``log`` a list of
     ``{"cases", "iterations", "worst_cost", "violating"}`` per round; the controller keeps the
-    benchmark's multi-rate filters.
+    benchmark's multi-rate filters (unless ``lifted_outputs``).
     """
-    K, _ = ieej.benchmark_controller()
+    K = ieej.benchmark_controller()[0] if K0 is None else K0
     omega, weight, rro_index = design_grid(step_hz, fan_step_hz)
-    lcs = [lifted_case(c) for c in range(9)]
+    lcs = [lifted_case(c, lifted_outputs=lifted_outputs) for c in range(9)]
     costs = {}
     work, log, res, history = list(cases), [], None, []
     for _ in range(rounds):
@@ -221,7 +231,7 @@ def quadrature_3sigma(lc: LiftedCase, K: ct.StateSpace, step_hz: float = 10.0, f
 
 
 @small_dense_kernel(_small)
-def evaluate(K: ct.StateSpace, cases=range(9), lifted=None) -> list[dict]:
+def evaluate(K: ct.StateSpace, cases=range(9), lifted=None, lifted_outputs: bool = False) -> list[dict]:
     """Per case: 3σ (% of track pitch), ``‖S‖∞`` (dB) and the disk margin of the lifted loop
     (state space, no grid), the closed loop's spectral radius and the multi-rate loop's
     stability.
@@ -231,12 +241,13 @@ def evaluate(K: ct.StateSpace, cases=range(9), lifted=None) -> list[dict]:
     :func:`quadrature_3sigma` within 1 %; otherwise (slow closed-loop poles with strongly
     non-normal controller realizations make the Lyapunov solution depend on the realization) the
     quadrature, with both in the row (``three_sigma_lyapunov_pct``, ``three_sigma_quadrature_pct``,
-    ``three_sigma_method``).
+    ``three_sigma_method``). ``lifted_outputs``: ``K`` is a periodic controller in lifted form
+    (:mod:`.ieej_periodic`); ``lifted`` must then come from ``lifted_case(..., lifted_outputs=True)``.
     """
     _, F0 = ieej.benchmark_controller()
     out = []
     for i, c in enumerate(cases):
-        lc = lifted[i] if lifted is not None else lifted_case(c)
+        lc = lifted[i] if lifted is not None else lifted_case(c, lifted_outputs=lifted_outputs)
         chk = check_multimodel([lc.G0], K)[0]
         row = dict(case=c, name=data.CASES[c][0], stable=chk.stable, s_peak_db=20 * math.log10(chk.s_peak)
                    if chk.stable else math.inf, disk_alpha=chk.disk_alpha, spectral_radius=chk.spectral_radius,
@@ -244,7 +255,7 @@ def evaluate(K: ct.StateSpace, cases=range(9), lifted=None) -> list[dict]:
         if chk.stable:
             quad = quadrature_3sigma(lc, K)
             try:
-                exact = ieej.expected_3sigma(ieej.benchmark_loop(c, K, F0))["3sigma_pct"]
+                exact = ieej.expected_3sigma(ieej.benchmark_loop(c, K, F0, lifted_outputs=lifted_outputs))["3sigma_pct"]
             except SynthesisError:
                 exact = math.nan
             ok = math.isfinite(exact) and abs(exact / quad - 1.0) <= 0.01

@@ -1,0 +1,194 @@
+"""A periodic multi-rate controller for the nine cases of the IEEJ benchmark (:mod:`.ieej`),
+robust across the plant family.
+
+The benchmark's controller runs at the PES rate ``T`` and feeds fixed multi-rate filters at
+``T/2`` (``M = 2`` control updates per PES sample). Here the controller itself is periodic at
+``T/2``: it samples the PES at ``T`` and chooses both control values of the period,
+``u_i[mM + r]`` for ``r = 0..M−1``, freely. Lifted to ``T`` such a controller is an LTI system
+with one input and ``p·M = 4`` outputs (actuator-major, ``[u_vcm,0, u_vcm,1, u_pzt,0,
+u_pzt,1]``); every causal ``T/2``-periodic controller whose input is sampled at ``T`` has this
+form and conversely (:func:`periodic_form`). The benchmark's controller with its filters is one
+of them (:func:`lift_controller`: exact, same closed loop), so it is a stabilizing start.
+
+Design: the multi-model design of :func:`.ieej_design.robust_design` over the lifted loop
+(``lifted_outputs=True``: the plant the controller sees is ``G_0(z)``, 4 inputs → the sampled
+position; the cost is the head-position variance averaged over the fast grid ``T/20``, RRO
+included) with the same bounds on the sensitivity and the disk margin of the loop broken at the
+PES sampler, which are the margins of the multi-rate loop. The cases are the δ = 0 vertices of
+the plant family (temperature and PZT gain): one controller for all of them, every case
+checked from state space afterwards, violators added to the design set.
+
+Verification, independent of the design grid and of the lifted design model:
+
+- per case the closed loop on the fast grid (:class:`synthesis.multirate.MultirateLoop` with
+  ``lifted_outputs``): its monodromy's spectral radius (:func:`monodromy_radius`) and the exact
+  expected 3σ (periodic Lyapunov + RRO periodic steady state), in :func:`.ieej_design.evaluate`;
+- a time-domain simulation step by step on the fast grid with the controller in its periodic
+  form at ``T/2`` (:func:`simulate_periodic`: plain recursion, no lifting), compared with the
+  lifted simulation of :func:`synthesis.multirate.simulate`.
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+
+from ..multirate import MultirateLoop, zoh
+from ..periodic.system import PeriodicSS
+from . import ieej
+from . import ieej_data as data
+
+__all__ = ["lift_controller", "periodic_form", "periodic_design", "monodromy_radius",
+           "simulate_periodic"]
+
+
+def _filter_matrices(F):
+    if F is None:  # hold
+        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
+    return tuple(np.atleast_2d(np.asarray(X, float)) for X in (F.A, F.B, F.C, F.D))
+
+
+def lift_controller(K: ct.StateSpace, filters, M: int = data.MR_F) -> ct.StateSpace:
+    """The controller ``K`` (rate ``T``, 1 input, ``p`` outputs) followed by per-actuator
+    filters at ``T/M`` with held inputs (the structure of :class:`MultirateLoop`), as one
+    lifted LTI system at ``T``: 1 input, ``p·M`` outputs (actuator-major).
+
+    With ``Γ = Σ_{s<M} A_f^s B_f`` and ``Ξ_r = C_f Σ_{s<r} A_f^s B_f + D_f`` per filter::
+
+        x_K⁺ = A_K x_K + B_K e,         x_f⁺ = A_f^M x_f + Γ (C_K,i x_K + D_K,i e)
+        u_{i,r} = C_f A_f^r x_f + Ξ_r (C_K,i x_K + D_K,i e)
+
+    Exact: the multi-rate loop with ``(K, filters)`` and the one with the lifted controller
+    (``lifted_outputs=True``) are the same system (tested).
+    """
+    Ak, Bk, Ck, Dk = (np.atleast_2d(np.asarray(X, float)) for X in (K.A, K.B, K.C, K.D))
+    p = Ck.shape[0]
+    if len(filters) != p:
+        raise ValueError(f"lift_controller: {len(filters)} filters for {p} controller outputs")
+    fs = [_filter_matrices(F) for F in filters]
+    nk = Ak.shape[0]
+    nf = [f[0].shape[0] for f in fs]
+    n = nk + sum(nf)
+    A = np.zeros((n, n))
+    B = np.zeros((n, 1))
+    C = np.zeros((p * M, n))
+    D = np.zeros((p * M, 1))
+    A[:nk, :nk], B[:nk] = Ak, Bk
+    off = nk
+    for i, (Af, Bf, Cf, Df) in enumerate(fs):
+        sl = slice(off, off + nf[i])
+        powers = [np.linalg.matrix_power(Af, s) if nf[i] else Af for s in range(M + 1)]
+        gam = sum((powers[s] @ Bf for s in range(M)), np.zeros_like(Bf))
+        A[sl, sl] = powers[M]
+        A[sl, :nk] = gam @ Ck[i:i + 1]
+        B[sl] = gam * Dk[i, 0]
+        for r in range(M):
+            xi = Df + sum((Cf @ powers[s] @ Bf for s in range(r)), np.zeros_like(Df))
+            row = i * M + r
+            C[row, sl] = (Cf @ powers[r])[0]
+            C[row, :nk] = xi[0, 0] * Ck[i]
+            D[row, 0] = xi[0, 0] * Dk[i, 0]
+        off += nf[i]
+    return ct.ss(A, B, C, D, K.dt)
+
+
+def periodic_form(KL: ct.StateSpace, M: int = data.MR_F) -> PeriodicSS:
+    """The lifted controller (1 input, ``p·M`` outputs at ``T``) as a periodic controller at
+    ``T/M`` (period ``M``): states ``[x; v_1..v_{M−1}]`` (``v_r`` the ``p`` pending outputs
+    of instant ``r``); at ``k = 0`` it samples the PES, ``x⁺ = A x + B e``,
+    ``v_r⁺ = C_r x + D_r e`` and outputs ``C_0 x + D_0 e``; at ``k = r ≥ 1`` it outputs ``v_r``
+    and ignores its input (the PES is sampled at ``T`` only)."""
+    A, B, C, D = (np.atleast_2d(np.asarray(X, float)) for X in (KL.A, KL.B, KL.C, KL.D))
+    n = A.shape[0]
+    p = C.shape[0] // M
+    rows = [[i * M + r for i in range(p)] for r in range(M)]
+    nv = p * (M - 1)
+    N = n + nv
+    As, Bs, Cs, Ds = [], [], [], []
+    for k in range(M):
+        Ak, Bk = np.zeros((N, N)), np.zeros((N, 1))
+        Ck, Dk = np.zeros((p, N)), np.zeros((p, 1))
+        if k == 0:
+            Ak[:n, :n], Bk[:n] = A, B
+            for r in range(1, M):
+                v = slice(n + p * (r - 1), n + p * r)
+                Ak[v, :n], Bk[v] = C[rows[r]], D[rows[r]]
+            Ck[:, :n], Dk[:] = C[rows[0]], D[rows[0]]
+        else:
+            Ak[:] = np.eye(N)
+            Ck[:, n + p * (k - 1):n + p * k] = np.eye(p)
+        As.append(Ak), Bs.append(Bk), Cs.append(Ck), Ds.append(Dk)
+    return PeriodicSS(As, Bs, Cs, Ds, float(KL.dt) / M)
+
+
+def periodic_design(start: ct.StateSpace | None = None, **kw):
+    """The periodic controller by :func:`.ieej_design.robust_design` over the four lifted
+    outputs, from ``start`` (a controller at ``T`` used with the benchmark's filters; default:
+    the provided one) lifted by :func:`lift_controller`. Keyword arguments go to
+    ``robust_design``. Returns ``(MultiModelResult, [LiftedCase], log)``; ``result.K`` is the
+    lifted controller (:func:`periodic_form` for its ``T/2`` form)."""
+    from .ieej_design import robust_design
+
+    K0, F0 = ieej.benchmark_controller()
+    KL0 = lift_controller(K0 if start is None else start, F0)
+    return robust_design(K0=KL0, lifted_outputs=True, **kw)
+
+
+def monodromy_radius(case: int, KL: ct.StateSpace) -> float:
+    """Spectral radius of the monodromy matrix of case ``case``'s closed loop on the fast grid
+    ``T/20`` (period 20) with the lifted controller ``KL``; < 1 iff the multi-rate loop is
+    stable."""
+    return float(ieej.benchmark_loop(case, KL, lifted_outputs=True).periodic().spectral_radius())
+
+
+def simulate_periodic(case: int, Kp: PeriodicSS, r: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Head position on the fast grid by plain recursion: plant ZOH at ``T/20``, disturbance
+    generators of :func:`.ieej.disturbances`, the periodic controller ``Kp`` at ``T/2`` (PES
+    sampled every ``T``), step by step — independent of the lifting in
+    :mod:`synthesis.multirate`.
+
+    Parameters
+    ----------
+    r : (K,) array
+        Reference (RRO) per PES sample, m.
+    w : (K·20, 14) array
+        Unit-variance generator inputs per fast step (RV, then the 13 fan generators).
+
+    Returns
+    -------
+    (K·20,) array of the head position, m.
+    """
+    N, M = data.MR_P, data.MR_F
+    dt = data.TS / N
+    P = ieej.dual_stage_plant(case)
+    Ap, Bp, Cp, _ = zoh(P, dt)
+    din, dout = ieej.disturbances()
+    gens = [(q, tuple(np.atleast_2d(np.asarray(X, float)) for X in (G.A, G.B, G.C, G.D))) for q, G in din] + \
+           [(None, tuple(np.atleast_2d(np.asarray(X, float)) for X in (G.A, G.B, G.C, G.D))) for _, G in dout]
+    xg = [np.zeros(g[0].shape[0]) for _, g in gens]
+    xp = np.zeros(Ap.shape[0])
+    xk = np.zeros(Kp.A[0].shape[0])
+    u = np.zeros(Bp.shape[1] - 1)
+    e = 0.0
+    y = np.empty(len(r) * N)
+    for j in range(len(r) * N):
+        wj = w[j]
+        dvals = [float(Cg[0] @ x + Dg[0, 0] * wj[i]) for i, ((_, (Ag, Bg, Cg, Dg)), x) in enumerate(zip(gens, xg))]
+        d_in = sum(v for (q, _), v in zip(gens, dvals) if q is not None)
+        d_out = sum(v for (q, _), v in zip(gens, dvals) if q is None)
+        yc = float(Cp[0] @ xp) + d_out
+        y[j] = yc
+        if j % N == 0:
+            e = r[j // N] - yc
+        if j % (N // M) == 0:
+            k = (j // (N // M)) % M
+            u = Kp.C[k] @ xk + Kp.D[k][:, 0] * e
+            xk = Kp.A[k] @ xk + Kp.B[k][:, 0] * e
+        xp = Ap @ xp + Bp @ np.concatenate([u, [d_in]])
+        xg = [Ag @ x + Bg[:, 0] * wj[i] for i, ((_, (Ag, Bg, Cg, Dg)), x) in enumerate(zip(gens, xg))]
+    return y
+
+
+def loop(case: int, KL: ct.StateSpace, disturbances_on: bool = True) -> MultirateLoop:
+    """Case ``case``'s multi-rate loop with the lifted periodic controller ``KL``."""
+    return ieej.benchmark_loop(case, KL, disturbances_on=disturbances_on, lifted_outputs=True)
