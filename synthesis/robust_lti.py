@@ -122,9 +122,14 @@ def design_grid(dt: float, f_modes_hz, n_log: int = 300) -> tuple[np.ndarray, np
 
 
 def compare_routes(modal, *, modes=None, n_modes: int = 2, freq_uncertainty=0.02, n_grid: int = 21,
-                   max_iter: int = 1, mm_iter: int = 8, rate_hz: float = 50e3, **plant_kw) -> dict:
+                   max_iter: int = 1, mm_iter: int = 8, rate_hz: float = 50e3, rounds: int = 0,
+                   refine_grid: int = 11, **plant_kw) -> dict:
     """Both routes on the VCM-only PES loop of ``modal`` (no gage, no microactuator; one
     measurement, as the multi-model design requires), sampled at ``rate_hz``.
+
+    ``rounds > 0``: after each multi-model design the worst point of a ``refine_grid``-per-axis
+    δ grid joins the models when it exceeds the worst model by > 0.1 % (at most ``rounds``
+    points; the returned grid check uses the finer ``n_grid``).
 
     Costs are ℓ2 (H2) norms of the weighted closed loop ``w → z`` of
     :func:`~synthesis.plant.hdd_plant` (PES in nm and the effort weights). Returns a dict with,
@@ -168,7 +173,21 @@ def compare_routes(modal, *, modes=None, n_modes: int = 2, freq_uncertainty=0.02
                                  "vertex and the structured route found no controller")
         K_h2, start = des.result.K, "structured"
     t0 = time.process_time()
-    res = multimodel_syn(G0s, _mm_form(K_h2), omega, costs, max_iter=mm_iter)
+    Kc, added = _mm_form(K_h2), []
+    for _ in range(1 + rounds):
+        res = multimodel_syn(G0s, Kc, omega, costs, max_iter=mm_iter)
+        Kc = res.K
+        if not rounds:
+            break
+        # refinement: the worst point of a coarse δ grid joins the models if it exceeds the
+        # worst model by more than 0.1 % (the final check below uses the finer n_grid)
+        chk = grid_check(Pu, _as_periodic(ct.ss(Kc.A, Kc.B, -Kc.C, -Kc.D, Kc.dt)), refine_grid)
+        if chk["worst_total"] <= (1 + 1e-3) * math.sqrt(max(res.cost)) or len(added) >= rounds:
+            break
+        added.append(chk["worst_delta"])
+        G, M = generalized_cost(lti_models(Pu, [chk["worst_delta"]])[0], nz, Pu.ncon, omega)
+        G0s.append(G)
+        costs.append(M * weight[:, None, None])
     t_mm = time.process_time() - t0
     Kmm = _as_periodic(ct.ss(res.K.A, res.K.B, -res.K.C, -res.K.D, res.K.dt))
     routes = [("multimodel", Kmm, t_mm)]
@@ -186,7 +205,8 @@ def compare_routes(modal, *, modes=None, n_modes: int = 2, freq_uncertainty=0.02
     if des is not None:
         out["structured"].update(certified=True, guaranteed_total=float(des.result.total))
     out["multimodel"].update(design_worst_cost_grid=float(math.sqrt(max(res.cost))),
-                             iterations=int(res.info["iterations"]), start=start)
+                             iterations=int(res.info["iterations"]), start=start,
+                             added_models=added, n_models=len(G0s))
     out["plant"] = {"uncertain_modes": book["uncertain_modes"], "states": int(Pu.nstates),
                     "blocks": list(Pu.blocks), "rate_hz": rate_hz, "n_vertices": len(models)}
     return out
