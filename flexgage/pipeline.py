@@ -18,6 +18,7 @@ from __future__ import annotations
 import copy
 import logging
 import sys
+import threading
 import time
 import tracemalloc
 from collections.abc import Mapping
@@ -27,6 +28,7 @@ from typing import Any, TextIO
 
 from .cache import Cache, cache_root
 from .design import Design, canonical_json, sha256_text, to_toml
+from .drawing import Drawer, drawing
 from .errors import DesignError
 from .outputs import (JOURNAL, MANIFEST, ResultsFolder, check_output_dir, check_writable,
                       read_manifest, remove_leftovers)
@@ -36,7 +38,7 @@ from .stages import NAMES
 from .stages.base import DesignView, Stage, environment_fingerprint, source_fingerprint, stage_key
 
 __all__ = ["STAGES", "RESULTS_READS", "StageRecord", "RunResult", "run_design", "obtain", "output_dir",
-           "results_key"]
+           "results_key", "prefetch"]
 
 log = logging.getLogger("flexgage")
 
@@ -44,7 +46,7 @@ log = logging.getLogger("flexgage")
 STAGES: tuple[str, ...] = NAMES
 
 #: Design keys read when the results folder is written, by no stage (they change no key).
-RESULTS_READS: tuple[str, ...] = ("output.dir", "output.vtu")
+RESULTS_READS: tuple[str, ...] = ("output.dir", "output.vtu", "output.figures")
 
 
 @dataclass
@@ -182,13 +184,52 @@ def run_design(
                             Progress(r.name, stream=stream).message(f"cached ({r.key[:12]})")
                     Progress("output", stream=stream).message(f"up to date: {outp}")
                 return current
-        return _run(design, outp, tasks, cache, force=force, cache_only=cache_only,
-                    quiet=quiet, stream=stream, measure_memory=measure_memory)
+        report = next((t for t in tasks if t.name == "report" and t.status == "run"), None)
+        # the figures are drawn by a second process while the stages run, when the report
+        # stage will be computed (not with --tracemalloc: it measures one process)
+        draw = report is not None and not measure_memory and (
+            force or cache.get("report", report.key) is None)
+        with drawing(draw) as drawer:
+            return _run(design, outp, tasks, cache, force=force, cache_only=cache_only,
+                        quiet=quiet, stream=stream, measure_memory=measure_memory,
+                        drawer=drawer)
+
+
+def prefetch(modules: list[str]) -> threading.Thread | None:
+    """Import ``modules`` on a daemon thread (None when there is nothing to import). The
+    design run imports the modules of a stage (:attr:`flexgage.stages.base.Stage.imports`)
+    that will be computed while the stage before it computes (the synthesis stage's
+    python-control while the placement map's threads run numpy kernels without the GIL).
+    An import that fails is left to the stage, which imports again and reports it.
+
+    >>> prefetch([]) is None
+    True
+    """
+    todo = [m for m in dict.fromkeys(modules) if m not in sys.modules]
+    if not todo:
+        return None
+
+    def run() -> None:
+        import importlib
+
+        for m in todo:
+            try:
+                importlib.import_module(m)
+            except Exception as exc:  # the stage's own import raises it again
+                log.debug("prefetch of %s failed: %s", m, exc)
+
+    t = threading.Thread(target=run, name="flexgage-prefetch", daemon=True)
+    t.start()
+    return t
 
 
 def _run(design: Design, outp: Path, tasks: list[Any], cache: Cache, *, force: bool,
-         cache_only: bool, quiet: bool, stream: TextIO, measure_memory: bool) -> RunResult:
-    """The loop of :func:`run_design` over the planned ``tasks``, then the results folder."""
+         cache_only: bool, quiet: bool, stream: TextIO, measure_memory: bool,
+         drawer: Drawer | None = None) -> RunResult:
+    """The loop of :func:`run_design` over the planned ``tasks``, then the results folder.
+    Each stage value is handed to ``drawer`` (:mod:`flexgage.drawing`) as soon as it exists,
+    with the jobs of the report stage's figures that show it."""
+    report = next((t for t in tasks if t.name == "report" and t.status == "run"), None)
     records: list[StageRecord] = []
     values: dict[str, Any] = {}
     keys: dict[str, str] = {}
@@ -214,12 +255,21 @@ def _run(design: Design, outp: Path, tasks: list[Any], cache: Cache, *, force: b
                 records.append(StageRecord(task.name, "not run", key,
                                            note="no cached result; run `flexgage run`"))
                 continue
+        nxt = next((t for t in tasks[tasks.index(task) + 1:] if t.status == "run"), None)
+        if nxt is not None and nxt.stage.imports and not cache_only and (
+                force or cache.get(nxt.name, nxt.key) is None):
+            prefetch(list(nxt.stage.imports))  # imported while this stage computes
         value, rec = obtain(stage, task.inputs, values, keys, cache, force=force, progress=prog,
                             measure_memory=measure_memory)
         if stage.check is not None:
             stage.check(DesignView(design, stage.check_reads, stage.name), value)
         values[stage.name], keys[stage.name] = value, rec.key
         records.append(rec)
+        if drawer is not None and report is not None:
+            from .stages.report import jobs
+
+            for job in jobs(stage.name, value, report.inputs):
+                drawer.submit(job)
 
     summary = _summary(design, values)
     prog = Progress("output", stream=stream, quiet=quiet)

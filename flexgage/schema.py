@@ -180,6 +180,8 @@ OUTPUT = {
     "vtu": Key("bool", True, "write VTU files for ParaView"),
     "mode_pictures": Key("int", 6, "number of modes drawn in the report", check=_atleast(0)),
     "dpi": Key("int", 100, "figure resolution", check=_between(30, 400)),
+    "figures": Key("bool", False, "also write every figure of the report as figures/NAME.png "
+                   "(report.html embeds them either way)"),
 }
 
 #: The schema: table name -> key -> :class:`Key`. ``materials`` and ``geometry.sections``

@@ -23,7 +23,7 @@ from .config import CRITERIA
 from .run import PlacementResult
 
 __all__ = ["write_json", "write_figures", "figure_data", "figure_pngs", "FIGURE_NAMES", "write_vtu",
-           "write_all"]
+           "write_all", "plain_log_label", "plain_log_ticks"]
 
 
 def _jsonable(obj: Any) -> Any:
@@ -169,7 +169,7 @@ def figure_data(res: PlacementResult, data) -> dict[str, np.ndarray]:
 _SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
 
 
-def _plain_log_label(label: str) -> str:
+def plain_log_label(label: str) -> str:
     """A log-axis tick label of matplotlib's ``LogFormatterSciNotation`` (mathtext such as
     ``$\\mathdefault{2\\times10^{-18}}$``) as plain text (``2×10⁻¹⁸``)."""
     import re
@@ -181,15 +181,16 @@ def _plain_log_label(label: str) -> str:
     return re.sub(r"\^(-?\d+)", lambda m: m.group(1).translate(_SUPERSCRIPT), body)
 
 
-def _plain_log_ticks(fig) -> None:
+def plain_log_ticks(fig) -> None:
     """Log-scaled axes of ``fig`` (colorbars included) labelled in plain text: matplotlib's
     default labels are mathtext, parsed by pyparsing at ~20-50 ms per label -- most of the
-    time of drawing these figures (``flexgage place``: 3 figures, ~2.5 s CPU)."""
+    time of drawing these figures (``flexgage place``: 3 figures, ~2.5 s CPU). Also applied
+    to every figure of the design run (:func:`flexgage.serialize.png_bytes`)."""
     from matplotlib.ticker import LogFormatterSciNotation
 
     class Plain(LogFormatterSciNotation):
         def __call__(self, x, pos=None):
-            return _plain_log_label(super().__call__(x, pos))
+            return plain_log_label(super().__call__(x, pos))
 
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
@@ -256,7 +257,7 @@ def figure_pngs(fd: dict[str, np.ndarray], summary: dict[str, Any]) -> dict[str,
         ax.set_ylabel("y (mm)")
         ax.set_title(f"{surfaces[s]} surface: best-over-angle {rank} (★ best, ☆ next 9)")
         fig.colorbar(pc, ax=ax, label=_SHORT.get(rank, rank), fraction=0.05, pad=0.02)
-    _plain_log_ticks(fig)
+    plain_log_ticks(fig)
     fig.tight_layout()
     out["placement_map"] = _png(fig)
     # -- cost vs theta at the best element (Oldham Fig. 7) ---------------------------------
@@ -274,7 +275,7 @@ def figure_pngs(fd: dict[str, np.ndarray], summary: dict[str, Any]) -> dict[str,
     ax.set_title(f"Cost vs orientation, element {b['element']} ({b['region']}, {b['surface']})")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
-    _plain_log_ticks(fig)
+    plain_log_ticks(fig)
     fig.tight_layout()
     out["placement_theta"] = _png(fig)
     # -- strain per nm off-track per mode ----------------------------------------------------
@@ -293,7 +294,7 @@ def figure_pngs(fd: dict[str, np.ndarray], summary: dict[str, Any]) -> dict[str,
     ax.set_ylabel("gage strain per nm of off-track (nε/nm)")
     ax.set_title(f"Sensor requirement at element {b['element']}, θ = {b['theta_deg']:g}°")
     ax.grid(True, axis="y", which="both", alpha=0.3)
-    _plain_log_ticks(fig)
+    plain_log_ticks(fig)
     fig.tight_layout()
     out["sensor_requirement"] = _png(fig)
     return out

@@ -103,6 +103,11 @@ class Stage:
     publish : callable ``(value, upstream, results, options) -> None`` or None
         Copies the stage's files into the results folder (``options``: the ``[output]``
         table).
+    imports : tuple of str
+        Modules :attr:`compute` imports that take long to import (python-control and
+        scipy.signal: 1.2 s CPU). When the stage will be computed, the design run imports
+        them on a background thread while the stage before it computes
+        (:func:`flexgage.pipeline.prefetch`); they change no result and enter no key.
     """
 
     name: str
@@ -120,6 +125,7 @@ class Stage:
     check_reads: tuple[str, ...] = ()
     publish: Callable[..., None] | None = None
     module: str = ""
+    imports: tuple[str, ...] = ()
 
     @property
     def upstream(self) -> tuple[str, ...]:

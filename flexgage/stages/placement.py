@@ -201,19 +201,6 @@ def _publish(value: PlacementValue, upstream: Mapping[str, Any], rf, options: Ma
             rf.copy(p, name)
 
 
-def figures(value: PlacementValue):
-    """``(name, png bytes, caption)`` of the library's figures
-    (:func:`placement.report.figure_pngs`: the same drawing as ``flexgage place``) from the
-    figure data of the cache entry."""
-    from placement.report import figure_pngs
-
-    with np.load(value.dir / FIGURE_DATA, allow_pickle=False) as z:
-        fd = {k: z[k] for k in z.files}
-    pngs = figure_pngs(fd, value.summary)
-    for name, caption in FIGURES.items():
-        yield name, pngs[name], caption
-
-
 def _section(value: PlacementValue) -> dict[str, Any]:
     """The placement and sensor-requirement sections of the report."""
     s, p, dp = value.summary, value.parameters, value.design_params

@@ -17,11 +17,13 @@ from typing import Any
 import numpy as np
 
 from .. import figures as F
+from ..drawing import Job, collect
 from ..serialize import json_text, png_bytes
 from . import placement as placement_stage
 from .base import DesignView, Stage
 
-__all__ = ["STAGE", "FiguresValue"]
+__all__ = ["STAGE", "FiguresValue", "jobs", "draw_mesh", "draw_mode", "draw_placement",
+           "draw_synthesis"]
 
 READS = ("output.dpi", "output.mode_pictures")
 
@@ -48,36 +50,73 @@ def _shell_regions(mesh, n: int) -> np.ndarray:
     return reg.astype(str)
 
 
+def jobs(name: str, value: Any, inputs: Mapping[str, Any]) -> list[Job]:
+    """The drawing jobs (:class:`flexgage.drawing.Job`) of the figures that show the value
+    of stage ``name`` (``mesh``, ``modes``, ``placement``, ``synthesis``), with the report
+    stage's ``inputs``; ``[]`` for a stage without figures or without a value. The design run
+    submits them to its drawing worker as soon as the value exists
+    (:func:`flexgage.pipeline.run_design`); :func:`_compute` collects or draws them."""
+    if value is None:
+        return []
+    dpi = inputs["dpi"]
+    here = __name__
+    if name == "mesh":
+        conn, _, _ = value.mesh.shell_cells()
+        regions = _shell_regions(value.mesh, len(conn))
+        return [Job("mesh", f"{here}:draw_mesh", (value.mesh.nodes, conn, regions, dpi))]
+    if name == "modes":
+        out = []
+        for k in range(min(inputs["mode_pictures"], value.modal.n_modes)):
+            f, label = value.info["frequencies_hz"][k], value.info["mode_labels"][k]
+            out.append(Job(f"mode{k + 1:02d}", f"{here}:draw_mode",
+                           (k, value.nodes, value.conn, value.shapes[:, :, k], f, label, dpi)))
+        return out
+    if name == "placement":
+        with np.load(value.dir / placement_stage.FIGURE_DATA, allow_pickle=False) as z:
+            fd = {k: z[k] for k in z.files}
+        return [Job("placement", f"{here}:draw_placement", (fd, value.summary))]
+    if name == "synthesis":
+        return [Job("synthesis", f"{here}:draw_synthesis", (value, dpi))]
+    return []
+
+
+def draw_mesh(nodes: np.ndarray, conn: np.ndarray, regions: np.ndarray, dpi: int) -> list:
+    """``[("mesh", png, caption)]``: the plan view of the shell mesh (``nodes`` (N, 3) m,
+    ``conn`` (E, 4) node indices, -1 padded, ``regions`` (E,) names)."""
+    fig = F.mesh_figure(nodes, conn, regions, "Shell mesh by region (plan view)")
+    return [("mesh", png_bytes(fig, dpi=dpi), "The shell mesh in plan view, coloured by region.")]
+
+
+def draw_mode(k: int, nodes: np.ndarray, conn: np.ndarray, shape: np.ndarray, f: float,
+              label: str, dpi: int) -> list:
+    """``[("modeNN", png, caption)]``: mode ``k`` (0-based; ``shape`` (N, 6) nodal, ``f`` Hz)."""
+    fig = F.mode_shape_figure(nodes, conn, shape, f"mode {k + 1}: {f:.0f} Hz, {label}")
+    return [(f"mode{k + 1:02d}", png_bytes(fig, dpi=dpi),
+             f"Mode {k + 1} ({f:.1f} Hz, {label}), deformation exaggerated, colour = |u|.")]
+
+
+def draw_placement(fd: dict[str, np.ndarray], summary: dict) -> list:
+    """The placement figures (:func:`placement.report.figure_pngs`, as ``flexgage place``
+    draws them) of the figure data ``fd`` and the placement summary."""
+    from placement.report import figure_pngs
+
+    pngs = figure_pngs(fd, summary)
+    return [(name, pngs[name], caption) for name, caption in placement_stage.FIGURES.items()]
+
+
+def draw_synthesis(sv, dpi: int) -> list:
+    """The synthesis figures (:func:`flexgage.figures.synthesis_figures`) of ``sv``, a
+    :class:`~flexgage.stages.synthesis_value.SynthesisValue`."""
+    return [(name, png_bytes(fig, dpi=dpi), cap) for name, fig, cap in F.synthesis_figures(sv)]
+
+
 def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> FiguresValue:
+    todo = [j for name in ("mesh", "modes", "placement", "synthesis")
+            for j in jobs(name, upstream.get(name), inputs)]
     out = FiguresValue()
-
-    def add(name: str, fig, caption: str) -> None:
-        out.png[name] = fig if isinstance(fig, bytes) else png_bytes(fig, dpi=inputs["dpi"])
+    for name, png, caption in collect(todo, lambda d, t: prog.update(d, t, "figures")):
+        out.png[name] = png
         out.captions[name] = caption
-
-    mv = upstream["mesh"]
-    conn, _, _ = mv.mesh.shell_cells()
-    regions = _shell_regions(mv.mesh, len(conn))
-    add("mesh", F.mesh_figure(mv.mesh.nodes, conn, regions, "Shell mesh by region (plan view)"),
-        "The shell mesh in plan view, coloured by region.")
-    modes = upstream.get("modes")
-    if modes is not None:
-        n_pic = min(inputs["mode_pictures"], modes.modal.n_modes)
-        for k in range(n_pic):
-            prog.update(k, n_pic, "mode pictures")
-            f = modes.info["frequencies_hz"][k]
-            label = modes.info["mode_labels"][k]
-            add(f"mode{k + 1:02d}",
-                F.mode_shape_figure(modes.nodes, modes.conn, modes.shapes[:, :, k],
-                                    f"mode {k + 1}: {f:.0f} Hz, {label}"),
-                f"Mode {k + 1} ({f:.1f} Hz, {label}), deformation exaggerated, colour = |u|.")
-        prog.update(n_pic, n_pic, "mode pictures")
-    if upstream.get("placement") is not None:
-        for name, fig, cap in placement_stage.figures(upstream["placement"]):
-            add(name, fig, cap)
-    if upstream.get("synthesis") is not None:
-        for name, fig, cap in F.synthesis_figures(upstream["synthesis"]):
-            add(name, fig, cap)
     return out
 
 
@@ -95,6 +134,10 @@ def _load(d: Path) -> FiguresValue:
 
 
 def _publish(value: FiguresValue, upstream: Mapping[str, Any], rf, options: Mapping[str, Any]) -> None:
+    """``figures/NAME.png`` with ``output.figures`` (report.html embeds the figures either
+    way: by default they are not stored twice)."""
+    if not options["figures"]:
+        return
     for name, data in value.png.items():
         rf.write_bytes(f"figures/{name}.png", data)
 
@@ -102,7 +145,7 @@ def _publish(value: FiguresValue, upstream: Mapping[str, Any], rf, options: Mapp
 STAGE = Stage(
     name="report", needs=("mesh",), uses=("modes", "placement", "synthesis"), reads=READS,
     inputs=_inputs, compute=_compute, save=_save, load=_load,
-    code=("flexgage.figures", "flexgage.serialize", "flexgage.stages.placement", "placement.report",
+    code=("flexgage.figures", "flexgage.serialize", "flexgage.drawing", "flexgage.stages.placement", "placement.report",
           "flexgage.stages.synthesis", "flexgage.stages.synthesis_value"),
     publish=_publish, module=__name__,
 )

@@ -398,5 +398,5 @@ STAGE = Stage(
     compute=_compute, save=SynthesisValue.save, load=_load,
     code=("fem", "synthesis", "flexgage.figures", "flexgage.stages.synthesis_value"),
     section=_section, enabled=_enabled,
-    publish=_publish, module=__name__,
+    publish=_publish, module=__name__, imports=("synthesis",),
 )

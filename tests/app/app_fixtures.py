@@ -13,6 +13,7 @@ theta_step_deg = 10.0
 [output]
 mode_pictures = 2
 dpi = 60
+figures = true
 """
 
 import shutil  # noqa: E402

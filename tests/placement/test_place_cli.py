@@ -156,17 +156,17 @@ def test_placement_figures_log_labels_are_plain_text():
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from placement.report import _plain_log_label, _plain_log_ticks
+    from placement.report import plain_log_label, plain_log_ticks
 
-    assert _plain_log_label(r"$\mathdefault{10^{-18}}$") == "10⁻¹⁸"
-    assert _plain_log_label(r"$\mathdefault{2\times10^{-18}}$") == "2×10⁻¹⁸"
-    assert _plain_log_label(r"$\mathdefault{0.5}$") == "0.5"
-    assert _plain_log_label("") == ""
+    assert plain_log_label(r"$\mathdefault{10^{-18}}$") == "10⁻¹⁸"
+    assert plain_log_label(r"$\mathdefault{2\times10^{-18}}$") == "2×10⁻¹⁸"
+    assert plain_log_label(r"$\mathdefault{0.5}$") == "0.5"
+    assert plain_log_label("") == ""
     fig = Figure()
     FigureCanvasAgg(fig)
     ax = fig.subplots()
     ax.semilogy([0, 1], [3e-19, 5e-16])
-    _plain_log_ticks(fig)
+    plain_log_ticks(fig)
     fig.canvas.draw()
     labels = [t.get_text() for t in ax.yaxis.get_ticklabels() if t.get_text()]
     assert labels and not any("$" in t for t in labels)

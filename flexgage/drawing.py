@@ -1,0 +1,262 @@
+"""The report's figures drawn in a second process while the design run goes on.
+
+Drawing is a quarter of the CPU time of a cold ``flexgage run`` and needs nothing but the
+values of the stages it shows; the run computes on one core for most of its stages (the
+placement map alone uses both). So :func:`flexgage.pipeline.run_design` opens a
+:class:`Drawer` when the report stage will be computed: one worker process (a fresh interpreter,
+so it inherits no threads and no solver state) that imports matplotlib while the
+mesh and the modes are computed, and draws the figures of every stage as soon as the stage
+has its value -- the mode pictures while the placement map is evaluated, the placement
+figures during the synthesis. The report stage (:mod:`flexgage.stages.report`) then collects
+the pictures instead of drawing them.
+
+Results do not depend on it: a job is a module-level function of picklable arguments
+(:class:`Job`), run by the same code in either process, and the report stage draws any job
+the worker was not given (or cannot deliver) itself. An exception raised by a job in the
+worker is raised again in the run (with the worker's traceback as its cause); only a worker
+that died or cannot start makes the run draw in its own process. The worker ignores
+SIGINT and SIGTERM (the run's own handlers stop the run, :mod:`flexgage.limits`), exits when
+its pipe closes (the run died) and is terminated and reaped when the :class:`Drawer`
+closes, on every exit path: no stray or zombie process.
+
+``FLEXGAGE_DRAW_WORKER=0`` in the environment draws everything in the run's process.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import logging
+import os
+import signal
+import traceback
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["Job", "Drawer", "JobError", "active", "collect", "drawing", "enabled"]
+
+log = logging.getLogger("flexgage")
+
+#: Modules the worker imports before its first job (while the run meshes and solves).
+WARM = ("matplotlib.backends.backend_agg", "mpl_toolkits.mplot3d", "flexgage.figures",
+        "placement.report")
+
+
+@dataclass(frozen=True)
+class Job:
+    """One drawing job: ``func`` (``"module:function"``) called with ``args``; it returns a
+    list of ``(name, png bytes, caption)``. ``id`` names the job within a run."""
+
+    id: str
+    func: str
+    args: tuple
+
+    def run(self) -> list[tuple[str, bytes, str]]:
+        """Run the job in this process."""
+        mod, name = self.func.split(":")
+        return getattr(importlib.import_module(mod), name)(*self.args)
+
+
+class JobError(RuntimeError):
+    """A drawing job raised in the worker; the message is the worker's traceback."""
+
+
+def enabled() -> bool:
+    """Whether the design run draws in a worker (``FLEXGAGE_DRAW_WORKER`` is not ``0``)."""
+    return os.environ.get("FLEXGAGE_DRAW_WORKER", "1").strip() != "0"
+
+
+def _serve(r_fd: int, w_fd: int) -> None:
+    """The worker process's main (started by :class:`Drawer`): jobs from file descriptor
+    ``r_fd``, results to ``w_fd``."""
+    from multiprocessing.connection import Connection
+
+    _worker(Connection(r_fd, writable=False), Connection(w_fd, readable=False))
+
+
+def _worker(conn, out) -> None:
+    """The worker's loop: receive jobs, send back ``("ok", id, result)`` or
+    ``("error", id, traceback text)``, until the pipe closes or ``None`` arrives. Results
+    are sent by a thread, so that the worker keeps reading jobs while the run has not yet
+    asked for its results (a full pipe in both directions would block both processes)."""
+    import queue
+    import threading
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the run handles Ctrl-C and terminates us
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    outbox: queue.SimpleQueue = queue.SimpleQueue()
+
+    def send() -> None:
+        while (msg := outbox.get()) is not None:
+            try:
+                out.send(msg)
+            except (OSError, ValueError):
+                return
+
+    sender = threading.Thread(target=send, daemon=True)
+    sender.start()
+    for mod in WARM:
+        with contextlib.suppress(Exception):  # a failing import fails again in the job itself
+            importlib.import_module(mod)
+    while True:
+        try:
+            job = conn.recv()
+        except (EOFError, OSError):
+            break
+        if job is None:
+            break
+        try:
+            outbox.put(("ok", job.id, job.run()))
+        except Exception:  # sent back and raised again in the run
+            outbox.put(("error", job.id, traceback.format_exc()))
+    outbox.put(None)
+    sender.join()
+    out.close()
+
+
+class Drawer:
+    """One drawing worker process: :meth:`submit` jobs (FIFO), :meth:`result` collects them.
+
+    Use as a context manager; :meth:`close` (also on exceptions) terminates and reaps the
+    worker. A drawer whose worker cannot be started or has died reports every job as not
+    available (:meth:`result` returns None), and the caller draws it itself.
+    """
+
+    def __init__(self) -> None:
+        import json
+        import subprocess
+        import sys
+        from multiprocessing.connection import Connection
+
+        # a plain interpreter, not multiprocessing's spawn: that one re-runs the caller's
+        # main script in the child (a user's script calling run_design unguarded by
+        # ``if __name__ == "__main__"`` would run twice)
+        r_job, w_job = os.pipe()
+        r_res, w_res = os.pipe()
+        self._proc: subprocess.Popen | None = None
+        self._sent: list[str] = []
+        self._done: dict[str, tuple[str, Any]] = {}
+        self._broken = False
+        code = ("import json, sys; sys.path[:] = json.loads(sys.argv[1]); "
+                "from flexgage.drawing import _serve; _serve(int(sys.argv[2]), int(sys.argv[3]))")
+        try:
+            self._proc = subprocess.Popen(
+                [sys.executable, "-c", code, json.dumps(sys.path), str(r_job), str(w_res)],
+                pass_fds=(r_job, w_res), stdin=subprocess.DEVNULL, close_fds=True,
+                start_new_session=True)  # a Ctrl-C at the terminal stops the run, which stops us
+        except OSError as exc:  # no second process here: draw in the run's process
+            log.debug("drawing worker not started (%s); drawing in-process", exc)
+            self._broken = True
+        finally:
+            os.close(r_job)
+            os.close(w_res)
+        self._out = Connection(w_job, readable=False)
+        self._in = Connection(r_res, writable=False)
+
+    def submit(self, job: Job) -> None:
+        """Send ``job`` to the worker (ignored when the worker is gone or has it already)."""
+        if self._broken or job.id in self._sent:
+            return
+        try:
+            self._out.send(job)
+        except (OSError, ValueError) as exc:
+            log.debug("drawing worker gone (%s); drawing in-process", exc)
+            self._broken = True
+            return
+        self._sent.append(job.id)
+
+    def result(self, job_id: str) -> list[tuple[str, bytes, str]] | None:
+        """The result of a submitted job (waits for it); None when the job was not submitted
+        or the worker died before delivering it.
+
+        Raises
+        ------
+        JobError
+            The job raised in the worker.
+        """
+        if job_id not in self._sent:
+            return None
+        while job_id not in self._done and not self._broken:
+            try:
+                status, jid, payload = self._in.recv()
+            except (EOFError, OSError) as exc:
+                log.debug("drawing worker died (%s); drawing in-process", exc)
+                self._broken = True
+                break
+            self._done[jid] = (status, payload)
+        if job_id not in self._done:
+            return None
+        status, payload = self._done.pop(job_id)
+        if status == "error":
+            raise JobError(f"drawing {job_id} failed in the drawing worker:\n{payload}")
+        return payload
+
+    def close(self, terminate: bool = False) -> None:
+        """Stop the worker and reap it: a clean exit when it is idle, else (or with
+        ``terminate``) SIGTERM, then SIGKILL."""
+        import subprocess
+
+        if not terminate and not self._broken:
+            with contextlib.suppress(OSError, ValueError):
+                self._out.send(None)
+        for c in (self._out, self._in):
+            with contextlib.suppress(OSError):
+                c.close()
+        proc = self._proc
+        if proc is None:  # never started
+            return
+        if terminate:
+            proc.terminate()
+        try:
+            proc.wait(5.0)
+        except subprocess.TimeoutExpired:
+            proc.terminate()
+            try:
+                proc.wait(5.0)
+            except subprocess.TimeoutExpired:  # pragma: no cover - SIGTERM is not ignored
+                proc.kill()
+                proc.wait()
+
+    def __enter__(self) -> "Drawer":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.close(terminate=exc_type is not None)
+
+
+_current: list[Drawer | None] = [None]
+
+
+def active() -> Drawer | None:
+    """The drawer of the design run in progress (None outside :func:`drawing`)."""
+    return _current[0]
+
+
+@contextlib.contextmanager
+def drawing(on: bool = True) -> Iterator[Drawer | None]:
+    """A :class:`Drawer` for the body, :func:`active` inside it; ``on=False`` (or
+    ``FLEXGAGE_DRAW_WORKER=0``) gives None and draws nothing in a worker."""
+    if not (on and enabled()) or _current[0] is not None:
+        yield None
+        return
+    with Drawer() as d:
+        _current[0] = d
+        try:
+            yield d
+        finally:
+            _current[0] = None
+
+
+def collect(jobs: list[Job], progress: Callable[[int, int], None] | None = None,
+            ) -> list[tuple[str, bytes, str]]:
+    """The results of ``jobs`` in order: from the active drawer where it drew them, else
+    drawn here. ``progress(done, total)`` after each job."""
+    d = active()
+    out: list[tuple[str, bytes, str]] = []
+    for i, job in enumerate(jobs):
+        res = d.result(job.id) if d is not None else None
+        out.extend(job.run() if res is None else res)
+        if progress:
+            progress(i + 1, len(jobs))
+    return out

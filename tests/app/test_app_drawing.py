@@ -1,0 +1,89 @@
+"""The report's figures drawn by a worker process while the design run goes on
+(:mod:`flexgage.drawing`): the same files as drawing in the run's process, errors raised
+again, the worker reaped on every exit path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flexgage import drawing
+from flexgage.design import load_design
+from flexgage.drawing import Drawer, Job, JobError
+from flexgage.pipeline import run_design
+
+from app_fixtures import SMALL, small_copy, small_run  # noqa: F401
+
+_QUAD = (np.array([[0, 0, 0], [1e-3, 0, 0], [1e-3, 1e-3, 0], [0, 1e-3, 0.0]]),
+         np.array([[0, 1, 2, 3]]), np.array(["hinge"]))
+
+
+def _files(root):
+    return {p.relative_to(root).as_posix(): p.read_bytes() for p in sorted(root.rglob("*"))
+            if p.is_file() and ".flexgage-cache" not in p.parts}
+
+
+def test_drawer_delivers_raises_and_reaps():
+    job = Job("mesh", "flexgage.stages.report:draw_mesh", (*_QUAD, 40))
+    bad = Job("bad", "flexgage.stages.report:draw_mesh", (None, None, None, 40))
+    with Drawer() as d:
+        d.submit(job)
+        d.submit(bad)
+        assert d.result("never submitted") is None
+        got = d.result("mesh")
+        assert got == job.run()  # the same bytes as drawing here
+        with pytest.raises(JobError, match="drawing bad failed in the drawing worker"):
+            d.result("bad")
+    assert d._proc.returncode is not None  # reaped
+
+
+def test_drawer_is_terminated_when_the_run_fails():
+    with pytest.raises(KeyboardInterrupt):
+        with drawing.drawing() as d:
+            assert drawing.active() is d
+            d.submit(Job("mesh", "flexgage.stages.report:draw_mesh", (*_QUAD, 40)))
+            raise KeyboardInterrupt
+    assert drawing.active() is None
+    assert d._proc.returncode is not None
+
+
+def test_dead_worker_means_drawing_here():
+    job = Job("mesh", "flexgage.stages.report:draw_mesh", (*_QUAD, 40))
+    with drawing.drawing() as d:
+        d._proc.kill()
+        d._proc.wait()
+        d.submit(job)  # may or may not reach the pipe: either way the result is drawn here
+        assert drawing.collect([job]) == job.run()
+
+
+def test_run_with_and_without_the_worker_is_byte_identical(small_run, tmp_path, monkeypatch):
+    """The small design's results folder from the session's run (figures drawn by the
+    worker: nothing drawn in this process) equals a run drawing everything here."""
+    d, _ = small_run
+    calls = []
+    real = Job.run
+    monkeypatch.setattr(Job, "run", lambda self: calls.append(self.id) or real(self))
+    (tmp_path / "small.toml").write_text(SMALL)
+    with_worker = tmp_path / "a"
+    run_design(load_design(tmp_path / "small.toml"), with_worker, quiet=True)
+    assert calls == []  # every figure came from the worker
+    monkeypatch.setenv("FLEXGAGE_DRAW_WORKER", "0")
+    run_design(load_design(tmp_path / "small.toml"), tmp_path / "b", quiet=True)
+    assert calls[:2] == ["mesh", "mode01"] and "placement" in calls and "synthesis" in calls
+    a, b = _files(with_worker), _files(tmp_path / "b")
+    assert a == b and any(k.startswith("figures/") for k in a)
+    assert _files(d / "res") == a
+
+
+def test_figures_are_stored_once_by_default(small_copy):  # noqa: F811
+    """``output.figures = false`` (the default): no figures/ folder, the report embeds every
+    figure; a results-only option, so the rerun recomputes nothing."""
+    d = small_copy
+    text = (d / "small.toml").read_text().replace("figures = true", "figures = false")
+    (d / "once.toml").write_text(text)
+    res = run_design(load_design(d / "once.toml"), d / "res", quiet=True)
+    assert {r.status for r in res.records} == {"cached"}
+    names = set(_files(d / "res"))
+    assert not [n for n in names if n.startswith("figures/")]
+    html = (d / "res" / "report.html").read_text()
+    assert html.count('src="data:image/png;base64,') == len(res.values["report"].png) >= 8
