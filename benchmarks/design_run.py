@@ -7,7 +7,7 @@ Cold: ``run_design`` in this fresh process (imports included, as ``flexgage run`
 into a new folder with its own cache: wall time, CPU time (user + sys) of this process and of
 its children (the drawing worker, :mod:`flexgage.drawing`), wall time per stage, the peak
 resident set size of this process and of the worker (``ru_maxrss``; their sum bounds the
-run's memory). ``--serial`` draws the figures in this process (``FLEXGAGE_DRAW_WORKER=0``).
+run's memory; the largest sum of the two, sampled every 20 ms, is printed too). ``--serial`` draws the figures in this process (``FLEXGAGE_DRAW_WORKER=0``).
 Cached: ``python -m flexgage -q run --out FOLDER`` on the folder just written (what a user's
 rerun costs: start-up, the up-to-date check), the median of ``--reruns`` runs, and once more
 without ``.pyc`` files (``PYTHONDONTWRITEBYTECODE`` with a fresh ``PYTHONPYCACHEPREFIX``).
@@ -47,6 +47,49 @@ def _rss_mb(who: int = resource.RUSAGE_SELF) -> float:
     return resource.getrusage(who).ru_maxrss / 1024.0
 
 
+class _TreeRSS:
+    """The largest sum of the resident set sizes of this process and its children (the
+    drawing worker), sampled every ``dt`` s from /proc (Linux; None elsewhere)."""
+
+    def __init__(self, dt: float = 0.02) -> None:
+        import threading
+
+        self.peak_mb: float | None = None
+        self._stop = threading.Event()
+        self._t = threading.Thread(target=self._run, args=(dt,), daemon=True)
+
+    @staticmethod
+    def _rss_kb(pid: str) -> int:
+        try:
+            with open(f"/proc/{pid}/status") as f:
+                return next(int(line.split()[1]) for line in f if line.startswith("VmRSS:"))
+        except (OSError, StopIteration, ValueError):
+            return 0
+
+    def _run(self, dt: float) -> None:
+        me = str(os.getpid())
+        while not self._stop.wait(dt):
+            pids = [me]
+            try:
+                for task in os.listdir(f"/proc/{me}/task"):
+                    with open(f"/proc/{me}/task/{task}/children") as f:
+                        pids += f.read().split()
+            except OSError:
+                return
+            mb = sum(self._rss_kb(p) for p in pids) / 1024.0
+            self.peak_mb = mb if self.peak_mb is None else max(self.peak_mb, mb)
+
+    def __enter__(self) -> "_TreeRSS":
+        if os.path.isdir("/proc/self/task"):
+            self._t.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        if self._t.is_alive():
+            self._t.join()
+
+
 def _rerun(design: str | None, out: Path, env: dict) -> float:
     cmd = [sys.executable, "-m", "flexgage", "-q", "run", *([design] if design else []),
            "--out", str(out)]
@@ -73,13 +116,18 @@ def main(argv=None) -> int:
         out = Path(tmp) / "results"
         c0, k0 = _cpu(resource.RUSAGE_SELF), _cpu(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
-        cold = run_design(design, out, force=True, quiet=True, measure_memory=args.tracemalloc)
+        with _TreeRSS() as tree:
+            cold = run_design(design, out, force=True, quiet=True, measure_memory=args.tracemalloc)
         t_cold = time.perf_counter() - t0
         cpu_self = _cpu(resource.RUSAGE_SELF) - c0
         cpu_kids = _cpu(resource.RUSAGE_CHILDREN) - k0
         rss, rss_kids = _rss_mb(), _rss_mb(resource.RUSAGE_CHILDREN)
         load1 = os.getloadavg()
-        env = dict(os.environ)
+        # with .pyc (written to a private prefix by a first, untimed rerun), as an installed
+        # flexgage runs; and without (PYTHONDONTWRITEBYTECODE, an empty prefix)
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        env["PYTHONPYCACHEPREFIX"] = str(Path(tmp) / "pyc")
+        _rerun(args.design, out, env)
         reruns = [_rerun(args.design, out, env) for _ in range(max(1, args.reruns))]
         nopyc = dict(env, PYTHONDONTWRITEBYTECODE="1", PYTHONPYCACHEPREFIX=str(Path(tmp) / "nopyc"))
         t_nopyc = _rerun(args.design, out, nopyc)
@@ -100,7 +148,8 @@ def main(argv=None) -> int:
         print(line)
     print(f"total cold run: {t_cold:.2f} s wall, CPU {cpu_self:.2f} s run + {cpu_kids:.2f} s "
           f"drawing worker (target <= 8 s wall); peak RSS {rss:.0f} MB run, {rss_kids:.0f} MB "
-          f"worker, {rss + rss_kids:.0f} MB sum (target <= 600 MB)")
+          f"worker, both together at most {tree.peak_mb or float('nan'):.0f} MB "
+          f"(sampled every 20 ms; target <= 600 MB)")
     print(f"cached rerun: {statistics.median(reruns):.2f} s wall (median of {len(reruns)}: "
           + ", ".join(f"{t:.2f}" for t in reruns) + f"); without .pyc {t_nopyc:.2f} s (target <= 0.5 s)")
     print(f"results folder: {size / 1e6:.2f} MB ({size / 2**20:.2f} MiB, {len(files)} files; "

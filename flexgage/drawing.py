@@ -7,8 +7,9 @@ placement map alone uses both). So :func:`flexgage.pipeline.run_design` opens a
 so it inherits no threads and no solver state) that imports matplotlib while the
 mesh and the modes are computed, and draws the figures of every stage as soon as the stage
 has its value -- the mode pictures while the placement map is evaluated, the placement
-figures during the synthesis. The report stage (:mod:`flexgage.stages.report`) then collects
-the pictures instead of drawing them.
+figures during the synthesis. The report stage (:mod:`flexgage.stages.report`) draws the
+figures of the last stage (the synthesis) itself while the worker finishes its queue, then
+collects the worker's pictures (:func:`collect`).
 
 Results do not depend on it: a job is a module-level function of picklable arguments
 (:class:`Job`), run by the same code in either process, and the report stage draws any job
@@ -154,6 +155,11 @@ class Drawer:
         self._out = Connection(w_job, readable=False)
         self._in = Connection(r_res, writable=False)
 
+    @property
+    def submitted(self) -> tuple[str, ...]:
+        """Ids of the jobs sent to the worker."""
+        return tuple(self._sent)
+
     def submit(self, job: Job) -> None:
         """Send ``job`` to the worker (ignored when the worker is gone or has it already)."""
         if self._broken or job.id in self._sent:
@@ -250,13 +256,18 @@ def drawing(on: bool = True) -> Iterator[Drawer | None]:
 
 def collect(jobs: list[Job], progress: Callable[[int, int], None] | None = None,
             ) -> list[tuple[str, bytes, str]]:
-    """The results of ``jobs`` in order: from the active drawer where it drew them, else
-    drawn here. ``progress(done, total)`` after each job."""
+    """The results of ``jobs``, in their order: first the jobs the active drawer was not
+    given are drawn here (while the worker finishes its queue), then the worker's results
+    are collected (a job it could not deliver is drawn here too). ``progress(done, total)``
+    after each job."""
     d = active()
-    out: list[tuple[str, bytes, str]] = []
-    for i, job in enumerate(jobs):
-        res = d.result(job.id) if d is not None else None
-        out.extend(job.run() if res is None else res)
+    given = set(d.submitted) if d is not None else set()
+    res: dict[int, list[tuple[str, bytes, str]]] = {}
+    order = [i for i, j in enumerate(jobs) if j.id not in given] + \
+            [i for i, j in enumerate(jobs) if j.id in given]
+    for n, i in enumerate(order):
+        got = d.result(jobs[i].id) if jobs[i].id in given else None
+        res[i] = jobs[i].run() if got is None else got
         if progress:
-            progress(i + 1, len(jobs))
-    return out
+            progress(n + 1, len(jobs))
+    return [item for i in range(len(jobs)) for item in res[i]]

@@ -265,7 +265,10 @@ def _run(design: Design, outp: Path, tasks: list[Any], cache: Cache, *, force: b
             stage.check(DesignView(design, stage.check_reads, stage.name), value)
         values[stage.name], keys[stage.name] = value, rec.key
         records.append(rec)
-        if drawer is not None and report is not None:
+        if drawer is not None and report is not None and nxt is not None and nxt is not report:
+            # the figures of this value, drawn by the worker while the later stages run;
+            # those of the last stage are drawn by the report stage itself, while the worker
+            # finishes its queue (drawing.collect)
             from .stages.report import jobs
 
             for job in jobs(stage.name, value, report.inputs):

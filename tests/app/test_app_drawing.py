@@ -57,8 +57,9 @@ def test_dead_worker_means_drawing_here():
 
 
 def test_run_with_and_without_the_worker_is_byte_identical(small_run, tmp_path, monkeypatch):
-    """The small design's results folder from the session's run (figures drawn by the
-    worker: nothing drawn in this process) equals a run drawing everything here."""
+    """The small design's results folder from the session's run (the figures drawn by the
+    worker, but those of the last stage, drawn here meanwhile) equals a run drawing
+    everything here."""
     d, _ = small_run
     calls = []
     real = Job.run
@@ -66,10 +67,10 @@ def test_run_with_and_without_the_worker_is_byte_identical(small_run, tmp_path, 
     (tmp_path / "small.toml").write_text(SMALL)
     with_worker = tmp_path / "a"
     run_design(load_design(tmp_path / "small.toml"), with_worker, quiet=True)
-    assert calls == []  # every figure came from the worker
+    assert calls == ["synthesis"]  # every other figure came from the worker
     monkeypatch.setenv("FLEXGAGE_DRAW_WORKER", "0")
     run_design(load_design(tmp_path / "small.toml"), tmp_path / "b", quiet=True)
-    assert calls[:2] == ["mesh", "mode01"] and "placement" in calls and "synthesis" in calls
+    assert calls[1:] == ["mesh", "mode01", "mode02", "placement", "synthesis"]
     a, b = _files(with_worker), _files(tmp_path / "b")
     assert a == b and any(k.startswith("figures/") for k in a)
     assert _files(d / "res") == a
