@@ -41,6 +41,7 @@ All give the same eigenvalues to round-off and the same counts
 
 from __future__ import annotations
 
+import ctypes
 import glob
 import os
 import site
@@ -228,10 +229,15 @@ class _SuperLU(Factor):
 
 
 #: From this many DOFs on, CHOLMOD's shift-invert factor is ordered by nested dissection
-#: (``nesdis``: METIS bisection + constrained AMD) instead of AMD.  Folded 100k-DOF channel,
-#: 20 modes: 17 % less fill (11.8M vs 14.3M entries of L), solve_modes 15-20 % less CPU
-#: (ordering +0.8 s, factor and solves -2 s); at 20k and 50k DOF no difference beyond noise.
-NESTED_DISSECTION_FROM = 75_000
+#: (``nesdis``: METIS bisection + constrained AMD) instead of AMD.  With CHOLMOD on an optimized
+#: BLAS (OpenBLAS; ``.ci/run`` installs Debian's libopenblas0-pthread) AMD was faster on folded
+#: channels up to the largest size measured: solve_modes, 20 modes, CPU s, load 6-10,
+#: 2026-12-25: 99k DOF AMD 4.8 / nesdis 5.8, 199k DOF 11.4 / 12.3 (METIS costs 0.75 s at 100k
+#: and 1.5 s at 200k, more than the 16 % less fill gives back).  On Debian's reference BLAS
+#: nesdis was 15-20 % faster at 100k DOF (its factor then dominates).  Not measured above 199k
+#: DOF: the threshold keeps nested dissection for much larger models, where its lower fill
+#: matters more.
+NESTED_DISSECTION_FROM = 500_000
 
 
 def _analyze_pd(cholmod, A: sp.csc_matrix):
@@ -281,15 +287,30 @@ class _Cholmod(Factor):
 
 
 class _Pardiso(Factor):
-    """Inertia only: PARDISO's symmetric-indefinite factorization (mtype -2) of ``triu(A)``."""
+    """Inertia only: PARDISO's symmetric-indefinite factorization (mtype -2) of ``triu(A)``.
+
+    ``perm`` (n,) int, optional: a fill-reducing ordering to use instead of PARDISO's own
+    (``iparm(5) = 1``; e.g. CHOLMOD's of the shift-invert factor, same pattern), which skips
+    PARDISO's nested dissection: 100k-DOF folded channel, 0.76 -> 0.16 s CPU of analysis for
+    7 % more fill.  Any permutation leaves the count exact (``P A P^T`` is congruent to ``A``).
+    """
 
     backend = "pardiso"
 
-    def __init__(self, A: sp.csc_matrix):
+    def __init__(self, A: sp.csc_matrix, perm: np.ndarray | None = None):
         pypardiso = _pardiso()
         solver = pypardiso.PyPardisoSolver(mtype=-2)
         Au = sp.triu(A, format="csr")
         Au.sort_indices()
+        n = A.shape[0]
+        if perm is not None:
+            # MKL's defaults for mtype -2 (iparm(1) = 1: the array is read, not defaulted),
+            # then a user ordering (1-based: iparm(35) = 0)
+            mtype = ctypes.c_int32(-2)
+            solver.libmkl.pardisoinit(solver.pt.ctypes.data_as(ctypes.c_void_p), ctypes.byref(mtype),
+                                      solver.iparm.ctypes.data_as(ctypes.c_void_p))
+            solver.perm = np.asarray(perm, dtype=np.int32) + 1
+            solver.iparm[4] = 1
         try:
             solver.factorize(Au)
         except Exception as exc:  # pypardiso raises PyPardisoError (not exported at top level)
@@ -298,7 +319,7 @@ class _Pardiso(Factor):
             iparm = np.array(solver.iparm, copy=True)
             solver.free_memory(everything=True)
         n_pos, n_neg, n_perturbed = int(iparm[21]), int(iparm[22]), int(iparm[13])
-        if n_perturbed == 0 and n_pos + n_neg == A.shape[0]:  # no zero or perturbed pivot
+        if n_perturbed == 0 and n_pos + n_neg == n:  # no zero or perturbed pivot
             self.negative_pivots = n_neg
 
 
@@ -336,7 +357,7 @@ def factor_inertia(A, order: np.ndarray | None, backend: str | Backend, like: Fa
     name = resolve_backend(backend).inertia
     perm = like.order() if isinstance(like, _Cholmod) else None
     if name == "pardiso":
-        return _Pardiso(A)
+        return _Pardiso(A, perm)
     if name == "cholmod":
         return _Cholmod(A, definite=False, perm=perm)
     if order is None:

@@ -48,9 +48,15 @@ __all__ = ["ModalResult", "SturmCheck", "solve_modes", "sturm_count", "check_stu
 DENSE_BELOW = 600
 #: Sturm counts of models with at most this many DOFs use a dense L D L^T.
 DENSE_STURM_BELOW = 400
-#: Block size of the shift-invert Lanczos (:mod:`fem.lanczos`): 4 right-hand sides per solve
-#: was the fastest on folded 58k-DOF shells (92 solves for 21 modes).
+#: Block sizes of the shift-invert Lanczos (:mod:`fem.lanczos`): :data:`LANCZOS_BLOCK_LARGE`
+#: right-hand sides per solve from :data:`LANCZOS_LARGE_FROM` modes on, else
+#: :data:`LANCZOS_BLOCK`.  Measured 2026-12-25 (CPU of solve_modes, CHOLMOD on OpenBLAS, load
+#: 6-8): folded 99k-DOF channel, 21 modes: block 4 5.2-5.6 s (92 solves), 8 4.4-4.8 s (120),
+#: 10-16 8-9 s (CHOLMOD's solve slows down past 8 columns); 50k DOF: 4 and 8 equal (2.2-2.3 s);
+#: the bundled suspension (20k DOF, 9 modes): 4 0.44-0.51 s (68 solves), 8 0.46-0.53 s (104).
 LANCZOS_BLOCK = 4
+LANCZOS_BLOCK_LARGE = 8
+LANCZOS_LARGE_FROM = 16
 SUPERLU = Backend("superlu", "superlu")
 
 
@@ -479,7 +485,8 @@ def _solve_modes(
         t = time.perf_counter()
         if ncv is None:
             # block shift-invert Lanczos (fem.lanczos): block solves; ARPACK below if it stalls
-            blk = block_lanczos(fac.solve, Mr, k, sigma, block=LANCZOS_BLOCK, tol=max(tol, 1e-12))
+            b = LANCZOS_BLOCK_LARGE if k >= LANCZOS_LARGE_FROM else LANCZOS_BLOCK
+            blk = block_lanczos(fac.solve, Mr, k, sigma, block=b, tol=max(tol, 1e-12))
             timings["eigen"] = timings.get("eigen", 0.0) + time.perf_counter() - t
             timings["solves"] = timings.get("solves", 0) + blk.n_solves
             if blk.converged:

@@ -38,6 +38,26 @@ def test_inertia_matches_dense_on_a_free_lattice(backend):
         assert sturm_count(K, M, s, backend=f"superlu+{backend}") == (g + 1, backend)
 
 
+@pytest.mark.skipif("pardiso" not in AVAILABLE, reason="PARDISO (pypardiso) not installed")
+def test_pardiso_count_in_a_given_ordering():
+    # PARDISO counts in an ordering it is handed (CHOLMOD's of K - sigma M, as solve_modes
+    # does, or any permutation: P A P^T is congruent to A) and gives the dense count
+    from fem.factor import _Pardiso
+
+    K, M = lattice(6, 6, 5)
+    lam = sla.eigh(K.toarray(), M.toarray(), eigvals_only=True)
+    g = np.flatnonzero(np.diff(lam) > 1e-6 * lam[-1])[30]
+    s = 0.5 * (lam[g] + lam[g + 1])
+    A = (K - s * M).tocsc()
+    perms = [np.random.default_rng(3).permutation(A.shape[0]), np.arange(A.shape[0])[::-1].copy()]
+    if "cholmod" in AVAILABLE:
+        like = factor_pd((K + 1e-3 * M).tocsc(), None, Backend("cholmod", "pardiso"))
+        assert factor_inertia(A, None, Backend("cholmod", "pardiso"), like=like).negative_pivots == g + 1
+        perms.append(like.order())
+    for perm in perms:
+        assert _Pardiso(A, perm).negative_pivots == _dense_negative(A.toarray()) == g + 1
+
+
 @pytest.mark.parametrize("backend", PD)
 def test_pd_factor_solves(backend):
     K, M = chain(2000)
