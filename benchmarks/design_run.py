@@ -1,13 +1,14 @@
 """Benchmark of record of the geometry-in design run (``flexgage run``): what the user waits
 for, cold and cached, for the embedded default design (or a design file).
 
-    python -m benchmarks.design_run [DESIGN.toml] [--serial] [--tracemalloc] [--reruns N]
+    python -m benchmarks.design_run [DESIGN.toml] [--serial] [--no-prefetch] [--tracemalloc]
+                                    [--reruns N]
 
 Cold: ``run_design`` in this fresh process (imports included, as ``flexgage run`` pays them)
 into a new folder with its own cache: wall time, CPU time (user + sys) of this process and of
 its children (the drawing worker, :mod:`flexgage.drawing`), wall time per stage, the peak
 resident set size of this process and of the worker (``ru_maxrss``; their sum bounds the
-run's memory; the largest sum of the two, sampled every 20 ms, is printed too). ``--serial`` draws the figures in this process (``FLEXGAGE_DRAW_WORKER=0``).
+run's memory). ``--serial`` draws the figures in this process (``FLEXGAGE_DRAW_WORKER=0``).
 Cached: ``python -m flexgage -q run --out FOLDER`` on the folder just written (what a user's
 rerun costs: start-up, the up-to-date check), the median of ``--reruns`` runs, and once more
 without ``.pyc`` files (``PYTHONDONTWRITEBYTECODE`` with a fresh ``PYTHONPYCACHEPREFIX``).
@@ -47,49 +48,6 @@ def _rss_mb(who: int = resource.RUSAGE_SELF) -> float:
     return resource.getrusage(who).ru_maxrss / 1024.0
 
 
-class _TreeRSS:
-    """The largest sum of the resident set sizes of this process and its children (the
-    drawing worker), sampled every ``dt`` s from /proc (Linux; None elsewhere)."""
-
-    def __init__(self, dt: float = 0.02) -> None:
-        import threading
-
-        self.peak_mb: float | None = None
-        self._stop = threading.Event()
-        self._t = threading.Thread(target=self._run, args=(dt,), daemon=True)
-
-    @staticmethod
-    def _rss_kb(pid: str) -> int:
-        try:
-            with open(f"/proc/{pid}/status") as f:
-                return next(int(line.split()[1]) for line in f if line.startswith("VmRSS:"))
-        except (OSError, StopIteration, ValueError):
-            return 0
-
-    def _run(self, dt: float) -> None:
-        me = str(os.getpid())
-        while not self._stop.wait(dt):
-            pids = [me]
-            try:
-                for task in os.listdir(f"/proc/{me}/task"):
-                    with open(f"/proc/{me}/task/{task}/children") as f:
-                        pids += f.read().split()
-            except OSError:
-                return
-            mb = sum(self._rss_kb(p) for p in pids) / 1024.0
-            self.peak_mb = mb if self.peak_mb is None else max(self.peak_mb, mb)
-
-    def __enter__(self) -> "_TreeRSS":
-        if os.path.isdir("/proc/self/task"):
-            self._t.start()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self._stop.set()
-        if self._t.is_alive():
-            self._t.join()
-
-
 def _rerun(design: str | None, out: Path, env: dict) -> float:
     cmd = [sys.executable, "-m", "flexgage", "-q", "run", *([design] if design else []),
            "--out", str(out)]
@@ -105,19 +63,24 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("design", nargs="?", default=None)
     ap.add_argument("--serial", action="store_true", help="draw the figures in this process")
+    ap.add_argument("--no-prefetch", action="store_true",
+                    help="import each stage's modules on its own turn (no pipeline.prefetch)")
     ap.add_argument("--tracemalloc", action="store_true", help="per-stage Python-heap peaks")
     ap.add_argument("--reruns", type=int, default=5, help="cached reruns timed (median)")
     args = ap.parse_args(argv)
     if args.serial:
         os.environ["FLEXGAGE_DRAW_WORKER"] = "0"
+    if args.no_prefetch:
+        import flexgage.pipeline
+
+        flexgage.pipeline.prefetch = lambda modules: None
     load0 = os.getloadavg()
     design = load_design(args.design)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "results"
         c0, k0 = _cpu(resource.RUSAGE_SELF), _cpu(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
-        with _TreeRSS() as tree:
-            cold = run_design(design, out, force=True, quiet=True, measure_memory=args.tracemalloc)
+        cold = run_design(design, out, force=True, quiet=True, measure_memory=args.tracemalloc)
         t_cold = time.perf_counter() - t0
         cpu_self = _cpu(resource.RUSAGE_SELF) - c0
         cpu_kids = _cpu(resource.RUSAGE_CHILDREN) - k0
@@ -134,7 +97,8 @@ def main(argv=None) -> int:
         files = [(p.stat().st_size, p.relative_to(out).as_posix()) for p in out.rglob("*")
                  if p.is_file() and ".flexgage-cache" not in p.parts]
     size = sum(s for s, _ in files)
-    print(f"design: {design.name}; figures drawn {'in this process' if args.serial else 'by the worker'}")
+    print(f"design: {design.name}; figures drawn {'in this process' if args.serial else 'by the worker'}"
+          f"{'; no prefetch' if args.no_prefetch else ''}; nice {os.nice(0)}")
     print(f"load (1/5/15 min): {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f} before, "
           f"{load1[0]:.2f} after the cold run")
     head = f"{'stage':<11} {'status':<12} {'wall (s)':>9}"
@@ -148,8 +112,7 @@ def main(argv=None) -> int:
         print(line)
     print(f"total cold run: {t_cold:.2f} s wall, CPU {cpu_self:.2f} s run + {cpu_kids:.2f} s "
           f"drawing worker (target <= 8 s wall); peak RSS {rss:.0f} MB run, {rss_kids:.0f} MB "
-          f"worker, both together at most {tree.peak_mb or float('nan'):.0f} MB "
-          f"(sampled every 20 ms; target <= 600 MB)")
+          f"worker, sum {rss + rss_kids:.0f} MB (an upper bound; target <= 600 MB)")
     print(f"cached rerun: {statistics.median(reruns):.2f} s wall (median of {len(reruns)}: "
           + ", ".join(f"{t:.2f}" for t in reruns) + f"); without .pyc {t_nopyc:.2f} s (target <= 0.5 s)")
     print(f"results folder: {size / 1e6:.2f} MB ({size / 2**20:.2f} MiB, {len(files)} files; "

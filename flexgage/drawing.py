@@ -15,10 +15,11 @@ Results do not depend on it: a job is a module-level function of picklable argum
 (:class:`Job`), run by the same code in either process, and the report stage draws any job
 the worker was not given (or cannot deliver) itself. An exception raised by a job in the
 worker is raised again in the run (with the worker's traceback as its cause); only a worker
-that died or cannot start makes the run draw in its own process. The worker ignores
-SIGINT and SIGTERM (the run's own handlers stop the run, :mod:`flexgage.limits`), exits when
-its pipe closes (the run died) and is terminated and reaped when the :class:`Drawer`
-closes, on every exit path: no stray or zombie process.
+that died or cannot start makes the run draw in its own process. The worker runs in its
+own process group and ignores SIGINT (a Ctrl-C at the terminal stops the run, whose handlers
+clean up, :mod:`flexgage.limits`), exits when its pipe closes (the run died) and is
+terminated and reaped when the :class:`Drawer` closes, on every exit path: no stray or
+zombie process.
 
 ``FLEXGAGE_DRAW_WORKER=0`` in the environment draws everything in the run's process.
 """
@@ -29,7 +30,10 @@ import contextlib
 import importlib
 import logging
 import os
+import pickle
+import queue
 import signal
+import threading
 import traceback
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -71,9 +75,15 @@ def enabled() -> bool:
 def _serve(r_fd: int, w_fd: int) -> None:
     """The worker process's main (started by :class:`Drawer`): jobs from file descriptor
     ``r_fd``, results to ``w_fd``."""
+    import sys
     from multiprocessing.connection import Connection
 
     _worker(Connection(r_fd, writable=False), Connection(w_fd, readable=False))
+    # no interpreter shutdown (collecting matplotlib's objects takes a few hundred ms, which
+    # the run would wait for): the results are sent, nothing else is to be written
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 def _worker(conn, out) -> None:
@@ -81,9 +91,6 @@ def _worker(conn, out) -> None:
     ``("error", id, traceback text)``, until the pipe closes or ``None`` arrives. Results
     are sent by a thread, so that the worker keeps reading jobs while the run has not yet
     asked for its results (a full pipe in both directions would block both processes)."""
-    import queue
-    import threading
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the run handles Ctrl-C and terminates us
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     outbox: queue.SimpleQueue = queue.SimpleQueue()
@@ -145,7 +152,9 @@ class Drawer:
             self._proc = subprocess.Popen(
                 [sys.executable, "-c", code, json.dumps(sys.path), str(r_job), str(w_res)],
                 pass_fds=(r_job, w_res), stdin=subprocess.DEVNULL, close_fds=True,
-                start_new_session=True)  # a Ctrl-C at the terminal stops the run, which stops us
+                # its own process group: a Ctrl-C at the terminal reaches the run only (which
+                # stops the worker); the same session, so it shares the run's scheduling group
+                process_group=0)
         except OSError as exc:  # no second process here: draw in the run's process
             log.debug("drawing worker not started (%s); drawing in-process", exc)
             self._broken = True
@@ -154,6 +163,22 @@ class Drawer:
             os.close(w_res)
         self._out = Connection(w_job, readable=False)
         self._in = Connection(r_res, writable=False)
+        # jobs are pickled by :meth:`submit` and written by a thread: a job larger than the
+        # pipe's buffer (a mode shape) would otherwise stop the run until the worker, busy
+        # with its imports or a figure, reads it
+        self._outbox: queue.SimpleQueue = queue.SimpleQueue()
+        self._sender = threading.Thread(target=self._send, name="flexgage-draw-send", daemon=True)
+        if not self._broken:
+            self._sender.start()
+
+    def _send(self) -> None:
+        while (data := self._outbox.get()) is not None:
+            try:
+                self._out.send_bytes(data)
+            except (OSError, ValueError):  # the worker is gone: result() sees its pipe close
+                return
+        with contextlib.suppress(OSError, ValueError):
+            self._out.send_bytes(pickle.dumps(None))
 
     @property
     def submitted(self) -> tuple[str, ...]:
@@ -164,12 +189,7 @@ class Drawer:
         """Send ``job`` to the worker (ignored when the worker is gone or has it already)."""
         if self._broken or job.id in self._sent:
             return
-        try:
-            self._out.send(job)
-        except (OSError, ValueError) as exc:
-            log.debug("drawing worker gone (%s); drawing in-process", exc)
-            self._broken = True
-            return
+        self._outbox.put(pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL))
         self._sent.append(job.id)
 
     def result(self, job_id: str) -> list[tuple[str, bytes, str]] | None:
@@ -203,26 +223,25 @@ class Drawer:
         ``terminate``) SIGTERM, then SIGKILL."""
         import subprocess
 
-        if not terminate and not self._broken:
-            with contextlib.suppress(OSError, ValueError):
-                self._out.send(None)
+        self._outbox.put(None)  # the sender's last message: None, the worker's "exit"
+        proc = self._proc
+        if proc is not None:
+            if terminate or self._broken:
+                proc.terminate()
+            try:
+                proc.wait(2.0)  # an idle worker exits at once (os._exit)
+            except subprocess.TimeoutExpired:
+                proc.terminate()
+                try:
+                    proc.wait(5.0)
+                except subprocess.TimeoutExpired:  # pragma: no cover - SIGTERM is not ignored
+                    proc.kill()
+                    proc.wait()
+        if self._sender.is_alive():  # its write ends with the worker (EPIPE)
+            self._sender.join(1.0)
         for c in (self._out, self._in):
             with contextlib.suppress(OSError):
                 c.close()
-        proc = self._proc
-        if proc is None:  # never started
-            return
-        if terminate:
-            proc.terminate()
-        try:
-            proc.wait(5.0)
-        except subprocess.TimeoutExpired:
-            proc.terminate()
-            try:
-                proc.wait(5.0)
-            except subprocess.TimeoutExpired:  # pragma: no cover - SIGTERM is not ignored
-                proc.kill()
-                proc.wait()
 
     def __enter__(self) -> "Drawer":
         return self
