@@ -146,6 +146,7 @@ class Drawer:
         self._sent: list[str] = []
         self._done: dict[str, tuple[str, Any]] = {}
         self._broken = False
+        self._stopping = False
         code = ("import json, sys; sys.path[:] = json.loads(sys.argv[1]); "
                 "from flexgage.drawing import _serve; _serve(int(sys.argv[2]), int(sys.argv[3]))")
         try:
@@ -172,13 +173,18 @@ class Drawer:
             self._sender.start()
 
     def _send(self) -> None:
+        # a write into the pipe of a worker that is gone fails with EPIPE, and must not raise
+        # SIGPIPE (a library of the run may have set it to its default action: death)
+        if hasattr(signal, "pthread_sigmask"):
+            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGPIPE})
         while (data := self._outbox.get()) is not None:
             try:
                 self._out.send_bytes(data)
             except (OSError, ValueError):  # the worker is gone: result() sees its pipe close
                 return
-        with contextlib.suppress(OSError, ValueError):
-            self._out.send_bytes(pickle.dumps(None))
+        if not self._stopping:
+            with contextlib.suppress(OSError, ValueError):
+                self._out.send_bytes(pickle.dumps(None))  # the worker's "exit"
 
     @property
     def submitted(self) -> tuple[str, ...]:
@@ -223,7 +229,8 @@ class Drawer:
         ``terminate``) SIGTERM, then SIGKILL."""
         import subprocess
 
-        self._outbox.put(None)  # the sender's last message: None, the worker's "exit"
+        self._stopping = terminate or self._broken  # then the sender writes no "exit"
+        self._outbox.put(None)  # the sender's end
         proc = self._proc
         if proc is not None:
             if terminate or self._broken:
