@@ -262,6 +262,11 @@ class Cache:
                 return f"{rel} is unreadable ({exc.strerror})"
         return None
 
+    def has(self, stage: str, key: str) -> bool:
+        """Whether an entry folder of ``(stage, key)`` exists (not verified, no warning: a
+        cheap guess of whether the stage will be computed, for scheduling only)."""
+        return self._dir(stage, key).is_dir()
+
     def get(self, stage: str, key: str) -> Path | None:
         """The verified entry folder of ``(stage, key)``, or None on a miss.
 

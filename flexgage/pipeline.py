@@ -188,7 +188,7 @@ def run_design(
         # the figures are drawn by a second process while the stages run, when the report
         # stage will be computed (not with --tracemalloc: it measures one process)
         draw = report is not None and not measure_memory and (
-            force or cache.get("report", report.key) is None)
+            force or not cache.has("report", report.key))
         with drawing(draw) as drawer:
             return _run(design, outp, tasks, cache, force=force, cache_only=cache_only,
                         quiet=quiet, stream=stream, measure_memory=measure_memory,
@@ -257,7 +257,7 @@ def _run(design: Design, outp: Path, tasks: list[Any], cache: Cache, *, force: b
                 continue
         nxt = next((t for t in tasks[tasks.index(task) + 1:] if t.status == "run"), None)
         if nxt is not None and nxt.stage.imports and not cache_only and (
-                force or cache.get(nxt.name, nxt.key) is None):
+                force or not cache.has(nxt.name, nxt.key)):
             prefetch(list(nxt.stage.imports))  # imported while this stage computes
         value, rec = obtain(stage, task.inputs, values, keys, cache, force=force, progress=prog,
                             measure_memory=measure_memory)
