@@ -7,11 +7,20 @@ are largest for the lowest ``lambda``.  A block Krylov basis ``V`` (``V^T M V = 
 
     OP V_j = V_0 C_0j + ... + V_j C_jj + V_j+1 R_j+1          (block Lanczos relation)
 
-with full ``M``-reorthogonalization (classical Gram-Schmidt, twice), so the projected
+with full ``M``-reorthogonalization, so the projected
 matrix ``H = V^T M OP V`` is available from the coefficients and its eigenpairs
 ``(theta, s)`` are Ritz pairs with residual ``||OP y - theta y||_M = ||R_j+1 s_last||``
 (``s_last`` the last block of ``s``; Saad, *Numerical methods for large eigenvalue
 problems*, 2nd ed., sec. 6.3 and 6.7).
+
+Orthogonalization of a new block ``W = OP V_j``: classical Gram-Schmidt in the ``M`` inner
+product, first against ``V_j-1, V_j`` (the block three-term recurrence: in exact arithmetic
+``W`` is ``M``-orthogonal to the older blocks), then once against the whole basis; a further
+full pass only when a column fails the Daniel-Gragg-Kaufman-Stewart test (the full pass removed
+more than ``1/sqrt 2`` of what was left: ``||c_i|| > ||w_i||_M``; Daniel et al., *Math. Comp.*
+30 (1976) 772-795), which keeps the orthogonality of twice-is-enough CGS2 at half of its
+passes over the basis (the passes are the memory-bound part of a step: 100k DOF, 120
+vectors, 0.85 s of CGS2 per solve).
 
 Why blocks: one sparse triangular solve with ``b`` right-hand sides costs far less than ``b``
 single solves (the factor is read once; SuperLU's ``gstrs`` works on supernodes), and
@@ -97,6 +106,29 @@ def _m_orthonormalize(W: np.ndarray, MW: np.ndarray, rng, basis: np.ndarray | No
     return np.hstack([Q, Zq]), np.hstack([MQ, MZq]), R
 
 
+def _orthogonalize(W: np.ndarray, V: np.ndarray, MV: np.ndarray, M, local_from: int
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``W - V C`` ``M``-orthogonal to ``V`` (n, d) (``MV = M V``, ``V^T M V = I``).
+
+    A local pass against ``V[:, local_from:]``, a full pass, and a further full pass while a
+    column fails the DGKS test (at most two).  Returns ``(W, M W, C)``, ``C`` (d, b) the
+    accumulated coefficients.
+    """
+    C = np.zeros((V.shape[1], W.shape[1]))
+    Cl = MV[:, local_from:].T @ W
+    W -= V[:, local_from:] @ Cl
+    C[local_from:] = Cl
+    for _ in range(3):
+        Cg = MV.T @ W
+        W -= V @ Cg
+        C += Cg
+        MW = M @ W
+        left = np.einsum("ij,ij->j", W, MW)  # ||w_i||_M^2 after the pass
+        if np.all(np.einsum("ij,ij->j", Cg, Cg) <= left):
+            break
+    return W, MW, C
+
+
 def block_lanczos(
     solve: Callable[[np.ndarray], np.ndarray],
     M,
@@ -141,8 +173,8 @@ def block_lanczos(
     max_dim = max(max_dim, min(n, k + 2 * b))
     rng = np.random.default_rng(seed)
     # basis and M times basis, preallocated (columns [0, d) in use)
-    V = np.empty((n, max_dim + b))
-    MV = np.empty((n, max_dim + b))
+    V = np.empty((n, max_dim + b), order="F")
+    MV = np.empty((n, max_dim + b), order="F")
     # start: OP applied to a random block (no components in the null space of M)
     W = solve(M @ rng.standard_normal((n, b)))
     n_solves = b
@@ -158,17 +190,12 @@ def block_lanczos(
         j0 = d - b
         W = solve(MV[:, j0:d])
         n_solves += b
-        # full reorthogonalization, twice (CGS2), in the M inner product
         Vd, MVd = V[:, :d], MV[:, :d]
-        C = MVd.T @ W
-        W -= Vd @ C
-        C2 = MVd.T @ W
-        W -= Vd @ C2
-        C += C2
+        W, MW, C = _orthogonalize(W, Vd, MVd, M, max(0, j0 - b))
         nb += 1
         H[:d, j0:d] = C  # the new block column of H = V^T M OP V (symmetric)
         H[j0:d, :d] = C.T
-        Q, MQ, R = _m_orthonormalize(W, M @ W, rng, Vd, MVd, M)
+        Q, MQ, R = _m_orthonormalize(W, MW, rng, Vd, MVd, M)
         at_cap = d + b > max_dim
         if d >= k + b and (nb % check_every == 0 or at_cap):
             Hd = H[:d, :d]

@@ -1,8 +1,8 @@
 """Undamped modal analysis of ``K phi = lambda M phi`` for large sparse structural models.
 
-The eigenproblem is solved by shift-invert Lanczos (ARPACK through
-:func:`scipy.sparse.linalg.eigsh`, ``mode="normal"``) with a *negative* shift
-``sigma < 0``, so that ``K - sigma M = K + |sigma| M`` is positive definite and factors even
+The eigenproblem is solved by block shift-invert Lanczos (:mod:`fem.lanczos`; ARPACK through
+:func:`scipy.sparse.linalg.eigsh`, ``mode="normal"``, on the same factorization should it
+stall) with a *negative* shift ``sigma < 0``, so that ``K - sigma M = K + |sigma| M`` is positive definite and factors even
 when the model is free or partly free (rigid-body modes, ``lambda = 0``). The Ritz vectors
 are cleaned by a Rayleigh-Ritz projection (a small dense ``eigh``), which makes the shapes
 exactly mass-orthonormal (``phi^T M phi = I``) and the eigenvalues Rayleigh quotients.
@@ -10,7 +10,8 @@ exactly mass-orthonormal (``phi^T M phi = I``) and the eigenvalues Rayleigh quot
 No mode in the answer is missed: a Sturm-sequence check counts the eigenvalues below a
 point ``s`` just above the highest returned one from the inertia of ``K - s M`` (Sylvester's
 law of inertia: the number of negative pivots of an ``L D L^T`` factorization equals the
-number of eigenvalues below ``s``) and compares it with the number of modes found.
+number of eigenvalues below ``s``; :mod:`fem.sturm`) and compares it with the number of modes
+found.
 
 Small models use a dense solver (:func:`scipy.linalg.eigh`) and a dense Bunch-Kaufman
 ``L D L^T`` (:func:`scipy.linalg.ldl`) for the count.
@@ -39,15 +40,14 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .errors import FemError
-from .factor import Backend, Factor, factor_inertia, factor_pd, resolve_backend, supervariable_order
+from .factor import Backend, Factor, factor_pd, resolve_backend, supervariable_order
 from .lanczos import block_lanczos
+from .sturm import DENSE_STURM_BELOW, SturmCheck, check_sturm, sturm_count
 
 __all__ = ["ModalResult", "SturmCheck", "solve_modes", "sturm_count", "check_sturm"]
 
 #: Models with at most this many DOFs are solved densely by default.
 DENSE_BELOW = 600
-#: Sturm counts of models with at most this many DOFs use a dense L D L^T.
-DENSE_STURM_BELOW = 400
 #: Block sizes of the shift-invert Lanczos (:mod:`fem.lanczos`): :data:`LANCZOS_BLOCK_LARGE`
 #: right-hand sides per solve from :data:`LANCZOS_LARGE_FROM` modes on, else
 #: :data:`LANCZOS_BLOCK`.  Measured 2026-12-25 (CPU of solve_modes, CHOLMOD on OpenBLAS, load
@@ -58,43 +58,6 @@ LANCZOS_BLOCK = 4
 LANCZOS_BLOCK_LARGE = 8
 LANCZOS_LARGE_FROM = 16
 SUPERLU = Backend("superlu", "superlu")
-
-
-@dataclass
-class SturmCheck:
-    """Result of the Sturm-sequence (inertia) check.
-
-    Attributes
-    ----------
-    point : float
-        The shift ``s`` (rad^2/s^2) at which ``K - s M`` was factored.
-    count : int
-        Number of eigenvalues below ``s`` (negative pivots of the ``L D L^T`` factors).
-    found : int
-        Number of computed eigenvalues below ``s``.
-    method : str
-        The count's factorization (:mod:`fem.factor`): ``"superlu"`` (symmetric-mode LU, no
-        pivoting), ``"cholmod"`` (simplicial ``L D L^T``, no pivoting), ``"pardiso"``
-        (supernodal Bunch-Kaufman ``L D L^T``) or ``"dense-ldl"``.
-    """
-
-    point: float
-    count: int
-    found: int
-    method: str
-
-    @property
-    def passed(self) -> bool:
-        return self.count == self.found
-
-    def as_dict(self) -> dict:
-        return {
-            "point_hz": float(np.sqrt(max(self.point, 0.0)) / (2 * np.pi)),
-            "count": int(self.count),
-            "found": int(self.found),
-            "passed": bool(self.passed),
-            "method": self.method,
-        }
 
 
 @dataclass
@@ -161,15 +124,24 @@ def _as_csc(A, name: str) -> sp.csc_matrix:
         A = np.asarray(A, dtype=float)
         if A.ndim != 2:
             raise FemError(f"solve_modes: {name} must be a 2-D matrix, got shape {A.shape}")
+    src = A
     A = sp.csc_matrix(A, dtype=float)
     if A.shape[0] != A.shape[1]:
         raise FemError(f"solve_modes: {name} must be square, got shape {A.shape}")
     if A.nnz and not np.all(np.isfinite(A.data)):
         raise FemError(f"solve_modes: {name} contains NaN or inf")
-    asym = abs(A - A.T)
-    scale = abs(A).max() if A.nnz else 0.0
-    if asym.nnz and asym.max() > 1e-9 * scale:
-        raise FemError(f"solve_modes: {name} is not symmetric (max |A - A^T| = {asym.max():.3g})")
+    # A^T in CSC: for CSR input its own arrays (no conversion); a symmetric pattern in canonical
+    # form makes the comparison one of the two value arrays
+    T = src.T if sp.issparse(src) and src.format == "csr" and src.dtype == float else A.T.tocsc()
+    if (A.has_canonical_format and T.has_canonical_format and np.array_equal(A.indptr, T.indptr)
+            and np.array_equal(A.indices, T.indices)):
+        asym = float(np.abs(A.data - T.data).max()) if A.nnz else 0.0
+    else:
+        D = abs(A - T)
+        asym = float(D.max()) if D.nnz else 0.0
+    scale = float(np.abs(A.data).max()) if A.nnz else 0.0
+    if asym > 1e-9 * scale:
+        raise FemError(f"solve_modes: {name} is not symmetric (max |A - A^T| = {asym:.3g})")
     return A
 
 
@@ -185,122 +157,37 @@ def _lambda_scale(K: sp.csc_matrix, M: sp.csc_matrix) -> float:
 
 
 # ----------------------------------------------------------------------------------------
-# Sturm count
-# ----------------------------------------------------------------------------------------
-def sturm_count(K, M, s: float, order: np.ndarray | None = None, backend: str | Backend | None = None,
-                like: Factor | None = None) -> tuple[int, str]:
-    """Number of eigenvalues of ``K phi = lambda M phi`` below ``s`` (rad^2/s^2).
-
-    Sylvester's law of inertia: for ``K - s M = L D L^T`` the number of negative entries of
-    ``D`` equals the number of eigenvalues below ``s`` (M positive semi-definite; massless
-    DOFs have infinite eigenvalues and are not counted). The sparse path factors without
-    pivoting (:func:`fem.factor.factor_inertia`: SuperLU in symmetric mode, ``U = D L^T``,
-    or CHOLMOD's simplicial ``L D L^T``); if the factorization pivoted or met a zero pivot,
-    ``s`` is nudged (up to three times by 1e-9 relative).
-
-    Parameters
-    ----------
-    K, M : (n, n) sparse
-    s : float
-        The point, rad^2/s^2.
-    order : (n,) int, optional
-        SuperLU's fill-reducing ordering (computed when None).
-    backend : str or Backend, optional
-        ``"auto"`` (default), ``"superlu"``, ``"cholmod"``, ``"pardiso"`` or ``"PD+INERTIA"``
-        (:func:`fem.factor.resolve_backend`); the count uses its inertia part.
-    like : Factor, optional
-        A factor of ``K - sigma M`` whose ordering is reused (CHOLMOD).
-
-    Returns
-    -------
-    count : int
-    method : str
-        ``"superlu"``, ``"cholmod"``, ``"pardiso"`` or ``"dense-ldl"``.
-    """
-    K = sp.csc_matrix(K, dtype=float)
-    M = sp.csc_matrix(M, dtype=float)
-    n = K.shape[0]
-    if n <= DENSE_STURM_BELOW:
-        return _dense_inertia((K - s * M).toarray()), "dense-ldl"
-    backend = resolve_backend(backend)
-    for attempt in range(4):
-        shift = s * (1.0 + 1e-9 * attempt)
-        try:
-            f = factor_inertia((K - shift * M).tocsc(), order, backend, like)
-        except FemError:
-            continue
-        if f.negative_pivots is not None:
-            return f.negative_pivots, backend.inertia
-    raise FemError(
-        f"Sturm check: could not factor K - s M without pivoting at s = {s:.6g}; "
-        "rerun with check=False or another f_max"
-    )
-
-
-def _dense_inertia(A: np.ndarray) -> int:
-    lu, d, perm = sla.ldl(A, lower=True, hermitian=True)
-    # d is block diagonal with 1x1 and 2x2 blocks; its eigenvalues have the inertia of A
-    n = d.shape[0]
-    neg, i = 0, 0
-    while i < n:
-        if i + 1 < n and d[i + 1, i] != 0.0:
-            neg += int(np.count_nonzero(np.linalg.eigvalsh(d[i:i + 2, i:i + 2]) < 0))
-            i += 2
-        else:
-            neg += int(d[i, i] < 0)
-            i += 1
-    return neg
-
-
-def check_sturm(K, M, eigenvalues: np.ndarray, next_eigenvalue: float | None = None,
-                order: np.ndarray | None = None, backend: str | Backend | None = None,
-                like: Factor | None = None) -> SturmCheck:
-    """Check that ``eigenvalues`` (ascending) are *all* the eigenvalues up to the highest one.
-
-    The count point is midway between the highest eigenvalue and ``next_eigenvalue`` (the
-    next computed one) when given, else 1e-6 (relative) above the highest one. ``order``,
-    ``backend`` and ``like`` as in :func:`sturm_count`.
-    """
-    lam = np.sort(np.asarray(eigenvalues, dtype=float))
-    top = lam[-1]
-    tiny = 1e-6 * max(abs(top), 1e-300)
-    if next_eigenvalue is not None and next_eigenvalue - top > 2 * tiny:
-        s = 0.5 * (top + next_eigenvalue)
-    else:
-        s = top + tiny
-    count, method = sturm_count(K, M, s, order, backend, like)
-    return SturmCheck(point=float(s), count=count, found=int(np.count_nonzero(lam < s)),
-                      method=method)
-
-
-# ----------------------------------------------------------------------------------------
 # the solver
 # ----------------------------------------------------------------------------------------
-def _rayleigh_ritz(K, M, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rayleigh-Ritz on span(V): mass-orthonormal vectors and Rayleigh-quotient eigenvalues."""
+def _rayleigh_ritz(K, M, V: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Rayleigh-Ritz on span(V) (n, m): Rayleigh-quotient eigenvalues (m,), mass-orthonormal
+    vectors ``phi`` (n, m) and ``K phi``, ``M phi`` (n, m) (from ``K V``, ``M V``: no further
+    sparse products for the normalization and the residual)."""
     KV, MV = K @ V, M @ V
     Kr = V.T @ KV
     Mr = V.T @ MV
     Kr = 0.5 * (Kr + Kr.T)
     Mr = 0.5 * (Mr + Mr.T)
     lam, Y = sla.eigh(Kr, Mr)
-    return lam, V @ Y
+    return lam, V @ Y, KV @ Y, MV @ Y
 
 
-def _fix_signs(phi: np.ndarray) -> np.ndarray:
-    """Make the largest-magnitude component of every column positive (first one on ties)."""
+def _signs(phi: np.ndarray) -> np.ndarray:
+    """Signs (m,) that make the largest-magnitude component of every column of ``phi`` (n, m)
+    positive (first one on ties)."""
     if phi.size == 0:
-        return phi
+        return np.ones(phi.shape[1])
     idx = np.argmax(np.abs(phi) * (1.0 - 1e-12 * np.arange(phi.shape[0]))[:, None], axis=0)
     s = np.sign(phi[idx, np.arange(phi.shape[1])])
     s[s == 0] = 1.0
-    return phi * s
+    return s
 
 
-def _residual(K, M, lam, phi) -> float:
-    if phi.size == 0:
+def _residual(KP: np.ndarray, MP: np.ndarray, lam: np.ndarray) -> float:
+    """max_i ||K phi_i - lam_i M phi_i|| / (||K phi_i|| + |lam_i| ||M phi_i||), from ``K phi``
+    and ``M phi`` (n, m)."""
+    if KP.size == 0:
         return 0.0
-    KP, MP = K @ phi, M @ phi
     num = np.linalg.norm(KP - MP * lam, axis=0)
     den = np.linalg.norm(KP, axis=0) + np.abs(lam) * np.linalg.norm(MP, axis=0)
     return float(np.max(num / np.where(den > 0, den, 1.0)))
@@ -524,7 +411,7 @@ def _solve_modes(
     chk = None
     for attempt in range(6):
         k_solve = min(k_req + extra, ndof)
-        lam, V, method = solve(k_solve, ncv)
+        lam, V, KV, MV, method = solve(k_solve, ncv)
         j = cut(lam)
         if j is None and k_solve < ndof:
             extra = 2 * extra + 2
@@ -553,17 +440,18 @@ def _solve_modes(
             f"solve_modes: Sturm check failed: {chk.count} eigenvalues lie below "
             f"{np.sqrt(max(chk.point, 0)) / (2 * np.pi):.6g} Hz but {chk.found} were found"
         )
-    lam = lam[:k_req]
-    V = V[:, :k_req]
+    keep = np.arange(min(k_req, lam.size))
     if f_max is not None:
-        keep = lam < (2 * np.pi * f_max) ** 2
-        lam, V = lam[keep], V[:, keep]
+        keep = keep[lam[keep] < (2 * np.pi * f_max) ** 2]
+    lam, V, KV, MV = lam[keep], V[:, keep], KV[:, keep], MV[:, keep]
     # mass-normalize (already M-orthonormal after Rayleigh-Ritz/eigh; renormalize exactly)
-    mnorm = np.sqrt(np.einsum("ij,ij->j", V, M @ V))
-    V = _fix_signs(V / mnorm)
+    # and fix the signs: one column scaling of phi, K phi and M phi
+    mnorm = np.sqrt(np.einsum("ij,ij->j", V, MV))
+    col = _signs(V) / mnorm
+    V, KV, MV = V * col, KV * col, MV * col
     thr = rigid_tol * scale
     n_rigid = int(np.count_nonzero(np.abs(lam) < thr))
-    res = _residual(K, M, lam, V)
+    res = _residual(KV, MV, lam)
     timings["total"] = time.perf_counter() - t0
     return ModalResult(eigenvalues=lam, shapes=V, n_rigid=n_rigid, sturm=chk,
                        sigma=sigma, method=method, residual=res, rigid_threshold=thr,

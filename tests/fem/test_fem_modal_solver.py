@@ -133,6 +133,18 @@ def test_bad_matrices():
     K, M = beam(20)
     with pytest.raises(FemError, match="not symmetric"):
         solve_modes(K + sp.csr_matrix(([1.0], ([0], [1])), shape=K.shape), M, n=2)
+    # symmetric pattern, asymmetric values (the check's fast path), in every input form
+    A = sp.csr_matrix(K, copy=True)
+    upper = A.indices > np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+    A.data[upper] *= 1.0 + 1e-6
+    for form in (A, A.tocsc(), A.toarray()):
+        with pytest.raises(FemError, match="not symmetric"):
+            solve_modes(form, M, n=2)
+    # an explicit zero on one side only: asymmetric pattern, symmetric values - accepted
+    C = K.tocoo()
+    Z = sp.csr_matrix((np.append(C.data, 0.0), (np.append(C.row, 0), np.append(C.col, 5))), shape=K.shape)
+    assert Z.nnz == K.nnz + 1
+    np.testing.assert_allclose(solve_modes(Z, M, n=2).eigenvalues, solve_modes(K, M, n=2).eigenvalues, rtol=1e-12)
     with pytest.raises(FemError, match="but M is"):
         solve_modes(K, M[:-1, :-1], n=2)
     bad = K.copy()
