@@ -208,11 +208,7 @@ class DaskExecutor(Executor):
             except OSError as exc:
                 raise DesignError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
         else:
-            # no dashboard; the scheduler's HTTP server (health routes) on a free port, not
-            # on 8787, which another cluster on the machine may hold (a warning otherwise)
-            self.cluster = distributed.LocalCluster(
-                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR)
+            self.cluster = _local_cluster(distributed, workers)
             self.client = distributed.Client(self.cluster)
             if workers <= _cpus():  # as the pool: one CPU per worker, else the OS schedules
                 self.client.register_plugin(_pin_plugin(distributed), name="flexgage-pin")
@@ -241,6 +237,38 @@ class DaskExecutor(Executor):
         # closing the client releases its futures: the scheduler forgets the tasks (a
         # LocalCluster is shut down with it)
         self.close()
+
+
+def _local_cluster(distributed: Any, workers: int) -> Any:
+    """A ``LocalCluster`` of ``workers`` single-threaded worker processes, without
+    Dask's ``MALLOC_TRIM_THRESHOLD_`` and without leaking its worker environment into the
+    driver.
+
+    Dask's nanny sets ``MALLOC_TRIM_THRESHOLD_=65536`` (and ``OMP_NUM_THREADS=1`` etc.,
+    ``distributed.nanny.pre-spawn-environ``) in the environment of the *process that starts
+    the workers* -- for a ``LocalCluster``, the driver -- before spawning them. The trim
+    threshold fixes glibc's mmap threshold at 128 kiB: every numpy temporary is a fresh
+    mapping the kernel zeroes, and the stage tasks took 2-3 times their CPU
+    (:mod:`flexgage.study.heap`). The study's own cluster does not set it; the driver's
+    environment is restored once the workers run, so that what the driver starts later (a
+    process pool, ``ccx``) does not inherit ``OMP_NUM_THREADS=1`` and the rest.
+    No dashboard; the scheduler's HTTP server (health routes) on a free port, not on 8787,
+    which another cluster on the machine may hold (a warning otherwise).
+    """
+    import dask
+
+    saved = dict(os.environ)
+    try:
+        with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+            return distributed.LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR)
+    finally:
+        for k in set(os.environ) - set(saved):
+            del os.environ[k]
+        for k, v in saved.items():
+            if os.environ.get(k) != v:
+                os.environ[k] = v
 
 
 def _pin_threads(index: int) -> None:

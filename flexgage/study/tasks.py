@@ -26,6 +26,7 @@ import numpy as np
 
 from . import columns
 from .executors import one_thread
+from .heap import array_heap
 
 __all__ = ["TaskResult", "run_stage", "fragment", "StageCodeMismatch", "write_variant_results"]
 
@@ -154,7 +155,7 @@ def run_stage(stage: str, key: str, inputs: dict[str, Any], upstream: dict[str, 
     level = log.level
     log.setLevel(logging.ERROR)  # quiet workers: the driver reports
     try:
-        with warnings.catch_warnings(record=True) as caught, one_thread():
+        with warnings.catch_warnings(record=True) as caught, one_thread(), array_heap():
             warnings.simplefilter("always")
             res.columns, res.reused = _run(stage, key, inputs, upstream, cache_root)
         res.warnings = sorted({f"{w.category.__name__}: {w.message}" for w in caught})
