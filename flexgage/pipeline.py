@@ -38,7 +38,7 @@ from .stages import NAMES
 from .stages.base import DesignView, Stage, environment_fingerprint, source_fingerprint, stage_key
 
 __all__ = ["STAGES", "RESULTS_READS", "StageRecord", "RunResult", "run_design", "obtain", "output_dir",
-           "results_key", "prefetch"]
+           "results_key", "prefetch", "release_memory"]
 
 log = logging.getLogger("flexgage")
 
@@ -223,6 +223,27 @@ def prefetch(modules: list[str]) -> threading.Thread | None:
     return t
 
 
+def release_memory() -> None:
+    """Return the memory freed by a stage to the operating system: pyarrow's pool (the
+    placement table's buffers) and glibc's free heap (``malloc_trim``; numpy's temporaries of
+    the FE and placement kernels). Without it the cold default run's peak RSS was 488 MB
+    instead of 422 (the freed pages stay resident while the later stages add their own).
+    A no-op where neither applies."""
+    pa = sys.modules.get("pyarrow")
+    if pa is not None:
+        try:
+            pa.default_memory_pool().release_unused()
+        except Exception:  # an allocator without it: nothing to release
+            pass
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL("libc.so.6").malloc_trim(0)
+        except (OSError, AttributeError):  # not glibc
+            pass
+
+
 def _run(design: Design, outp: Path, tasks: list[Any], cache: Cache, *, force: bool,
          cache_only: bool, quiet: bool, stream: TextIO, measure_memory: bool,
          drawer: Drawer | None = None) -> RunResult:
@@ -261,6 +282,8 @@ def _run(design: Design, outp: Path, tasks: list[Any], cache: Cache, *, force: b
             prefetch(list(nxt.stage.imports))  # imported while this stage computes
         value, rec = obtain(stage, task.inputs, values, keys, cache, force=force, progress=prog,
                             measure_memory=measure_memory)
+        if rec.status == "ran":
+            release_memory()
         if stage.check is not None:
             stage.check(DesignView(design, stage.check_reads, stage.name), value)
         values[stage.name], keys[stage.name] = value, rec.key

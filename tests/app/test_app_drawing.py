@@ -4,6 +4,8 @@ again, the worker reaped on every exit path."""
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -88,3 +90,22 @@ def test_figures_are_stored_once_by_default(small_copy):  # noqa: F811
     assert not [n for n in names if n.startswith("figures/")]
     html = (d / "res" / "report.html").read_text()
     assert html.count('src="data:image/png;base64,') == len(res.values["report"].png) >= 8
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's malloc_trim, /proc")
+def test_release_memory_returns_freed_heap():
+    """pipeline.release_memory (called after every computed stage) gives freed heap pages
+    back: 60 MB of small arrays (below glibc's mmap threshold) freed stay resident until then."""
+    from flexgage.pipeline import release_memory
+
+    def rss_mb() -> float:
+        with open("/proc/self/status") as f:
+            return next(int(ln.split()[1]) for ln in f if ln.startswith("VmRSS:")) / 1024
+
+    keep = [np.ones(1000) for _ in range(8000)]  # 64 MB in 8 kB blocks
+    last = np.ones(10)  # allocated after them: the heap top stays in use
+    del keep
+    before = rss_mb()
+    release_memory()
+    assert before - rss_mb() > 30, (before, rss_mb())
+    del last
