@@ -92,20 +92,32 @@ def test_figures_are_stored_once_by_default(small_copy):  # noqa: F811
     assert html.count('src="data:image/png;base64,') == len(res.values["report"].png) >= 8
 
 
+_RELEASE = """
+import numpy as np
+from flexgage.pipeline import release_memory
+
+def rss_mb():
+    with open("/proc/self/status") as f:
+        return next(int(ln.split()[1]) for ln in f if ln.startswith("VmRSS:")) / 1024
+
+start = rss_mb()
+keep = [np.ones(1000) for _ in range(8000)]  # 64 MB in 8 kB blocks (below the mmap threshold)
+last = np.ones(10)  # allocated after them: the heap top stays in use
+grown = rss_mb() - start
+del keep
+before = rss_mb()
+release_memory()
+print(grown, before - rss_mb())
+"""
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's malloc_trim, /proc")
 def test_release_memory_returns_freed_heap():
     """pipeline.release_memory (called after every computed stage) gives freed heap pages
-    back: 60 MB of small arrays (below glibc's mmap threshold) freed stay resident until then."""
-    from flexgage.pipeline import release_memory
+    back to the OS: freed small arrays stay resident until then (a fresh process, as a run)."""
+    import subprocess
 
-    def rss_mb() -> float:
-        with open("/proc/self/status") as f:
-            return next(int(ln.split()[1]) for ln in f if ln.startswith("VmRSS:")) / 1024
-
-    keep = [np.ones(1000) for _ in range(8000)]  # 64 MB in 8 kB blocks
-    last = np.ones(10)  # allocated after them: the heap top stays in use
-    del keep
-    before = rss_mb()
-    release_memory()
-    assert before - rss_mb() > 30, (before, rss_mb())
-    del last
+    out = subprocess.run([sys.executable, "-c", _RELEASE], capture_output=True, text=True,
+                         check=True).stdout
+    grown, dropped = map(float, out.split())
+    assert grown > 40 and dropped > 0.7 * grown, (grown, dropped)
