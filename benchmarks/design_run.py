@@ -1,7 +1,8 @@
 """Benchmark of record of the geometry-in design run (``flexgage run``): what the user waits
 for, cold and cached, for the embedded default design (or a design file).
 
-    python -m benchmarks.design_run [DESIGN.toml] [--serial] [--tracemalloc] [--reruns N]
+    python -m benchmarks.design_run [DESIGN.toml] [--serial] [--no-prefetch] [--tracemalloc]
+                                    [--reruns N]
 
 Cold: ``run_design`` in this fresh process (imports included, as ``flexgage run`` pays them)
 into a new folder with its own cache: wall time, CPU time (user + sys) of this process and of
@@ -62,11 +63,17 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("design", nargs="?", default=None)
     ap.add_argument("--serial", action="store_true", help="draw the figures in this process")
+    ap.add_argument("--no-prefetch", action="store_true",
+                    help="import each stage's modules on its own turn (no pipeline.prefetch)")
     ap.add_argument("--tracemalloc", action="store_true", help="per-stage Python-heap peaks")
     ap.add_argument("--reruns", type=int, default=5, help="cached reruns timed (median)")
     args = ap.parse_args(argv)
     if args.serial:
         os.environ["FLEXGAGE_DRAW_WORKER"] = "0"
+    if args.no_prefetch:
+        import flexgage.pipeline
+
+        flexgage.pipeline.prefetch = lambda modules: None
     load0 = os.getloadavg()
     design = load_design(args.design)
     with tempfile.TemporaryDirectory() as tmp:
@@ -79,14 +86,19 @@ def main(argv=None) -> int:
         cpu_kids = _cpu(resource.RUSAGE_CHILDREN) - k0
         rss, rss_kids = _rss_mb(), _rss_mb(resource.RUSAGE_CHILDREN)
         load1 = os.getloadavg()
-        env = dict(os.environ)
+        # with .pyc (written to a private prefix by a first, untimed rerun), as an installed
+        # flexgage runs; and without (PYTHONDONTWRITEBYTECODE, an empty prefix)
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        env["PYTHONPYCACHEPREFIX"] = str(Path(tmp) / "pyc")
+        _rerun(args.design, out, env)
         reruns = [_rerun(args.design, out, env) for _ in range(max(1, args.reruns))]
         nopyc = dict(env, PYTHONDONTWRITEBYTECODE="1", PYTHONPYCACHEPREFIX=str(Path(tmp) / "nopyc"))
         t_nopyc = _rerun(args.design, out, nopyc)
         files = [(p.stat().st_size, p.relative_to(out).as_posix()) for p in out.rglob("*")
                  if p.is_file() and ".flexgage-cache" not in p.parts]
     size = sum(s for s, _ in files)
-    print(f"design: {design.name}; figures drawn {'in this process' if args.serial else 'by the worker'}")
+    print(f"design: {design.name}; figures drawn {'in this process' if args.serial else 'by the worker'}"
+          f"{'; no prefetch' if args.no_prefetch else ''}; nice {os.nice(0)}")
     print(f"load (1/5/15 min): {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f} before, "
           f"{load1[0]:.2f} after the cold run")
     head = f"{'stage':<11} {'status':<12} {'wall (s)':>9}"
@@ -100,7 +112,7 @@ def main(argv=None) -> int:
         print(line)
     print(f"total cold run: {t_cold:.2f} s wall, CPU {cpu_self:.2f} s run + {cpu_kids:.2f} s "
           f"drawing worker (target <= 8 s wall); peak RSS {rss:.0f} MB run, {rss_kids:.0f} MB "
-          f"worker, {rss + rss_kids:.0f} MB sum (target <= 600 MB)")
+          f"worker, sum {rss + rss_kids:.0f} MB (an upper bound; target <= 600 MB)")
     print(f"cached rerun: {statistics.median(reruns):.2f} s wall (median of {len(reruns)}: "
           + ", ".join(f"{t:.2f}" for t in reruns) + f"); without .pyc {t_nopyc:.2f} s (target <= 0.5 s)")
     print(f"results folder: {size / 1e6:.2f} MB ({size / 2**20:.2f} MiB, {len(files)} files; "

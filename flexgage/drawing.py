@@ -7,17 +7,19 @@ placement map alone uses both). So :func:`flexgage.pipeline.run_design` opens a
 so it inherits no threads and no solver state) that imports matplotlib while the
 mesh and the modes are computed, and draws the figures of every stage as soon as the stage
 has its value -- the mode pictures while the placement map is evaluated, the placement
-figures during the synthesis. The report stage (:mod:`flexgage.stages.report`) then collects
-the pictures instead of drawing them.
+figures during the synthesis. The report stage (:mod:`flexgage.stages.report`) draws the
+figures of the last stage (the synthesis) itself while the worker finishes its queue, then
+collects the worker's pictures (:func:`collect`).
 
 Results do not depend on it: a job is a module-level function of picklable arguments
 (:class:`Job`), run by the same code in either process, and the report stage draws any job
 the worker was not given (or cannot deliver) itself. An exception raised by a job in the
 worker is raised again in the run (with the worker's traceback as its cause); only a worker
-that died or cannot start makes the run draw in its own process. The worker ignores
-SIGINT and SIGTERM (the run's own handlers stop the run, :mod:`flexgage.limits`), exits when
-its pipe closes (the run died) and is terminated and reaped when the :class:`Drawer`
-closes, on every exit path: no stray or zombie process.
+that died or cannot start makes the run draw in its own process. The worker runs in its
+own process group and ignores SIGINT (a Ctrl-C at the terminal stops the run, whose handlers
+clean up, :mod:`flexgage.limits`), exits when its pipe closes (the run died) and is
+terminated and reaped when the :class:`Drawer` closes, on every exit path: no stray or
+zombie process.
 
 ``FLEXGAGE_DRAW_WORKER=0`` in the environment draws everything in the run's process.
 """
@@ -28,7 +30,10 @@ import contextlib
 import importlib
 import logging
 import os
+import pickle
+import queue
 import signal
+import threading
 import traceback
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -70,9 +75,15 @@ def enabled() -> bool:
 def _serve(r_fd: int, w_fd: int) -> None:
     """The worker process's main (started by :class:`Drawer`): jobs from file descriptor
     ``r_fd``, results to ``w_fd``."""
+    import sys
     from multiprocessing.connection import Connection
 
     _worker(Connection(r_fd, writable=False), Connection(w_fd, readable=False))
+    # no interpreter shutdown (collecting matplotlib's objects takes a few hundred ms, which
+    # the run would wait for): the results are sent, nothing else is to be written
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 def _worker(conn, out) -> None:
@@ -80,9 +91,6 @@ def _worker(conn, out) -> None:
     ``("error", id, traceback text)``, until the pipe closes or ``None`` arrives. Results
     are sent by a thread, so that the worker keeps reading jobs while the run has not yet
     asked for its results (a full pipe in both directions would block both processes)."""
-    import queue
-    import threading
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the run handles Ctrl-C and terminates us
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     outbox: queue.SimpleQueue = queue.SimpleQueue()
@@ -138,13 +146,16 @@ class Drawer:
         self._sent: list[str] = []
         self._done: dict[str, tuple[str, Any]] = {}
         self._broken = False
+        self._stopping = False
         code = ("import json, sys; sys.path[:] = json.loads(sys.argv[1]); "
                 "from flexgage.drawing import _serve; _serve(int(sys.argv[2]), int(sys.argv[3]))")
         try:
             self._proc = subprocess.Popen(
                 [sys.executable, "-c", code, json.dumps(sys.path), str(r_job), str(w_res)],
                 pass_fds=(r_job, w_res), stdin=subprocess.DEVNULL, close_fds=True,
-                start_new_session=True)  # a Ctrl-C at the terminal stops the run, which stops us
+                # its own process group: a Ctrl-C at the terminal reaches the run only (which
+                # stops the worker); the same session, so it shares the run's scheduling group
+                process_group=0)
         except OSError as exc:  # no second process here: draw in the run's process
             log.debug("drawing worker not started (%s); drawing in-process", exc)
             self._broken = True
@@ -153,17 +164,38 @@ class Drawer:
             os.close(w_res)
         self._out = Connection(w_job, readable=False)
         self._in = Connection(r_res, writable=False)
+        # jobs are pickled by :meth:`submit` and written by a thread: a job larger than the
+        # pipe's buffer (a mode shape) would otherwise stop the run until the worker, busy
+        # with its imports or a figure, reads it
+        self._outbox: queue.SimpleQueue = queue.SimpleQueue()
+        self._sender = threading.Thread(target=self._send, name="flexgage-draw-send", daemon=True)
+        if not self._broken:
+            self._sender.start()
+
+    def _send(self) -> None:
+        # a write into the pipe of a worker that is gone fails with EPIPE, and must not raise
+        # SIGPIPE (a library of the run may have set it to its default action: death)
+        if hasattr(signal, "pthread_sigmask"):
+            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGPIPE})
+        while (data := self._outbox.get()) is not None:
+            try:
+                self._out.send_bytes(data)
+            except (OSError, ValueError):  # the worker is gone: result() sees its pipe close
+                return
+        if not self._stopping:
+            with contextlib.suppress(OSError, ValueError):
+                self._out.send_bytes(pickle.dumps(None))  # the worker's "exit"
+
+    @property
+    def submitted(self) -> tuple[str, ...]:
+        """Ids of the jobs sent to the worker."""
+        return tuple(self._sent)
 
     def submit(self, job: Job) -> None:
         """Send ``job`` to the worker (ignored when the worker is gone or has it already)."""
         if self._broken or job.id in self._sent:
             return
-        try:
-            self._out.send(job)
-        except (OSError, ValueError) as exc:
-            log.debug("drawing worker gone (%s); drawing in-process", exc)
-            self._broken = True
-            return
+        self._outbox.put(pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL))
         self._sent.append(job.id)
 
     def result(self, job_id: str) -> list[tuple[str, bytes, str]] | None:
@@ -197,26 +229,26 @@ class Drawer:
         ``terminate``) SIGTERM, then SIGKILL."""
         import subprocess
 
-        if not terminate and not self._broken:
-            with contextlib.suppress(OSError, ValueError):
-                self._out.send(None)
+        self._stopping = terminate or self._broken  # then the sender writes no "exit"
+        self._outbox.put(None)  # the sender's end
+        proc = self._proc
+        if proc is not None:
+            if terminate or self._broken:
+                proc.terminate()
+            try:
+                proc.wait(2.0)  # an idle worker exits at once (os._exit)
+            except subprocess.TimeoutExpired:
+                proc.terminate()
+                try:
+                    proc.wait(5.0)
+                except subprocess.TimeoutExpired:  # pragma: no cover - SIGTERM is not ignored
+                    proc.kill()
+                    proc.wait()
+        if self._sender.is_alive():  # its write ends with the worker (EPIPE)
+            self._sender.join(1.0)
         for c in (self._out, self._in):
             with contextlib.suppress(OSError):
                 c.close()
-        proc = self._proc
-        if proc is None:  # never started
-            return
-        if terminate:
-            proc.terminate()
-        try:
-            proc.wait(5.0)
-        except subprocess.TimeoutExpired:
-            proc.terminate()
-            try:
-                proc.wait(5.0)
-            except subprocess.TimeoutExpired:  # pragma: no cover - SIGTERM is not ignored
-                proc.kill()
-                proc.wait()
 
     def __enter__(self) -> "Drawer":
         return self
@@ -250,13 +282,18 @@ def drawing(on: bool = True) -> Iterator[Drawer | None]:
 
 def collect(jobs: list[Job], progress: Callable[[int, int], None] | None = None,
             ) -> list[tuple[str, bytes, str]]:
-    """The results of ``jobs`` in order: from the active drawer where it drew them, else
-    drawn here. ``progress(done, total)`` after each job."""
+    """The results of ``jobs``, in their order: first the jobs the active drawer was not
+    given are drawn here (while the worker finishes its queue), then the worker's results
+    are collected (a job it could not deliver is drawn here too). ``progress(done, total)``
+    after each job."""
     d = active()
-    out: list[tuple[str, bytes, str]] = []
-    for i, job in enumerate(jobs):
-        res = d.result(job.id) if d is not None else None
-        out.extend(job.run() if res is None else res)
+    given = set(d.submitted) if d is not None else set()
+    res: dict[int, list[tuple[str, bytes, str]]] = {}
+    order = [i for i, j in enumerate(jobs) if j.id not in given] + \
+            [i for i, j in enumerate(jobs) if j.id in given]
+    for n, i in enumerate(order):
+        got = d.result(jobs[i].id) if jobs[i].id in given else None
+        res[i] = jobs[i].run() if got is None else got
         if progress:
-            progress(i + 1, len(jobs))
-    return out
+            progress(n + 1, len(jobs))
+    return [item for i in range(len(jobs)) for item in res[i]]

@@ -4,6 +4,8 @@ again, the worker reaped on every exit path."""
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -57,8 +59,9 @@ def test_dead_worker_means_drawing_here():
 
 
 def test_run_with_and_without_the_worker_is_byte_identical(small_run, tmp_path, monkeypatch):
-    """The small design's results folder from the session's run (figures drawn by the
-    worker: nothing drawn in this process) equals a run drawing everything here."""
+    """The small design's results folder from the session's run (the figures drawn by the
+    worker, but those of the last stage, drawn here meanwhile) equals a run drawing
+    everything here."""
     d, _ = small_run
     calls = []
     real = Job.run
@@ -66,10 +69,10 @@ def test_run_with_and_without_the_worker_is_byte_identical(small_run, tmp_path, 
     (tmp_path / "small.toml").write_text(SMALL)
     with_worker = tmp_path / "a"
     run_design(load_design(tmp_path / "small.toml"), with_worker, quiet=True)
-    assert calls == []  # every figure came from the worker
+    assert calls == ["synthesis"]  # every other figure came from the worker
     monkeypatch.setenv("FLEXGAGE_DRAW_WORKER", "0")
     run_design(load_design(tmp_path / "small.toml"), tmp_path / "b", quiet=True)
-    assert calls[:2] == ["mesh", "mode01"] and "placement" in calls and "synthesis" in calls
+    assert calls[1:] == ["mesh", "mode01", "mode02", "placement", "synthesis"]
     a, b = _files(with_worker), _files(tmp_path / "b")
     assert a == b and any(k.startswith("figures/") for k in a)
     assert _files(d / "res") == a
@@ -87,3 +90,34 @@ def test_figures_are_stored_once_by_default(small_copy):  # noqa: F811
     assert not [n for n in names if n.startswith("figures/")]
     html = (d / "res" / "report.html").read_text()
     assert html.count('src="data:image/png;base64,') == len(res.values["report"].png) >= 8
+
+
+_RELEASE = """
+import numpy as np
+from flexgage.pipeline import release_memory
+
+def rss_mb():
+    with open("/proc/self/status") as f:
+        return next(int(ln.split()[1]) for ln in f if ln.startswith("VmRSS:")) / 1024
+
+start = rss_mb()
+keep = [np.ones(1000) for _ in range(8000)]  # 64 MB in 8 kB blocks (below the mmap threshold)
+last = np.ones(10)  # allocated after them: the heap top stays in use
+grown = rss_mb() - start
+del keep
+before = rss_mb()
+release_memory()
+print(grown, before - rss_mb())
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's malloc_trim, /proc")
+def test_release_memory_returns_freed_heap():
+    """pipeline.release_memory (called after every computed stage) gives freed heap pages
+    back to the OS: freed small arrays stay resident until then (a fresh process, as a run)."""
+    import subprocess
+
+    out = subprocess.run([sys.executable, "-c", _RELEASE], capture_output=True, text=True,
+                         check=True).stdout
+    grown, dropped = map(float, out.split())
+    assert grown > 40 and dropped > 0.7 * grown, (grown, dropped)
