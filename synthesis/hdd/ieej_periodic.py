@@ -33,13 +33,14 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 
+from ..errors import SynthesisError
 from ..multirate import MultirateLoop, zoh
 from ..periodic.system import PeriodicSS
 from . import ieej
 from . import ieej_data as data
 
 __all__ = ["lift_controller", "periodic_form", "periodic_design", "monodromy_radius",
-           "simulate_periodic"]
+           "simulate_periodic", "loop"]
 
 
 def _filter_matrices(F):
@@ -64,7 +65,7 @@ def lift_controller(K: ct.StateSpace, filters, M: int = data.MR_F) -> ct.StateSp
     Ak, Bk, Ck, Dk = (np.atleast_2d(np.asarray(X, float)) for X in (K.A, K.B, K.C, K.D))
     p = Ck.shape[0]
     if len(filters) != p:
-        raise ValueError(f"lift_controller: {len(filters)} filters for {p} controller outputs")
+        raise SynthesisError(f"lift_controller: {len(filters)} filters for {p} controller outputs")
     fs = [_filter_matrices(F) for F in filters]
     nk = Ak.shape[0]
     nf = [f[0].shape[0] for f in fs]
