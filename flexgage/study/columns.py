@@ -144,6 +144,22 @@ def _known(name: str) -> bool:
     return name in OUTPUTS or any(p.match(name) for p, _ in _PATTERNS)
 
 
+#: Outputs that are text (labels), not numbers: not usable in an objective or a constraint.
+TEXT_OUTPUTS = ("gage_region", "gage_surface", "gage_criterion", "synthesis_method")
+#: The stage computing each fixed output (the frequencies and mode labels: ``modes``).
+OUTPUT_STAGE = {**dict.fromkeys(("nodes", "shell_elements"), "mesh"),
+                **{k: "placement" for k in OUTPUTS if k.startswith("gage_")},
+                "required_resolution": "placement", "hardest_mode": "placement",
+                "n_modes": "modes"}
+
+
+def output_stage(name: str) -> str:
+    """The stage whose columns hold the output ``name`` (a known output)."""
+    if name in OUTPUT_STAGE:
+        return OUTPUT_STAGE[name]
+    return "synthesis" if name in OUTPUTS else "modes"
+
+
 # ----------------------------------------------------------------------------------------
 # objective / constraint expressions: names of output columns, numbers, + - * / **, abs,
 # min, max, log10, sqrt.
@@ -166,6 +182,8 @@ def check_expression(text: str) -> list[str]:
                 continue
             if not _known(node.id):
                 raise ValueError(f"{node.id!r} is not an output; outputs are {output_names()}")
+            if node.id in TEXT_OUTPUTS or _PATTERNS[2][0].match(node.id):
+                raise ValueError(f"{node.id!r} is a text output (a label), not a number")
             names.append(node.id)
         elif isinstance(node, ast.Call):
             if not (isinstance(node.func, ast.Name) and node.func.id in _FUNCS):

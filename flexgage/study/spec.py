@@ -36,6 +36,9 @@ from ..errors import DesignError
 from . import sampling
 from .columns import check_expression
 from .keys import NUMERIC, DesignKey, base_tables, design_key, variant_design
+from .checks import (check_axis, check_outputs_reached, check_size, check_values, extremes,
+                     plan_checks)
+from .where import error_line
 
 __all__ = ["Study", "Parameter", "Constraint", "parse_study", "load_study", "KINDS"]
 
@@ -205,7 +208,7 @@ def _flatten(where: str, raw: Any, prefix: str = "") -> dict[str, dict]:
         if not isinstance(v, dict):
             raise DesignError(f"{where}.{name}: expected a table such as "
                               f"[parameters.\"{name}\"] values = [...]")
-        if words & set(v):
+        if words & set(v) or not any(isinstance(x, dict) for x in v.values()):
             out[name] = v
         else:
             out.update(_flatten(where, v, name + "."))
@@ -223,12 +226,13 @@ def parse_study(text: str, design: Design, path: str | Path | None = None) -> St
     where = str(path) if path else "study"
     try:
         raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
+    except tomllib.TOMLDecodeError as exc:  # its message says "(at line L, column C)"
         raise DesignError(f"{where}: not valid TOML ({exc})") from None
     try:
         study = _parse(raw, design)
     except DesignError as exc:
-        raise DesignError(f"{where}: {exc}") from None
+        line = error_line(text, str(exc))
+        raise DesignError(f"{where}:{line}: {exc}" if line else f"{where}: {exc}") from None
     study.path = Path(path) if path else None
     study.text = text
     return study
@@ -264,6 +268,7 @@ def _parse(raw: dict[str, Any], design: Design) -> Study:
         _optimize_checks(study, raw.get("constraints", []))
     elif "constraints" in raw:
         raise DesignError("[[constraints]] is only used by kind = \"optimize\"")
+    check_size(study)
     _check_ranges(study)
     if kind != "optimize":
         _make_points(study)
@@ -272,8 +277,11 @@ def _parse(raw: dict[str, Any], design: Design) -> Study:
 
 
 def _parameter(kind: str, name: str, spec: dict, design: Design) -> Parameter:
-    key = design_key(design, name)
     where = f"parameters.\"{name}\""
+    try:
+        key = design_key(design, name)
+    except DesignError as exc:
+        raise DesignError(f"{where}: {exc}") from None
     schema = PARAM_TABLE[kind]
     for k in spec:
         if k not in schema:
@@ -297,7 +305,9 @@ def _parameter(kind: str, name: str, spec: dict, design: Design) -> Parameter:
                                   "with an integer n >= 1")
             if axis == "geomspace" and not (v[0] > 0 and v[1] > 0):
                 raise DesignError(f"{where}.geomspace = {_show(v)}: the ends must be > 0")
+            check_axis(where, axis, v)
         vals = sampling.grid_axis({axis: v})
+        check_values(where, axis, v, vals, key.kind)
         if key.kind == "int":
             if any(float(x) != int(x) for x in vals):
                 raise DesignError(f"{where}: {name} is an integer key; the axis gives "
@@ -382,39 +392,10 @@ def _optimize_checks(study: Study, constraints: Any) -> None:
         if t["min"] is not None and t["max"] is not None and not t["min"] <= t["max"]:
             raise DesignError(f"constraints[{i}]: min must be <= max")
         study.constraints.append(Constraint(t["output"], t["min"], t["max"]))
+    check_outputs_reached(study)
     if study.constraints and study.method == "nelder-mead":
         raise DesignError("constraints need method = \"differential_evolution\" (Nelder-Mead "
                           "handles bounds only)")
-
-
-def _extremes(p: Parameter, points: list[dict[str, Any]]) -> list[Any]:
-    """The values of ``p`` to check on their own: every distinct value of a non-numeric
-    key, else the smallest and largest value the study can give."""
-    if p.values is not None:
-        vals = list(p.values)
-    elif p.bounds is not None:
-        vals = list(p.bounds)
-    else:
-        lo, hi = p.distribution.support()
-        vals = [v for v in (lo, hi) if math.isfinite(v)]
-        vals += [pt[p.name] for pt in points] if not math.isfinite(lo) or not math.isfinite(hi) else []
-    if p.key.kind in NUMERIC and vals:
-        vals = [min(vals), max(vals)]
-        if p.key.kind == "int":
-            vals = [int(round(v)) for v in vals]
-    uniq: list[Any] = []
-    for v in vals:
-        if v not in uniq:
-            uniq.append(v)
-    return uniq
-
-
-def _plan_checks(study: Study, design: Design) -> None:
-    """The checks the design run makes before any work (:func:`flexgage.stages.plan`:
-    suspension parameters, mesh file, placement configuration)."""
-    from ..stages import plan
-
-    plan(design, stop_after=study.options["through"])
 
 
 def _check_ranges(study: Study) -> None:
@@ -427,9 +408,9 @@ def _check_ranges(study: Study) -> None:
         _make_points(study)
         points = study.points
     for p in study.parameters:
-        for v in _extremes(p, points):
+        for v in extremes(p, points):
             try:
-                _plan_checks(study, variant_design(study.design, study._base, {p.key: v}))
+                plan_checks(study, variant_design(study.design, study._base, {p.key: v}))
             except USER_ERRORS as exc:
                 raise DesignError(f"parameters.\"{p.name}\": the value {_show(v)} is impossible: "
                                   f"{exc}") from None
@@ -475,7 +456,7 @@ def _check_points(study: Study) -> None:
             shown = ", ".join(f"{k} = {_show(v)}" for k, v in pt.items())
             raise DesignError(f"variant {i} ({shown}): {exc}") from None
         try:
-            _plan_checks(study, d)
+            plan_checks(study, d)
         except USER_ERRORS as exc:
             study.infeasible[i] = str(exc).splitlines()[0]
 

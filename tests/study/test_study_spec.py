@@ -96,14 +96,16 @@ high = 80e-6
 
 @pytest.mark.parametrize("text, message", [
     ('[parameters."synthesis.effort_wieght"]\nvalues = [1e-6]',
-     "study.toml: unknown key synthesis.effort_wieght; allowed are "),
+     'study.toml:1: parameters."synthesis.effort_wieght": unknown key synthesis.effort_wieght; '
+     "allowed are "),
     ('[parameters."geometry.suspension.hinge_thicknes"]\nvalues = [5e-5]',
-     "study.toml: unknown key geometry.suspension.hinge_thicknes; allowed are"),
+     'study.toml:1: parameters."geometry.suspension.hinge_thicknes": unknown key '
+     "geometry.suspension.hinge_thicknes; allowed are"),
     ('[parameters."synthesis.effort_weight"]\nvalues = ["small"]',
-     'study.toml: parameters."synthesis.effort_weight": the value "small" is impossible: '
+     'study.toml:1: parameters."synthesis.effort_weight": the value "small" is impossible: '
      'synthesis.effort_weight = "small": expected a number, got string'),
     ('[parameters."modes.count"]\nvalues = [0, 4]',
-     'study.toml: parameters."modes.count": the value 0 is impossible: modes.count = 0: must be an integer >= 1'),
+     'study.toml:1: parameters."modes.count": the value 0 is impossible: modes.count = 0: must be an integer >= 1'),
     ('[study]\nkind = "sample"\nn = 8\n[parameters."geometry.suspension.hinge_thickness"]\nbounds = [-1e-6, 6e-5]',
      "suspension parameter 'hinge_thickness': must be positive"),
     ('[study]\nkind = "montecarlo"\nn = 200\n[parameters."geometry.suspension.hinge_thickness"]\nstd = 3e-5',
@@ -125,7 +127,7 @@ high = 80e-6
     # each value alone is valid, the combination (3 modes, 8 ratios) is not
     ('[parameters."modes.count"]\nvalues = [8, 3]\n[parameters."placement.b"]\nvalues = [[1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]]',
      'variant 1 (modes.count = 3, placement.b = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]): placement.b has 8 values for modes.count = 3'),
-    ('[paramters."modes.count"]\nvalues = [3]', "study.toml: unknown table [paramters]"),
+    ('[paramters."modes.count"]\nvalues = [3]', "study.toml:1: unknown table [paramters]"),
 ])
 def test_bad_study_files_are_refused_before_any_work(design, text, message):
     with pytest.raises(DesignError) as e:
