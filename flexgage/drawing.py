@@ -21,7 +21,8 @@ clean up, :mod:`flexgage.limits`), exits when its pipe closes (the run died) and
 terminated and reaped when the :class:`Drawer` closes, on every exit path: no stray or
 zombie process.
 
-``FLEXGAGE_DRAW_WORKER=0`` in the environment draws everything in the run's process.
+``FLEXGAGE_DRAW_WORKER=0`` in the environment (and a system other than POSIX) draws
+everything in the run's process.
 """
 
 from __future__ import annotations
@@ -68,8 +69,10 @@ class JobError(RuntimeError):
 
 
 def enabled() -> bool:
-    """Whether the design run draws in a worker (``FLEXGAGE_DRAW_WORKER`` is not ``0``)."""
-    return os.environ.get("FLEXGAGE_DRAW_WORKER", "1").strip() != "0"
+    """Whether the design run draws in a worker: on POSIX systems (the worker inherits its
+    pipes by descriptor and gets its own process group), unless ``FLEXGAGE_DRAW_WORKER`` is
+    ``0``."""
+    return os.name == "posix" and os.environ.get("FLEXGAGE_DRAW_WORKER", "1").strip() != "0"
 
 
 def _serve(r_fd: int, w_fd: int) -> None:
@@ -156,7 +159,7 @@ class Drawer:
                 # its own process group: a Ctrl-C at the terminal reaches the run only (which
                 # stops the worker); the same session, so it shares the run's scheduling group
                 process_group=0)
-        except OSError as exc:  # no second process here: draw in the run's process
+        except (OSError, ValueError, subprocess.SubprocessError) as exc:  # draw in the run
             log.debug("drawing worker not started (%s); drawing in-process", exc)
             self._broken = True
         finally:
