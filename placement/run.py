@@ -28,6 +28,8 @@ __all__ = ["PlacementResult", "run_placement", "default_workers"]
 
 #: Candidate elements per task of the map (x surfaces x angles candidates each).
 ELEMENT_CHUNK = 1024
+#: Criteria of the LQG iteration (one task per chunk, apart from the other criteria).
+_LQG = ("lqg_exact", "lqg_discrete")
 
 log = logging.getLogger(__name__)
 
@@ -148,9 +150,12 @@ def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[
     continuation = T >= 4
     lqg_runs: list[tuple[int, int]] = []  # (sweeps of the slowest candidate, fallbacks) per chunk
 
-    def evaluate(si: int, sl: slice) -> int:
+    lqg = [c for c in maps if c in _LQG]
+    parts = [p for p in (lqg, [c for c in maps if c not in _LQG] + ["validity"]) if p]
+
+    def evaluate(si: int, sl: slice, part: list[str]) -> int:
         rows = cands.rows(data, cands.surfaces[si], sl)  # (e, T, n)
-        for c in maps:
+        for c in part:
             if c == "lqg_exact":
                 r = lqg_cost(eb, rows, continuation=continuation)
                 maps[c][si, sl] = r.J
@@ -165,17 +170,23 @@ def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[
                 maps[c][si, sl] = obs_closed_form(plant, rows)
             elif c == "obs_offtrack":
                 maps[c][si, sl] = obs_min_eig(plant, rows, normalization="offtrack")
-        for c in gaw:
-            norms[c][si, sl] = modal_norms(rows, plant.dist, plant.omega, plant.zeta, kind=c, dt=cfg.dt)
-        val[si, sl] = validity(plant, rows)
+            elif c == "validity":  # with the Gawronski norms
+                for g in gaw:
+                    norms[g][si, sl] = modal_norms(rows, plant.dist, plant.omega, plant.zeta, kind=g,
+                                                   dt=cfg.dt)
+                val[si, sl] = validity(plant, rows)
         return sl.stop - sl.start
 
     # Element chunks of ELEMENT_CHUNK: the LQG iteration runs angle by angle over a chunk, so
     # smaller chunks are dominated by per-call overhead (2.3x slower at 111 elements).  Chunks
     # are independent (disjoint slices of the maps) and run on ``workers`` threads: numpy
     # releases the GIL in its kernels; BLAS is held to one thread per worker, its threaded
-    # path being slower for these skinny products.
-    tasks = [(si, slice(a, min(E, a + ELEMENT_CHUNK))) for si in range(S) for a in range(0, E, ELEMENT_CHUNK)]
+    # path being slower for these skinny products. A chunk is two tasks, its LQG criteria and
+    # the rest, queued alternately: the LQG iteration's batched 8x8 products do not run in
+    # parallel with themselves (2 threads on lqg_exact alone took 1.25x the time of one), so
+    # one thread iterates LQG while the other computes the observability and the validity.
+    chunks = [(si, slice(a, min(E, a + ELEMENT_CHUNK))) for si in range(S) for a in range(0, E, ELEMENT_CHUNK)]
+    tasks = [(si, sl, part) for si, sl in chunks for part in parts]
     workers = max(1, min(default_workers() if workers is None else int(workers), len(tasks)))
     done = 0
     with _blas_threads(1):
@@ -183,7 +194,7 @@ def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[
             for t in tasks:
                 done += evaluate(*t)
                 if progress:
-                    progress(done, S * E)
+                    progress(done // len(parts), S * E)
         else:
             from concurrent.futures import ThreadPoolExecutor, as_completed
 
@@ -193,7 +204,7 @@ def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[
                     for f in as_completed(futures):
                         done += f.result()
                         if progress:
-                            progress(done, S * E)
+                            progress(done // len(parts), S * E)
                 except BaseException:
                     for f in futures:
                         f.cancel()
