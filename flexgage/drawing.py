@@ -148,6 +148,7 @@ class Drawer:
         self._proc: subprocess.Popen | None = None
         self._sent: list[str] = []
         self._done: dict[str, tuple[str, Any]] = {}
+        self._collected: set[str] = set()
         self._broken = False
         self._stopping = False
         code = ("import json, sys; sys.path[:] = json.loads(sys.argv[1]); "
@@ -202,16 +203,17 @@ class Drawer:
         self._sent.append(job.id)
 
     def result(self, job_id: str) -> list[tuple[str, bytes, str]] | None:
-        """The result of a submitted job (waits for it); None when the job was not submitted
-        or the worker died before delivering it.
+        """The result of a submitted job (waits for it), once; None when the job was not
+        submitted, was collected already, or the worker died before delivering it.
 
         Raises
         ------
         JobError
             The job raised in the worker.
         """
-        if job_id not in self._sent:
+        if job_id not in self._sent or job_id in self._collected:
             return None
+        self._collected.add(job_id)
         while job_id not in self._done and not self._broken:
             try:
                 status, jid, payload = self._in.recv()

@@ -34,6 +34,7 @@ def test_drawer_delivers_raises_and_reaps():
         assert d.result("never submitted") is None
         got = d.result("mesh")
         assert got == job.run()  # the same bytes as drawing here
+        assert d.result("mesh") is None  # delivered once
         with pytest.raises(JobError, match="drawing bad failed in the drawing worker"):
             d.result("bad")
     assert d._proc.returncode is not None  # reaped
