@@ -146,17 +146,26 @@ SYNTHESIS = {
     "microactuator": Key("str", "none", "second-stage actuator",
                          choices=("none", "chen9.2")),
     "use_gages": Key("bool", True, "feed the chosen gage signals to the controller"),
-    "pes_noise_nm": Key("float", 1.0, "RMS PES measurement noise at the PES sample rate, nm",
+    "disturbance_model": Key("str", "drive", "lqg/h2/hinf disturbances: `drive` (rotational "
+                             "vibration, windage at the fan level and RRO of the IEEJ HDD "
+                             "benchmark, PES noise; synthesis.hdd.drive) or `white` (white VCM "
+                             "input disturbance and windage of the intensities below)",
+                             choices=("drive", "white")),
+    "compare_gages": Key("bool", True, "lqg/h2/hinf: also design the loop without gage and "
+                         "with a poor gage of the placement map, beside the best gage (the "
+                         "gage's worth in closed loop)"),
+    "pes_noise_nm": Key("float", 1.0, "RMS PES measurement noise at the PES sample rate, nm "
+                        "(1 nm: Conway & Horowitz's; the IEEJ benchmark has none)",
                         check=_positive),
-    "windage": Key("float", 1e-13, "intensity of each FE disturbance pattern (the lateral head "
-                   "force), N^2 s", check=_nonneg),
+    "windage": Key("float", 1e-13, "disturbance_model = `white`: intensity of each FE "
+                   "disturbance pattern (the lateral head force), N^2 s", check=_nonneg),
     "resonance_scales": Key("floats", [0.75, 1.5], "lqg/h2/hinf: the nominal controller is "
                             "closed again around plants with every resonance (the suspension's "
                             "modes and the VCM arm's) at these factors of its frequency: "
                             "stability and PES σ (Chen et al. sec. 6.3, Fig. 6.4: 75 % and "
                             "150 %); [] for none", check=_all_positive),
-    "vcm_disturbance": Key("float", 1e-8, "intensity of the VCM input disturbance, V^2 s",
-                           check=_positive),
+    "vcm_disturbance": Key("float", 1e-8, "disturbance_model = `white` and periodic: intensity "
+                           "of the VCM input disturbance, V^2 s", check=_positive),
     "effort_weight": Key("float", 1e-6, "weight of the VCM voltage in the cost, m/V (1e-6: "
                          "about 1.2 kHz crossover, 5 dB gain and 35 deg phase margin on the "
                          "bundled suspension; smaller is faster but fragile)",

@@ -25,6 +25,7 @@ OPTIONS: dict[str, tuple[str, ...]] = {
     "synthesis.sample_rate_hz": ("--rate", "--sample-rate-hz"),
     "synthesis.fast_rate_hz": ("--fast-rate-hz",),
     "synthesis.microactuator": ("--microactuator",),
+    "synthesis.disturbance_model": ("--disturbance-model",),
     "synthesis.pes_noise_nm": ("--pes-noise-nm",),
     "synthesis.windage": ("--windage",),
     "synthesis.resonance_scales": ("--resonance-scales",),

@@ -23,34 +23,34 @@ frequency responses for the Bode, sensitivity and PES-spectrum figures.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from ..figures import freq_response
 from ..serialize import json_text
 from .base import DesignView, Stage
+from .synthesis_loop import OBSERVABLE_FLOOR
 from .synthesis_value import SynthesisValue, ss_arrays
-
-if TYPE_CHECKING:  # the libraries are imported where they run (a cached run needs none)
-    from synthesis.plant import VCM
 
 __all__ = ["STAGE", "SynthesisValue", "synthesize"]
 
 #: Keys of ``[synthesis]`` that every method reads.
-_COMMON = ("method", "sample_rate_hz", "use_gages", "vcm", "microactuator", "vcm_disturbance",
-           "effort_weight", "max_control_v", "arm_length_m")
-#: ... and those of the LTI methods (lqg, h2, hinf) or of the periodic design.
-_LTI = ("pes_noise_nm", "windage", "resonance_scales")
+_COMMON = ("method", "sample_rate_hz", "use_gages", "vcm", "microactuator", "effort_weight",
+           "max_control_v", "arm_length_m")
+#: ... and those of the LTI methods (lqg, h2, hinf), of their ``white`` disturbance model,
+#: or of the periodic design.
+_LTI = ("pes_noise_nm", "resonance_scales", "disturbance_model", "compare_gages")
+_WHITE = ("windage", "vcm_disturbance")
 _PERIODIC = ("fast_rate_hz", "uncertain_modes", "freq_uncertainty", "max_iterations",
-             "monte_carlo_samples")
+             "monte_carlo_samples", "vcm_disturbance")
 
 READS = ("synthesis", "placement.k_sense", "placement.v")
+
 
 def _num(x) -> str:
     """A margin for the report: 3 significant digits, '∞' for none or infinite."""
@@ -59,64 +59,14 @@ def _num(x) -> str:
     return f"{x:.3g}"
 
 
-def _vcm(spec: Mapping[str, Any]) -> VCM:
-    """The VCM of Chen et al. (6.4) with the design's limit, weight and disturbance."""
-    from synthesis.plant import VCM
-
-    return VCM(u_max=spec["max_control_v"], weight=spec["effort_weight"],
-               disturbance=spec["vcm_disturbance"], arm_length=spec["arm_length_m"])
-
-
-def _plant(spec: dict, modal, gages, resonance_scale: float = 1.0):
-    """The generalized plant of ``spec``; ``resonance_scale`` multiplies the frequency of every
-    resonance: the modes of ``modal`` and the VCM arm's (Chen et al. eq. 6.4)."""
-    from synthesis.plant import Gage, Microactuator, discretize, hdd_plant
-
-    rate = spec["sample_rate_hz"]
-    g_objs = [Gage(int(g["element"]), g["surface"], float(g["theta_deg"]),
-                   k_sense=spec["k_sense"], noise=spec["gage_noise"]) for g in gages]
-    vcm = _vcm(spec)
-    if resonance_scale != 1.0:
-        b = resonance_scale
-        modal = dataclasses.replace(modal, omega=modal.omega * b)
-        vcm = dataclasses.replace(vcm, resonance_2zw=vcm.resonance_2zw * b, resonance_wn2=(
-            None if vcm.resonance_wn2 is None else vcm.resonance_wn2 * b**2))
-    ma = Microactuator(model="chen") if spec["microactuator"] == "chen9.2" else None
-    pes_rate = rate if rate > 0 else 5e4
-    P, info = hdd_plant(modal, g_objs, vcm, ma, pes_noise=(spec["pes_noise_nm"] * 1e-9) ** 2 / pes_rate,
-                        windage=spec["windage"])
-    if rate > 0:
-        P, info = discretize(P, info, rate)
-    return P, info, g_objs
-
-
-def _lqg(P, info):
-    """LQG of the generalized plant (weights and noise from its C1, D12, B1, D21)."""
-    import control as ct
-
-    from synthesis.lqg import lqg
-
-    nw = P.ninputs - info.ncon
-    nz = P.noutputs - info.nmeas
-    A, B, C, D = (np.asarray(x, float) for x in (P.A, P.B, P.C, P.D))
-    B1, B2 = B[:, :nw], B[:, nw:]
-    C1, C2 = C[:nz], C[nz:]
-    D12, D21, D22 = D[:nz, nw:], D[nz:, :nw], D[nz:, nw:]
-    sysu = ct.ss(A, B2, C2, D22, P.dt, inputs=list(P.input_labels[nw:]),
-                 outputs=list(P.output_labels[nz:]))
-    # process noise B1 w, measurement noise D21 w (w white, unit intensity/variance):
-    # QN = I, RN = D21 D21', cross term E[w (D21 w)'] = D21'
-    cross = B1 @ D21.T  # correlation of process and measurement noise
-    K, _ = lqg(sysu, C1.T @ C1, D12.T @ D12, np.eye(nw), D21 @ D21.T, G=B1,
-               N=C1.T @ D12, NN=D21.T if np.any(cross) else None)
-    return K
-
-
 def _inputs(v: DesignView) -> dict[str, Any]:
     method = v["synthesis.method"]
-    keys = _COMMON + (_PERIODIC if method == "periodic" else _LTI)
+    if method == "periodic":
+        keys = _COMMON + _PERIODIC
+    else:
+        keys = _COMMON + _LTI + (_WHITE if v["synthesis.disturbance_model"] == "white" else ())
     spec = {k: v[f"synthesis.{k}"] for k in keys}
-    if spec["use_gages"]:
+    if spec["use_gages"] or (method != "periodic" and spec["compare_gages"]):
         spec["k_sense"] = v["placement.k_sense"]
         if method != "periodic":
             spec["gage_noise"] = v["placement.v"]
@@ -127,7 +77,8 @@ def _enabled(v: DesignView) -> bool:
     return bool(v["synthesis.enabled"])
 
 
-def synthesize(spec: Mapping[str, Any], modal, gages: list[Mapping[str, Any]], prog) -> "SynthesisValue":
+def synthesize(spec: Mapping[str, Any], modal, gages: list[Mapping[str, Any]], prog,
+               placement=None) -> "SynthesisValue":
     """The synthesis computation of ``flexgage run`` and ``flexgage synth``.
 
     Parameters
@@ -138,6 +89,9 @@ def synthesize(spec: Mapping[str, Any], modal, gages: list[Mapping[str, Any]], p
     gages : list of mapping
         ``element`` (id), ``surface`` and ``theta_deg`` of every gage fed back.
     prog : flexgage.progress.Progress
+    placement : flexgage.stages.placement.PlacementValue, optional
+        The placement map: its best gage and a poor one (:func:`.synthesis_loop.poor_gage`)
+        are designed beside the no-gage loop (``compare_gages``).
 
     Returns
     -------
@@ -147,7 +101,7 @@ def synthesize(spec: Mapping[str, Any], modal, gages: list[Mapping[str, Any]], p
     if spec["method"] == "periodic":
         value = _compute_periodic(spec, modal, gages, prog)
     else:
-        value = _compute_lti(spec, modal, gages, prog)
+        value = _compute_lti(spec, modal, gages, prog, placement)
     value.info["inputs"] = spec
     return value
 
@@ -155,28 +109,25 @@ def synthesize(spec: Mapping[str, Any], modal, gages: list[Mapping[str, Any]], p
 def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> "SynthesisValue":
     placement = upstream.get("placement")
     gages = list(placement.chosen) if placement is not None and inputs["use_gages"] else []
-    return synthesize(inputs, upstream["modes"].modal, gages, prog)
+    return synthesize(inputs, upstream["modes"].modal, gages, prog, placement=placement)
 
 
-def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
-    from synthesis import h2norm, h2syn, hinfsyn, loop_margins, output_rms, pes_sigma
+def _compute_lti(spec: dict, modal, gages, prog, placement=None) -> "SynthesisValue":
+    from synthesis import output_rms, pes_sigma
     from synthesis.errors import SynthesisError
-    from synthesis.h2 import closed_loop
+
+    from .synthesis_loop import (design, drive_windage, evaluate, gage_comparison, pes_figures,
+                                 plant, poor_gage)
 
     method = spec["method"]
+    drive = spec["disturbance_model"] == "drive"
     with prog.ticker("building the generalized plant"):
-        P, info, g_objs = _plant(spec, modal, gages)
+        windage = drive_windage(spec, modal) if drive else None
+        P, info, g_objs = plant(spec, modal, gages, runout=drive, windage=windage)
     nmeas, ncon = info.nmeas, info.ncon
     with prog.ticker(f"{method} synthesis ({P.nstates} plant states)"):
-        if method == "h2":
-            K, CL, gamma, _ = h2syn(P, nmeas, ncon)
-        elif method == "hinf":
-            K, CL, gamma, _ = hinfsyn(P, nmeas, ncon)
-        else:
-            K = _lqg(P, info)
-            CL = closed_loop(P, K, nmeas, ncon)
-            gamma = h2norm(CL)
-    s1, s3 = pes_sigma(CL, "pes")
+        K, CL, gamma = design(method, P, info)
+    s1 = pes_sigma(CL, "pes")[0]  # the stochastic part (CL has no runout input)
     nw = P.ninputs - ncon
     nz = P.noutputs - nmeas
     G = P[list(range(nz, P.noutputs)), list(range(nw, P.ninputs))]  # P22: u -> y
@@ -189,37 +140,51 @@ def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
             f"synthesis.method = {method!r}: the controller does not stabilize the plant "
             f"(closed-loop {'spectral radius' if dt else 'largest real part of the poles'} "
             f"{rho:.6g}); try another method or sample rate")
+    f_max = 0.5 / dt if dt else 1e5
+    f_hz = np.logspace(1, np.log10(f_max * 0.999), 600)
+    with prog.ticker("PES budget and loop margins"):
+        ev = evaluate(P, info, K, f_hz)
     figures: dict[str, Any] = {
-        "pes_sigma_nm": s1 * 1e9, "pes_3sigma_nm": s3 * 1e9, "gamma": float(gamma),
+        "pes_sigma_nm": ev["pes_sigma_nm"], "pes_3sigma_nm": ev["pes_3sigma_nm"],
+        "pes_sigma_stochastic_nm": s1 * 1e9, "pes_budget_nm": ev["pes_budget_nm"],
+        "disturbance_model": spec["disturbance_model"], "gamma": float(gamma),
         "controller_states": int(K.nstates), "plant_states": int(P.nstates),
         "closed_loop_stable": stable,
     }
+    if drive:
+        from synthesis.hdd.drive import SOURCES, fan_sigma
+
+        figures["disturbance_sources"] = dict(SOURCES)
+        figures["fan_open_loop_sigma_nm"] = fan_sigma() * 1e9
+        if modal.disturbance_gain is None:
+            figures["notes"] = ["the modal data have no FE disturbance pattern: no windage "
+                                "(the fan level cannot be applied)"]
     if "zu_vcm" in rms:
         figures["u_vcm_sigma_v"] = rms["zu_vcm"] / spec["effort_weight"]
-    with prog.ticker("loop margins"):
-        try:
-            margins = loop_margins(G, K)
-            figures["margins"] = [{k: getattr(m, k) for k in (
-                "loop", "gain_margin_db", "phase_margin_deg", "gain_crossover_hz",
-                "phase_crossover_hz", "disk_alpha", "disk_gain_margin_db", "disk_phase_margin_deg")}
-                for m in margins]
-        except SynthesisError as exc:  # margins the library cannot define: reported as such
-            figures["margins_error"] = str(exc).splitlines()[0]
-    if gages and method in ("h2", "hinf", "lqg"):
+    for k in ("margins", "margins_error"):
+        if k in ev:
+            figures[k] = ev[k]
+    if spec["compare_gages"] and placement is not None:
+        best = placement.best[0]
+        poor = poor_gage(placement.dir, placement.summary["rank_by"])
+        loops = {c: (P, info, K, ev) for c, gs in (("no_gage", []), ("best_gage", [best]))
+                 if _gage_keys(gages) == _gage_keys(gs)}  # the main design is one of them
+        with prog.ticker("the gage's worth: no gage, best and poor gage"):
+            rows, summary = gage_comparison(spec, modal, method, f_hz, loops, best, poor,
+                                            windage=windage)
+        figures["gage_comparison"] = rows
+        figures.update(summary)
+        figures["pes_sigma_without_gages_nm"] = rows[0]["pes_sigma_nm"]
+    elif gages:
         with prog.ticker("reference design without gage feedback"):
-            P0, info0, _ = _plant(spec, modal, [])
-            if method == "hinf":
-                _, CL0, _, _ = hinfsyn(P0, info0.nmeas, info0.ncon)
-            else:
-                _, CL0, _, _ = h2syn(P0, info0.nmeas, info0.ncon)
-            figures["pes_sigma_without_gages_nm"] = pes_sigma(CL0, "pes")[0] * 1e9
+            P0, info0, _ = plant(spec, modal, [], runout=drive, windage=windage)
+            K0, _, _ = design(method, P0, info0)
+            figures["pes_sigma_without_gages_nm"] = pes_figures(P0, info0, K0)["pes_sigma_nm"]
     if spec["resonance_scales"]:
         with prog.ticker("the controller on plants with shifted resonances"):
             figures["perturbed_resonances"] = [
-                _perturbed(spec, modal, gages, K, b) for b in spec["resonance_scales"]]
+                _perturbed(spec, modal, gages, K, b, windage) for b in spec["resonance_scales"]]
     # frequency data for the figures (computed here so the figure stage needs no control)
-    f_max = 0.5 / dt if dt else 1e5
-    f_hz = np.logspace(1, np.log10(f_max * 0.999), 600)
     w = 2 * np.pi * f_hz
     Gf = freq_response(G.A, G.B, G.C, G.D, w, dt or None)  # (F, ny, nu)
     Kf = freq_response(K.A, K.B, K.C, K.D, w, dt or None)  # (F, nu, ny)
@@ -235,6 +200,7 @@ def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
     scale = 2 * dt if dt else 2.0  # one-sided PSD of unit-intensity / unit-variance inputs
     psd = scale * np.sum(np.abs(Tf[:, ipes, :]) ** 2, axis=1)  # m^2/Hz
     figures["max_sensitivity_db"] = float(20 * np.log10(np.max(np.abs(S_pes))))
+    # the stochastic PES σ again, from the integrated spectrum (check of the covariance)
     figures["pes_sigma_psd_nm"] = float(np.sqrt(np.trapezoid(psd, f_hz)) * 1e9)
     arrays = {**ss_arrays("K", K), **ss_arrays("G", G), **ss_arrays("CL", CL),
               "f_hz": f_hz, "G_pes": Gf[:, iy, iu], "K_pes": Kf[:, iu, iy],
@@ -243,12 +209,17 @@ def _compute_lti(spec: dict, modal, gages, prog) -> "SynthesisValue":
         "inputs": list(P.input_labels), "outputs": list(P.output_labels),
         "measurements": list(info.outputs["measurement"]), "controls": list(info.inputs["control"]),
         "gages": [g.label for g in g_objs], "n_modes": int(modal.n_modes),
-        "gage_noise": spec.get("gage_noise"), "vcm_disturbance": spec["vcm_disturbance"],
+        "gage_noise": spec.get("gage_noise"), "vcm_disturbance": spec.get("vcm_disturbance"),
+        "disturbance_model": spec["disturbance_model"],
         "units": dict(info.units),
     }
     info_out = {"method": method, "dt": dt, "figures": figures, "plant": plant_info,
                 "controller_inputs": list(K.input_labels), "controller_outputs": list(K.output_labels)}
     return SynthesisValue(arrays, json.loads(json_text(info_out)))
+
+
+def _gage_keys(gages) -> list[tuple[int, str, float]]:
+    return [(int(g["element"]), g["surface"], float(g["theta_deg"])) for g in gages]
 
 
 def _closed_loop_stable(CL) -> tuple[bool, float]:
@@ -262,17 +233,20 @@ def _closed_loop_stable(CL) -> tuple[bool, float]:
     return bool(rho < 0), rho
 
 
-def _perturbed(spec: dict, modal, gages, K, scale: float) -> dict[str, Any]:
+def _perturbed(spec: dict, modal, gages, K, scale: float, windage: float | None = None
+               ) -> dict[str, Any]:
     """The nominal controller ``K`` on the plant whose resonances are all at ``scale`` times
-    their frequency (:func:`_plant`): stability and the PES σ, nm (None when unstable) —
+    their frequency (:func:`.synthesis_loop.plant`): stability and the PES σ, nm (None when unstable) —
     Chen et al.'s robustness check of sec. 6.3 (Fig. 6.4), as figures of merit."""
-    from synthesis import pes_sigma
     from synthesis.h2 import closed_loop
 
-    P, info, _ = _plant(spec, modal, gages, resonance_scale=scale)
-    CL = closed_loop(P, K, info.nmeas, info.ncon)
+    from .synthesis_loop import pes_figures, plant
+
+    P, info, _ = plant(spec, modal, gages, resonance_scale=scale, windage=windage,
+                       runout=spec["disturbance_model"] == "drive")
+    CL = closed_loop(info.synthesis_plant(P), K, info.nmeas, info.ncon)
     stable, rho = _closed_loop_stable(CL)
-    sigma = pes_sigma(CL, "pes")[0] * 1e9 if stable else None
+    sigma = pes_figures(P, info, K)["pes_sigma_nm"] if stable else None
     return {"scale": float(scale), "stable": stable, "pes_sigma_nm": sigma,
             "pes_3sigma_nm": None if sigma is None else 3 * sigma,
             "spectral_radius" if CL.dt else "max_pole_real": rho}
@@ -282,6 +256,8 @@ def _compute_periodic(sy: dict, modal, gages, prog) -> "SynthesisValue":
     """Conway & Horowitz multi-rate guaranteed-cost design of the suspension
     (:func:`synthesis.periodic.track_following.track_following_from_modal`)."""
     from synthesis.periodic.track_following import CONTINUATION, track_following_from_modal
+
+    from .synthesis_loop import _vcm
 
     N = int(round(sy["fast_rate_hz"] / sy["sample_rate_hz"]))
     gage = (int(gages[0]["element"]), gages[0]["surface"], float(gages[0]["theta_deg"])) \
@@ -369,7 +345,9 @@ def _section(value: SynthesisValue) -> dict[str, Any]:
     rows = [
         ["PES σ (nm)", f["pes_sigma_nm"]],
         ["PES 3σ (nm)", f["pes_3sigma_nm"]],
-        ["PES σ from the integrated spectrum (nm)", f.get("pes_sigma_psd_nm")],
+        ["PES σ of the stochastic sources: covariance / integrated spectrum (nm)",
+         f"{f.get('pes_sigma_stochastic_nm', f['pes_sigma_nm']):.4g} / "
+         f"{f.get('pes_sigma_psd_nm', float('nan')):.4g}"],
         ["VCM control effort σ (V)", f.get("u_vcm_sigma_v")],
         ["γ (closed-loop norm of the method)", f["gamma"]],
         ["controller states", f["controller_states"]],
@@ -390,13 +368,30 @@ def _section(value: SynthesisValue) -> dict[str, Any]:
         rows.append(["PES σ with the same method but no gage feedback (nm)",
                      f["pes_sigma_without_gages_nm"]])
     d["rows"] = rows
+    d["sources"] = f.get("disturbance_sources")
+    d["budget"] = [[k, v] for k, v in (f.get("pes_budget_nm") or {}).items()]
+    comp = f.get("gage_comparison") or []
+    names = {"no_gage": "no gage", "best_gage": "best gage", "poor_gage": "poor gage"}
+    d["comparison"] = [[names[r["case"]], ", ".join(r["gages"]) or "—", r["pes_3sigma_nm"],
+                        r.get("bandwidth_hz"), _num(r.get("gain_margin_db")),
+                        _num(r.get("phase_margin_deg")), _num(r.get("disk_margin_db")),
+                        r["max_sensitivity_db"]] for r in comp]
+    poor = next((r["map"] for r in comp if r["case"] == "poor_gage"), None)
+    d["poor_why"] = "" if poor is None else (
+        f"element {poor['element']} ({poor['region']}), rank {poor['rank']} of {poor['of']}: "
+        + ("the worst-ranked element of the map that still observes every mode "
+           f"(obs_min_eig ≥ {OBSERVABLE_FLOOR:g} × the map's largest); the worst of all see no "
+           "strain and give the no-gage loop by construction"
+           if poor.get("rule", "observable") == "observable" else
+           "the worst-ranked element of the map (its criteria give no observability measure)"))
     return {"controller": d}
 
 
 STAGE = Stage(
     name="synthesis", needs=("modes",), uses=("placement",), reads=READS, inputs=_inputs,
     compute=_compute, save=SynthesisValue.save, load=_load,
-    code=("fem", "synthesis", "flexgage.figures", "flexgage.stages.synthesis_value"),
+    code=("fem", "synthesis", "flexgage.figures", "flexgage.stages.synthesis_value",
+          "flexgage.stages.synthesis_loop"),
     section=_section, enabled=_enabled,
     publish=_publish, module=__name__,
 )

@@ -16,7 +16,26 @@ import numpy as np
 
 from ..serialize import json_text
 
-__all__ = ["SynthesisValue", "ss_arrays"]
+__all__ = ["SynthesisValue", "ss_arrays", "CASES", "SUMMARY_KEYS", "summary_keys"]
+
+#: The three loops of the comparison, in the order of the report.
+CASES = ("no_gage", "best_gage", "poor_gage")
+#: Summary keys of the gage comparison (``{case}`` one of :data:`CASES`) -> meaning; in
+#: ``synthesis.json`` and the study table (docs/architecture.md). Keep the names stable.
+SUMMARY_KEYS = {
+    "pes_3sigma_{case}_nm": "PES 3σ (RRO + stochastic), nm",
+    "bandwidth_{case}_hz": "open-loop gain crossover at the VCM input, Hz",
+    "gain_margin_{case}_db": "gain margin at the VCM input, dB",
+    "phase_margin_{case}_deg": "phase margin at the VCM input, degrees",
+    "disk_margin_{case}_db": "disk gain margin at the VCM input, dB",
+    "max_sensitivity_{case}_db": "peak of the PES sensitivity |S|, dB",
+}
+
+
+def summary_keys() -> dict[str, str]:
+    """Every summary key of the gage comparison -> meaning (``no gage: ...``)."""
+    return {k.format(case=c): f"{c.replace('_', ' ')}: {v}" for c in CASES
+            for k, v in SUMMARY_KEYS.items()}
 
 
 def ss_arrays(prefix: str, sys) -> dict[str, np.ndarray]:

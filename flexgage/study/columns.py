@@ -23,6 +23,8 @@ import operator
 import re
 from typing import Any
 
+from ..stages.synthesis_value import summary_keys
+
 __all__ = ["OUTPUTS", "modes_fragment", "placement_fragment", "synthesis_fragment",
            "mesh_fragment", "output_names", "check_expression", "evaluate", "order_columns"]
 
@@ -54,6 +56,7 @@ OUTPUTS: dict[str, str] = {
     "disk_margin_db": "VCM loop disk gain margin, dB",
     "max_sensitivity_db": "peak of the sensitivity function, dB",
     "synthesis_method": "controller synthesis method",
+    **summary_keys(),  # the gage's worth: no gage / best gage / poor gage (synthesis stage)
 }
 _PATTERNS = (
     (re.compile(r"^f(\d+)_hz$"), "frequency of flexible mode N, Hz"),
@@ -120,7 +123,8 @@ def synthesis_fragment(info: dict[str, Any]) -> dict[str, Any]:
            "pes_sigma_without_gages_nm": _float(figs.get("pes_sigma_without_gages_nm")),
            "u_vcm_sigma_v": _float(figs.get("u_vcm_sigma_v")),
            "closed_loop_stable": figs.get("closed_loop_stable"),
-           "max_sensitivity_db": _float(figs.get("max_sensitivity_db"))}
+           "max_sensitivity_db": _float(figs.get("max_sensitivity_db")),
+           **{k: _float(figs.get(k)) for k in summary_keys()}}
     margins = figs.get("margins") or []
     vcm = next((m for m in margins if m.get("loop") == "u_vcm"), margins[0] if margins else None)
     if vcm:

@@ -29,7 +29,7 @@ import numpy as np
 from ..multirate import MultirateLoop, loop_rms, periodic_response, simulate, zoh
 from . import ieej_data as data
 
-__all__ = ["vcm_plant", "pzt_plant", "dual_stage_plant", "disturbances", "benchmark_controller",
+__all__ = ["vcm_plant", "pzt_plant", "dual_stage_plant", "disturbances", "rv_filter", "benchmark_controller",
            "benchmark_loop", "protocol_3sigma", "expected_3sigma", "CASES"]
 
 CASES = data.CASES
@@ -75,7 +75,9 @@ def dual_stage_plant(case: int) -> ct.StateSpace:
     return ct.ss(A, B, C, np.zeros((1, 3)), inputs=["u_vcm", "u_pzt", "d_rv"], outputs=["y"])
 
 
-def _rv_filter() -> ct.StateSpace:
+def rv_filter() -> ct.StateSpace:
+    """The benchmark's rotational-vibration filter ``RV`` (continuous; input the white
+    noise, output the torque disturbance at the VCM input, A)."""
     s = ct.tf("s")
     r = data.RV
     w1, w2 = 2 * math.pi * r["num"][1], 2 * math.pi * r["den"][1]
@@ -101,7 +103,7 @@ def disturbances(dt: float | None = None):
         Ad, Bd, C, D = zoh(G, dt)
         return ct.ss(Ad, Bd * sd, C, D * sd, dt)
 
-    return [(0, disc(_rv_filter()))], [(None, disc(_fan_filter(*p))) for p in data.FAN]
+    return [(0, disc(rv_filter()))], [(None, disc(_fan_filter(*p))) for p in data.FAN]
 
 
 def benchmark_controller():

@@ -28,6 +28,7 @@ BASES: dict[str, dict] = {
     "default": {},
     "discrete": {"placement": {"time": "discrete"}},
     "periodic": {"synthesis": {"method": "periodic"}},
+    "white": {"synthesis": {"disturbance_model": "white"}},  # reads windage, vcm_disturbance
     "band": {"modes": {"f_max_hz": 20000.0, "rayleigh": [100.0, 1e-6]}},
     "no-gages": {"synthesis": {"use_gages": False}, "placement": {"enabled": False}},
     "file": {

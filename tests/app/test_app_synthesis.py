@@ -5,8 +5,10 @@ results folder carries a controller that MATLAB/scipy can load."""
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
+import pytest
 import scipy.io
 
 from app_fixtures import SMALL, small_copy, small_run  # noqa: F401
@@ -28,9 +30,9 @@ def test_app_lqg_equals_h2(small_run, small_copy):
     # solutions, so they agree to solver accuracy (1e-6 relative leaves room for the
     # Riccati residual of a 16-state plant with strongly scaled signals).
     assert np.isclose(lqg["pes_sigma_nm"], h2["pes_sigma_nm"], rtol=1e-6), (lqg, h2)
-    # the PES sigma from the integrated spectrum agrees with the H2 value (trapezoid rule
-    # on 600 log-spaced points up to 0.999 Nyquist: within 2 %)
-    assert np.isclose(h2["pes_sigma_psd_nm"], h2["pes_sigma_nm"], rtol=0.02)
+    # the stochastic PES sigma from the integrated spectrum agrees with the H2 value
+    # (trapezoid rule on 600 log-spaced points from 10 Hz to 0.999 Nyquist: within 2 %)
+    assert np.isclose(h2["pes_sigma_psd_nm"], h2["pes_sigma_stochastic_nm"], rtol=0.02)
 
 
 def test_app_controller_files(small_run):
@@ -44,9 +46,20 @@ def test_app_controller_files(small_run):
     assert cj["inputs"][0] == "pes_meas" and cj["outputs"] == ["u_vcm"]
 
 
+def _without_comparison(d: dict) -> dict:
+    """``d`` without what only a run with a placement map has (the gage comparison)."""
+    from flexgage.stages.synthesis_loop import CASES
+
+    drop = {"gage_comparison"} | {k for k in d if any(f"_{c}_" in k for c in CASES)}
+    return {k: (_without_comparison(v) if k == "figures" else v) for k, v in d.items()
+            if k not in drop}
+
+
 def test_app_synth_command_is_the_synthesis_stage(small_run, tmp_path):
     """``flexgage synth`` on the run's modal data and gage, with the design's options,
-    writes byte-identical controller files and figures (one synthesis entry, one writer)."""
+    writes byte-identical controller files and figures (one synthesis entry, one writer);
+    its figures are the run's but the gage comparison, which needs the placement map (the
+    no-gage reference is designed by both)."""
     from flexgage.cli import main
 
     d, res = small_run
@@ -55,8 +68,11 @@ def test_app_synth_command_is_the_synthesis_stage(small_run, tmp_path):
     assert main(["-q", "synth", str(out / "modal.npz"), "--gage",
                  f"{g['element']}:{g['surface']}:{g['theta_deg']:g}", "--dpi", "60",
                  "--out", str(tmp_path / "s")]) == 0
-    for name in ("controller.mat", "controller.json", "synthesis.json"):
-        assert (tmp_path / "s" / name).read_bytes() == (out / name).read_bytes(), name
+    assert (tmp_path / "s" / "controller.mat").read_bytes() == (out / "controller.mat").read_bytes()
+    for name in ("controller.json", "synthesis.json"):
+        a, b = (json.loads((p / name).read_text()) for p in (tmp_path / "s", out))
+        assert "gage_comparison" in b.get("figures", b) and "gage_comparison" not in a.get("figures", a)
+        assert a == _without_comparison(b), name
     for name in ("bode", "sensitivity", "pes"):
         assert (tmp_path / "s" / f"{name}.png").read_bytes() == \
             (out / "figures" / f"{name}.png").read_bytes(), name
@@ -69,7 +85,8 @@ def test_app_shifted_resonances(small_run):
     pole of the plant is a resonance or the VCM's double integrator), and the factor 1
     reproduces the nominal PES σ through the other closed-loop route (lft vs h2syn)."""
     from fem import load_modal
-    from flexgage.stages.synthesis import _perturbed, _plant
+    from flexgage.stages.synthesis import _perturbed
+    from flexgage.stages.synthesis_loop import plant
 
     d, res = small_run
     sv = res.values["synthesis"]
@@ -80,13 +97,81 @@ def test_app_shifted_resonances(small_run):
         assert (r["pes_sigma_nm"] is not None) == r["stable"] == (r["spectral_radius"] < 1)
     html = (d / "res" / "report.html").read_text()
     assert "every resonance at 75 % of its frequency" in html
-    spec = dict(sv.info["inputs"], sample_rate_hz=0.0)
+    # (the white disturbance model: the drive model's RV filter is not a resonance)
+    spec = dict(sv.info["inputs"], sample_rate_hz=0.0, disturbance_model="white",
+                windage=1e-13, vcm_disturbance=1e-8)
     modal = load_modal(d / "res" / "modal.npz")
     gages = res.values["placement"].chosen
-    P, _, _ = _plant(spec, modal, gages)
-    P2, _, _ = _plant(spec, modal, gages, resonance_scale=1.3)
+    P, _, _ = plant(spec, modal, gages)
+    P2, _, _ = plant(spec, modal, gages, resonance_scale=1.3)
     e1, e2 = (np.sort_complex(np.linalg.eigvals(np.asarray(p.A))) for p in (P, P2))
     assert np.allclose(e2, 1.3 * e1, rtol=1e-9, atol=1e-9 * np.abs(e1).max())
     nominal = _perturbed(dict(sv.info["inputs"]), modal, gages, sv.system("K"), 1.0)
     assert nominal["stable"]
     assert np.isclose(nominal["pes_sigma_nm"], sv.figures["pes_sigma_nm"], rtol=1e-9)
+
+
+def _pes_3sigma_by_spectrum(P, info, K) -> float:
+    """PES 3σ of the loop (P, K) evaluated independently of the stage's H2 Gramians and
+    harmonic routine: the stochastic variance as the integral of the PES spectrum over
+    [0, π] on a uniform grid of 2^16 points (σ² = (1/π) ∫ Σ_j |T_j(e^{jθ})|² dθ for unit
+    variance inputs), the RRO as Σ_k |T_runout(e^{jω_k dt})|² a_k² / 2."""
+    from flexgage.figures import freq_response
+    from synthesis.h2 import closed_loop
+    from synthesis.hdd.drive import rro
+
+    CL = closed_loop(P, K, info.nmeas, info.ncon)
+    ins, io = list(CL.input_labels), list(CL.output_labels).index("pes")
+    stoch = [ins.index(n) for n in info.inputs["disturbance"] + info.inputs["noise"]]
+    A, B, C, D = (np.asarray(x, float) for x in (CL.A, CL.B, CL.C, CL.D))
+    theta = np.linspace(0.0, np.pi, 2**16 + 1)
+    T = freq_response(A, B[:, stoch], C[io:io + 1], D[io:io + 1][:, stoch], theta / CL.dt, CL.dt)
+    s2 = np.trapezoid(np.sum(np.abs(T[:, 0, :]) ** 2, axis=1), theta) / np.pi
+    f, a = rro()
+    j = ins.index("runout")
+    R = freq_response(A, B[:, j:j + 1], C[io:io + 1], D[io:io + 1, j:j + 1], 2 * np.pi * f, CL.dt)
+    return 3.0 * float(np.sqrt(s2 + np.sum(np.abs(R[:, 0, 0]) ** 2 * a**2) / 2.0)) * 1e9
+
+
+def test_app_gage_worth(small_run):
+    """The default run designs the loop three times — no gage, the map's best gage, a poor
+    gage (the worst-ranked element that still observes every mode) — and reports each one's
+    bandwidth, margins, |S| peak and PES 3σ under the documented summary keys. Every 3σ is
+    re-evaluated by an independent route (the integrated PES spectrum plus the RRO through
+    the loop at its harmonics): within 0.5 % (the trapezoid rule on 2^16 points resolves the
+    ζ = 0.02 resonances), and the ranking of the map holds in closed loop as computed:
+    best < poor <= none (on the small design: 9.78, 10.127, 10.129 nm)."""
+    from flexgage.stages.synthesis_loop import CASES, SUMMARY_KEYS, design, plant
+    from flexgage.study.columns import synthesis_fragment
+    from fem import load_modal
+
+    d, res = small_run
+    sv = res.values["synthesis"]
+    f = sv.figures
+    for key in SUMMARY_KEYS:
+        for case in CASES:
+            assert isinstance(f[key.format(case=case)], float), key.format(case=case)
+    rows = {r["case"]: r for r in f["gage_comparison"]}
+    pl = res.values["placement"]
+    best, poor = pl.best[0], rows["poor_gage"]["map"]
+    assert rows["best_gage"]["gages"] == [f"{best['element']}:{best['surface']}:{best['theta_deg']:g}"]
+    assert poor["rank"] > 0.5 * poor["of"] and poor["cost"] > best[pl.summary["rank_by"]]
+    spec = sv.info["inputs"]
+    modal = load_modal(d / "res" / "modal.npz")
+    indep = {}
+    for case, gages in (("no_gage", []), ("best_gage", [best]), ("poor_gage", [poor])):
+        P, info, _ = plant(spec, modal, gages, runout=True)
+        K = sv.system("K") if case == "best_gage" else design(spec["method"], P, info)[0]
+        indep[case] = _pes_3sigma_by_spectrum(P, info, K)
+        assert indep[case] == pytest.approx(f[f"pes_3sigma_{case}_nm"], rel=5e-3), case
+        r = rows[case]
+        assert r["pes_3sigma_nm"] == f[f"pes_3sigma_{case}_nm"]
+        assert math.sqrt(sum(v * v for v in r["pes_budget_nm"].values())) * 3 == pytest.approx(
+            r["pes_3sigma_nm"], rel=1e-12)
+    assert indep["best_gage"] < indep["poor_gage"] <= indep["no_gage"] * (1 + 1e-6)
+    assert f["pes_3sigma_best_gage_nm"] == f["pes_3sigma_nm"]  # the main design is the best gage's
+    # the report shows the table; the study table carries the summary keys
+    html = (d / "res" / "report.html").read_text()
+    assert "The gage's worth in closed loop" in html and f"element {poor['element']}" in html
+    frag = synthesis_fragment(json.loads((d / "res" / "synthesis.json").read_text()))
+    assert frag["pes_3sigma_poor_gage_nm"] == f["pes_3sigma_poor_gage_nm"]

@@ -183,8 +183,13 @@ scale = "log"
 
 def test_differential_evolution_with_a_margin_constraint(strip):
     """A smaller VCM effort weight lowers the PES but also the phase margin: the best
-    feasible design is the one that meets the 33 degree margin."""
-    d = load_design(strip)
+    feasible design is the one that meets the 33 degree margin (the white disturbance model,
+    whose loops have margins around the bound; the drive model's H2 loops stay near 16°)."""
+    from study_fixtures import STRIP_DESIGN
+
+    white = strip.parent / "white.toml"
+    white.write_text(STRIP_DESIGN + '[synthesis]\ndisturbance_model = "white"\n')
+    d = load_design(white)
     s = load_study(_study(strip.parent, OPT.format(method="differential_evolution", constraints="""
 [[constraints]]
 output = "phase_margin_deg"

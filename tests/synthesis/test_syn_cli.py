@@ -26,7 +26,7 @@ def test_synth_hinf_discrete_end_to_end(modal_file, tmp_path):
     assert rep["plant"]["gages"] == ["gage_3_top_30"]
     assert 0 < rep["pes_3sigma_nm"] == pytest.approx(3 * rep["pes_sigma_nm"])
     # the integrated PES spectrum agrees with the H2 value of the same loop (trapezoid rule)
-    assert rep["pes_sigma_psd_nm"] == pytest.approx(rep["pes_sigma_nm"], rel=0.02)
+    assert rep["pes_sigma_psd_nm"] == pytest.approx(rep["pes_sigma_stochastic_nm"], rel=0.02)
     assert rep["margins"][0]["loop"] == "u_vcm"
     for f in ("controller.mat", "controller.json", "bode.png", "sensitivity.png", "pes.png",
               "manifest.json"):
