@@ -176,7 +176,7 @@ def test_non_monotone_existence_test_is_caught(monkeypatch):
             ex.ok, ex.reason, ex.data = False, "injected false negative", None
         return ex
 
-    import synthesis.hinf as hinf_mod
+    import synthesis.hinf_gamma as hinf_mod  # the γ iteration's problem set-up
 
     orig_prepare = hinf_mod._prepare
 
