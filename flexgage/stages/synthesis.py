@@ -393,5 +393,5 @@ STAGE = Stage(
     code=("fem", "synthesis", "flexgage.figures", "flexgage.stages.synthesis_value",
           "flexgage.stages.synthesis_loop"),
     section=_section, enabled=_enabled,
-    publish=_publish, module=__name__,
+    publish=_publish, module=__name__, imports=("synthesis",),
 )
