@@ -161,12 +161,13 @@ def disk_margin(L, f_min: float = 0.1, f_max: float | None = None, npts: int = 4
     if f_max is None:
         f_max = 0.5 / dt if dt else 1e6
     w = 2 * np.pi * np.logspace(np.log10(f_min), np.log10(f_max), npts)
+    ev = _L_evaluator(L)
     with np.errstate(all="ignore"):
-        val = np.abs(1.0 / (1.0 + _L_eval(L, w)) - 0.5)
+        val = np.abs(1.0 / (1.0 + ev(w)) - 0.5)
     val = np.where(np.isfinite(val), val, np.inf)
     k = int(np.argmax(val))
     if math.isfinite(val[k]) and 0 < k < w.size - 1:
-        res = minimize_scalar(lambda x: -abs(1.0 / (1.0 + _L_eval(L, np.array([x]))[0]) - 0.5),
+        res = minimize_scalar(lambda x: -abs(1.0 / (1.0 + ev(np.array([x]))[0]) - 0.5),
                               bounds=(w[k - 1], w[k + 1]), method="bounded")
         peak = max(val[k], -res.fun)
     else:
@@ -180,35 +181,47 @@ def disk_margin(L, f_min: float = 0.1, f_max: float | None = None, npts: int = 4
 
 
 def _L_eval(L, w):
+    """``L`` (SISO) at the frequencies ``w`` (rad/s)."""
+    return _L_evaluator(L)(w)
+
+
+def _L_evaluator(L):
+    """A function ``w -> L(jw)`` (or ``L(e^{jw dt})``) of a SISO ``L``, with the
+    decomposition of ``A`` computed once (the margin searches evaluate one point at a time):
+    the modal form when its eigenvectors are well conditioned, else the complex Schur form
+    and one triangular solve per frequency — O(n²) a point (the loops of multi-loop designs
+    are copies of plant and controller, ~100+ states with near-defective eigenvectors)."""
+    import scipy.linalg as sla
+
     A, B, C, D = ssdata(L)
     dt = timebase(L)
-    s = np.exp(1j * w * dt) if dt else 1j * w
+    d0 = complex(D[0, 0]) if D.size else 0.0
     n = A.shape[0]
+
+    def points(w):
+        return np.exp(1j * np.asarray(w, float) * dt) if dt else 1j * np.asarray(w, float)
+
     if n == 0:
-        return np.full(np.shape(w), complex(D[0, 0]))
-    # modal form once, then a cheap evaluation at every frequency
-    lam, V = np.linalg.eig(A)
+        return lambda w: np.full(np.shape(w), d0)
     try:
-        cv = (C @ V)[0]
-        vb = np.linalg.solve(V, B)[:, 0]
-        out = (cv * vb / (s[:, None] - lam[None, :])).sum(axis=1) + D[0, 0]
+        lam, V = np.linalg.eig(A)
         if np.linalg.cond(V) < 1e10:
-            return out
+            cv, vb = (C @ V)[0], np.linalg.solve(V, B)[:, 0]
+            return lambda w: (cv * vb / (points(w)[:, None] - lam[None, :])).sum(axis=1) + d0
     except np.linalg.LinAlgError:
         pass
-    # resolvent solves, a block of frequencies at a time: (F, n, n) complex at once is
-    # 16 F n^2 bytes (4000 frequencies, n = 60: 230 MB, the design run's peak memory)
-    out = np.empty(s.shape, dtype=complex)
-    eye = np.eye(n)[None]
-    for a in range(0, s.size, _EVAL_BLOCK):
-        sb = s[a : a + _EVAL_BLOCK]
-        x = np.linalg.solve(sb[:, None, None] * eye - A[None], np.broadcast_to(B, (sb.size,) + B.shape))
-        out[a : a + _EVAL_BLOCK] = (C[None] @ x)[:, 0, 0] + D[0, 0]
-    return out
+    T, Z = sla.schur(A.astype(complex), output="complex")
+    cz, zb = (C @ Z)[0], (np.conj(Z.T) @ B)[:, 0]
+    eye = np.eye(n)
 
+    def schur_eval(w):
+        s = points(w)
+        out = np.empty(s.shape, complex)
+        for k, sk in enumerate(s):
+            out[k] = cz @ sla.solve_triangular(sk * eye - T, zb, check_finite=False) + d0
+        return out
 
-#: Frequencies per block of resolvent solves in :func:`_L_eval`.
-_EVAL_BLOCK = 256
+    return schur_eval
 
 
 def classical_margins(L, f_min: float = 0.1, f_max: float | None = None, npts: int = 4000):
@@ -226,11 +239,12 @@ def classical_margins(L, f_min: float = 0.1, f_max: float | None = None, npts: i
     if f_max is None:
         f_max = 0.5 / dt * 0.9999 if dt else 1e6
     w = 2 * np.pi * np.logspace(np.log10(f_min), np.log10(f_max), npts)
-    Lw = _L_eval(L, w)
+    ev = _L_evaluator(L)
+    Lw = ev(w)
     mag = np.abs(Lw)
 
     def Lat(x):
-        return _L_eval(L, np.array([x]))[0]
+        return ev(np.array([x]))[0]
 
     pm, wgc = math.inf, math.nan
     d = np.log(np.maximum(mag, 1e-300))
