@@ -19,6 +19,7 @@ import numpy as np
 
 from .errors import PlacementError
 from .model import ModalPlant
+from .top_eig import top_eig
 
 __all__ = ["gramian_blocks", "gramian", "obs_min_eig", "obs_closed_form", "mode_weights"]
 
@@ -119,8 +120,7 @@ def obs_min_eig(
         dc = d[s : s + chunk]
         zero = np.any(dc == 0.0, axis=1)
         inv = np.repeat(1.0 / np.where(zero[:, None], 1.0, dc), 2, axis=1)  # (B, 2n)
-        P = Ki * inv[:, :, None] * inv[:, None, :]
-        out[s : s + chunk] = np.where(zero, 0.0, 1.0 / np.linalg.eigvalsh(P)[:, -1])
+        out[s : s + chunk] = np.where(zero, 0.0, 1.0 / top_eig(Ki, inv))
     return out.reshape(lead)
 
 

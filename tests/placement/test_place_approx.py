@@ -124,11 +124,19 @@ def test_place_approx_fails_for_close_correlated_modes_even_when_28_small():
     assert abs(oldham_cost(p2, c)[0] / lqg_cost(p2, c).J[0] - 1) < 0.02
 
 
-def test_place_gramian_min_eig_graded_matches_80_digits():
+@pytest.mark.parametrize("path", ["numpy", "auto"])
+def test_place_gramian_min_eig_graded_matches_80_digits(path, monkeypatch):
     # a gage that barely sees two of four modes: cond(Q) ~ 1e15, where an eigensolver on Q
     # itself (absolute error eps ||Q||) is off by ~1e-3 relative in lambda_min; the graded
-    # formulation keeps ~1e-13 relative (reference: the same Q in 80-digit arithmetic)
+    # formulation keeps ~1e-13 relative (reference: the same Q in 80-digit arithmetic), on
+    # numpy's eigvalsh and on the compiled kernel (placement.top_eig; auto = numba if installed)
     import mpmath as mp
+
+    from placement.top_eig import ENV_VAR, compiled_available
+
+    if path == "auto" and not compiled_available():
+        pytest.skip("numba (the fast extra) not installed")
+    monkeypatch.setenv(ENV_VAR, path)
 
     p = ModalPlant([3.0, 11.0, 30.0, 31.0], [0.01, 0.02, 0.01, 0.015], [1, 1, 1, 1], [[1.0], [2.0], [3.0], [1.0]], w=1.0, v=1.0)
     rows = np.array([[1.0, 1e-7, 0.5, 1e-4], [0.3, -2.0, 1.0, 0.7], [1.0, 0.0, 0.5, 0.2]])

@@ -1,0 +1,194 @@
+"""The compiled kernel of :func:`placement.top_eig.top_eig_compiled` (numba, nopython; compiled
+once and cached on disk).  Algorithm, accuracy and certificate: :mod:`placement.top_eig`."""
+
+import numba
+import numpy as np
+
+#: Smallest pivot magnitude of the Sturm count (the matrices are scaled to ``max P_ii = 1``).
+PIVMIN = 1e-290
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def sturm(a, e2, x):
+    """Number of eigenvalues below ``x`` of the symmetric tridiagonal ``T`` with diagonal ``a``
+    (m,) and squared off-diagonal ``e2`` (m - 1 used): negative pivots of ``T - x I = L D L^T``."""
+    m = a.size
+    count = 0
+    q = 1.0
+    for i in range(m):
+        q = a[i] - x - (e2[i - 1] / q if i > 0 else 0.0)
+        if abs(q) < PIVMIN:  # a zero pivot counts as negative (LAPACK dstebz's pivmin)
+            q = -PIVMIN
+        if q < 0.0:
+            count += 1
+    return count
+
+
+#: Candidates per group: the tridiagonalization runs on ``LANES`` matrices at once, the group
+#: index innermost, so that every scalar operation of the algorithm is a SIMD loop.
+LANES = 8
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
+def _tridiagonalize(K, d, b0, A, a, e2, scale):
+    """Householder tridiagonalization of ``P_l = diag(d[b0 + l]) K diag(d[b0 + l]) / scale_l``,
+    ``l < LANES`` (rows past the end of ``d`` repeat its last row): diagonals into ``a`` (m,
+    LANES), squared off-diagonals into ``e2`` (m, LANES), the scale (largest diagonal entry of
+    ``P_l``; 1 for a zero matrix) into ``scale`` (LANES)."""
+    B, m = d.shape
+    v = np.empty((m, LANES))
+    p = np.empty((m, LANES))
+    dl = np.empty((m, LANES))
+    nrm = np.empty(LANES)
+    alpha = np.empty(LANES)
+    w2 = np.empty(LANES)
+    c = np.empty(LANES)
+    for l in range(LANES):
+        b = min(b0 + l, B - 1)
+        s = 0.0
+        for i in range(m):
+            dl[i, l] = d[b, i]
+            s = max(s, K[i, i] * d[b, i] * d[b, i])
+        scale[l] = s if s > 0.0 else 1.0
+    # 1. P, lower triangle, scaled
+    for i in range(m):
+        for j in range(i + 1):
+            for l in range(LANES):
+                A[i, j, l] = K[i, j] * dl[i, l] * dl[j, l] / scale[l]
+    # 2. Householder reflections H_k = I - 2 v v^T / v^T v, k = 0 .. m - 3
+    for k in range(m - 2):
+        for l in range(LANES):
+            nrm[l] = 0.0
+        for i in range(k + 1, m):
+            for l in range(LANES):
+                nrm[l] += A[i, k, l] * A[i, k, l]
+        for l in range(LANES):
+            a[k, l] = A[k, k, l]
+            e2[k, l] = nrm[l]
+            r = np.sqrt(nrm[l])
+            alpha[l] = r if A[k + 1, k, l] < 0.0 else -r
+        for i in range(k + 1, m):
+            for l in range(LANES):
+                v[i, l] = A[i, k, l]
+                p[i, l] = 0.0
+        for l in range(LANES):
+            v[k + 1, l] -= alpha[l]
+            w2[l] = 0.0
+        for i in range(k + 1, m):
+            for l in range(LANES):
+                w2[l] += v[i, l] * v[i, l]
+        for l in range(LANES):
+            w2[l] = 2.0 / w2[l] if w2[l] > 0.0 else 0.0  # 2 / v^T v (0: no reflection needed)
+        # p = (2 / v^T v) A22 v from the lower triangle
+        for i in range(k + 1, m):
+            for j in range(k + 1, i):
+                for l in range(LANES):
+                    p[i, l] += A[i, j, l] * v[j, l]
+                    p[j, l] += A[i, j, l] * v[i, l]
+            for l in range(LANES):
+                p[i, l] += A[i, i, l] * v[i, l]
+        for l in range(LANES):
+            c[l] = 0.0
+        for i in range(k + 1, m):
+            for l in range(LANES):
+                p[i, l] *= w2[l]
+                c[l] += p[i, l] * v[i, l]
+        # w = p - (p^T v / v^T v) v ;  A22 -= v w^T + w v^T
+        for l in range(LANES):
+            c[l] *= 0.5 * w2[l]
+        for i in range(k + 1, m):
+            for l in range(LANES):
+                p[i, l] -= c[l] * v[i, l]
+        for i in range(k + 1, m):
+            for j in range(k + 1, i + 1):
+                for l in range(LANES):
+                    A[i, j, l] -= v[i, l] * p[j, l] + p[i, l] * v[j, l]
+    for l in range(LANES):
+        a[m - 2, l] = A[m - 2, m - 2, l]
+        a[m - 1, l] = A[m - 1, m - 1, l]
+        e2[m - 2, l] = A[m - 1, m - 2, l] * A[m - 1, m - 2, l]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _largest(a, e2, tau):
+    """Largest eigenvalue of the symmetric tridiagonal with diagonal ``a`` (m,) and squared
+    off-diagonal ``e2`` (m - 1 used): Laguerre, certified by two Sturm counts, else bisection."""
+    m = a.size
+    # 3. Laguerre from the Gershgorin upper bound
+    hi = -np.inf
+    for i in range(m):
+        r = 0.0
+        if i > 0:
+            r += np.sqrt(e2[i - 1])
+        if i < m - 1:
+            r += np.sqrt(e2[i])
+        hi = max(hi, a[i] + r)
+    x = hi
+    for _ in range(40):
+        # leading minors of T - x I and their first two derivatives in x
+        p0, p1 = 1.0, a[0] - x
+        d0, d1 = 0.0, -1.0
+        s0, s1 = 0.0, 0.0
+        for i in range(1, m):
+            u = a[i] - x
+            p2 = u * p1 - e2[i - 1] * p0
+            d2 = -p1 + u * d1 - e2[i - 1] * d0
+            s2 = -2.0 * d1 + u * s1 - e2[i - 1] * s0
+            p0, p1, d0, d1, s0, s1 = p1, p2, d1, d2, s1, s2
+        if p1 == 0.0:
+            break
+        G = d1 / p1
+        H = G * G - s1 / p1
+        disc = (m - 1) * (m * H - G * G)
+        den = abs(G) + np.sqrt(max(disc, 0.0))
+        if den == 0.0:
+            break
+        step = m / den  # x moves left, towards the largest root
+        x -= step
+        if step <= 2.2e-16 * abs(x):
+            break
+    # 4. certificate, else bisection
+    lo_ok = sturm(a, e2, x * (1.0 - tau)) < m
+    hi_ok = sturm(a, e2, x * (1.0 + tau)) == m
+    if not (lo_ok and hi_ok):
+        lo = -hi
+        for i in range(m):
+            lo = max(lo, a[i])
+        lo = lo * (1.0 - 1e-15)
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            if sturm(a, e2, mid) == m:
+                hi = mid
+            else:
+                lo = mid
+            if hi - lo <= 2.2e-16 * hi:
+                break
+        x = 0.5 * (lo + hi)
+    return x
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def top_eig_kernel(K, d, tau, out):
+    """``out[b] = lambda_max(diag(d[b]) K diag(d[b]))`` for ``K`` (m, m) symmetric positive
+    definite, ``d`` (B, m); 0 where that matrix is zero."""
+    B, m = d.shape
+    A = np.empty((m, m, LANES))
+    a = np.empty((m, LANES))
+    e2 = np.zeros((m, LANES))
+    scale = np.empty(LANES)
+    at = np.empty(m)
+    et = np.zeros(m)
+    for b0 in range(0, B, LANES):
+        _tridiagonalize(K, d, b0, A, a, e2, scale)
+        for l in range(min(LANES, B - b0)):
+            zero = True
+            for i in range(m):
+                if d[b0 + l, i] != 0.0:
+                    zero = False
+            if zero:
+                out[b0 + l] = 0.0
+                continue
+            for i in range(m):
+                at[i] = a[i, l]
+                et[i] = e2[i, l]
+            out[b0 + l] = _largest(at, et, tau) * scale[l]
