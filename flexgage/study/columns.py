@@ -23,6 +23,8 @@ import operator
 import re
 from typing import Any
 
+from ..stages.synthesis_value import summary_keys
+
 __all__ = ["OUTPUTS", "modes_fragment", "placement_fragment", "synthesis_fragment",
            "mesh_fragment", "output_names", "check_expression", "evaluate", "order_columns"]
 
@@ -54,6 +56,7 @@ OUTPUTS: dict[str, str] = {
     "disk_margin_db": "VCM loop disk gain margin, dB",
     "max_sensitivity_db": "peak of the sensitivity function, dB",
     "synthesis_method": "controller synthesis method",
+    **summary_keys(),  # the gage's worth: no gage / best gage / poor gage (synthesis stage)
 }
 _PATTERNS = (
     (re.compile(r"^f(\d+)_hz$"), "frequency of flexible mode N, Hz"),
@@ -120,7 +123,8 @@ def synthesis_fragment(info: dict[str, Any]) -> dict[str, Any]:
            "pes_sigma_without_gages_nm": _float(figs.get("pes_sigma_without_gages_nm")),
            "u_vcm_sigma_v": _float(figs.get("u_vcm_sigma_v")),
            "closed_loop_stable": figs.get("closed_loop_stable"),
-           "max_sensitivity_db": _float(figs.get("max_sensitivity_db"))}
+           "max_sensitivity_db": _float(figs.get("max_sensitivity_db")),
+           **{k: _float(figs.get(k)) for k in summary_keys()}}
     margins = figs.get("margins") or []
     vcm = next((m for m in margins if m.get("loop") == "u_vcm"), margins[0] if margins else None)
     if vcm:
@@ -142,6 +146,22 @@ def output_names() -> str:
 
 def _known(name: str) -> bool:
     return name in OUTPUTS or any(p.match(name) for p, _ in _PATTERNS)
+
+
+#: Outputs that are text (labels), not numbers: not usable in an objective or a constraint.
+TEXT_OUTPUTS = ("gage_region", "gage_surface", "gage_criterion", "synthesis_method")
+#: The stage computing each fixed output (the frequencies and mode labels: ``modes``).
+OUTPUT_STAGE = {**dict.fromkeys(("nodes", "shell_elements"), "mesh"),
+                **{k: "placement" for k in OUTPUTS if k.startswith("gage_")},
+                "required_resolution": "placement", "hardest_mode": "placement",
+                "n_modes": "modes"}
+
+
+def output_stage(name: str) -> str:
+    """The stage whose columns hold the output ``name`` (a known output)."""
+    if name in OUTPUT_STAGE:
+        return OUTPUT_STAGE[name]
+    return "synthesis" if name in OUTPUTS else "modes"
 
 
 # ----------------------------------------------------------------------------------------
@@ -166,6 +186,8 @@ def check_expression(text: str) -> list[str]:
                 continue
             if not _known(node.id):
                 raise ValueError(f"{node.id!r} is not an output; outputs are {output_names()}")
+            if node.id in TEXT_OUTPUTS or _PATTERNS[2][0].match(node.id):
+                raise ValueError(f"{node.id!r} is a text output (a label), not a number")
             names.append(node.id)
         elif isinstance(node, ast.Call):
             if not (isinstance(node.func, ast.Name) and node.func.id in _FUNCS):
