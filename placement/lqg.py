@@ -21,27 +21,43 @@ approximation (eq. 30), and fall back to the batched full Newton-Kleinman iterat
 every candidate that does not converge or fails the sign checks (``0 <= m_ii``,
 ``0 <= J <= J_open``).  No per-candidate scipy call is made.
 
-The fallback is built for very informative gages (signal-to-noise ratio :func:`snr` up to
-~1e28): a continuation in the noise intensity from a stabilizing gain, acceptance at the
+The fallback (:mod:`placement.lqg_nk`) is built for very informative gages (signal-to-noise
+ratio :func:`snr` up to ~1e28): a continuation in the noise intensity from a stabilizing gain, acceptance at the
 round-off floor of the Newton step, a mixed-precision refinement of the gain and the cost
 (residual and ``J`` in ``np.longdouble``: the double-precision gain is only good to ~1e-11
 there and ``J`` is first-order sensitive to it), and a Hurwitz check of the filter closed
 loop.  ``J`` is ``J_open`` minus the variance of the off-track estimate, so
 a cost below ``J_RESOLUTION J_open`` (~2e-12) has no correct digit in double precision:
 such candidates raise a :class:`PlacementError` that says so (never a silent value).
+
+The sampled-data cost (eqs. 143-161) is :func:`lqg_cost_discrete` (:mod:`placement.lqg_discrete`);
+:func:`riccati_reference` is the slow, straightforward reference (one scipy CARE per candidate).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
 from .errors import PlacementError
+from .lqg_nk import J_RESOLUTION, _mdiag, _nk_general, snr
 from .model import ModalPlant
 
-__all__ = ["LQGResult", "Eigenbasis", "J_RESOLUTION", "snr", "lqg_cost", "lqg_cost_multi", "lqg_cost_discrete", "zoh", "riccati_reference"]
+__all__ = ["LQGResult", "Eigenbasis", "J_RESOLUTION", "snr", "lqg_cost", "lqg_cost_multi",  # noqa: F822
+           "lqg_cost_discrete", "zoh", "riccati_reference"]
+
+#: Names defined in :mod:`placement.lqg_discrete` (it uses :class:`LQGResult`), loaded on first
+#: access (PEP 562).
+_DISCRETE = ("zoh", "lqg_cost_discrete")
+
+
+def __getattr__(name: str):
+    if name in _DISCRETE:
+        from . import lqg_discrete
+
+        return getattr(lqg_discrete, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass
@@ -236,184 +252,6 @@ class _Single:
         return J, md
 
 
-def _mdiag(eb: Eigenbasis, G: np.ndarray) -> np.ndarray:
-    """Oldham's ``m_{2i-1,2i-1}`` for gains ``G`` (B, 2n, r) in the eigenbasis."""
-    n = eb.plant.n_modes
-    idx = np.arange(n)
-    pair = np.stack([idx, n + idx], axis=1)  # (n, 2)
-    Gp = G[:, pair, :]  # (B, n, 2, r)
-    Hp = eb.H[pair[:, :, None], pair[:, None, :]]  # (n, 2, 2)
-    Pp = eb.P0t[pair[:, :, None], pair[:, None, :]]
-    outer = np.einsum("biar,bicr->biac", Gp, Gp)
-    Mt = Pp[None] + Hp[None] * outer / eb.plant.v
-    return (eb.plant.omega**2 * Mt.sum(axis=(2, 3))).real
-
-
-def _newton_matrix(H: np.ndarray, G: np.ndarray, Ct: np.ndarray, veff) -> np.ndarray:
-    """Jacobian ``I - T/v`` (B, 2n r, 2n r) of the fixed point at ``Gamma~`` = ``G`` (B, 2n, r).
-
-    ``T[p,k,q,s] = H_pq G_ps Ct_kq + delta_pq sum_q' H_pq' G_q's Ct_kq'``; ``veff`` scalar or (B,).
-    """
-    B, N, r = G.shape
-    T = np.einsum("pq,bps,bkq->bpkqs", H, G, Ct)
-    diag = np.einsum("pq,bqs,bkq->bpks", H, G, Ct)  # (B, p, k, s)
-    idx = np.arange(N)
-    T[:, idx, :, idx, :] += diag.transpose(1, 0, 2, 3)
-    return np.eye(N * r) - T.reshape(B, N * r, N * r) / np.reshape(veff, (-1, 1, 1))
-
-
-class _Extended(NamedTuple):
-    """The eigenbasis quantities of :class:`Eigenbasis` in extended precision (``np.clongdouble``),
-    computed from the plant's data directly (not from the rounded double ones)."""
-
-    H: np.ndarray  # (2n, 2n)
-    P0t: np.ndarray  # (2n, 2n)
-    dt: np.ndarray  # (2n,)
-    omega: np.ndarray  # (n,) real
-    J0: np.longdouble
-
-
-def _extended(plant: ModalPlant) -> _Extended:
-    """:class:`_Extended` of ``plant`` (``V^-1`` of each 2x2 mode block in closed form)."""
-    R = np.longdouble
-    om, ze = plant.omega.astype(R), plant.zeta.astype(R)
-    lam1 = -ze * om + 1j * om * np.sqrt(1 - ze * ze)
-    lam = np.concatenate([lam1, lam1.conj()])
-    H = 1 / (lam[:, None] + lam[None, :])
-    # B_w has f/omega at the velocity state; rows i, n+i of V^-1 = [[lb, -om], [-l, om]] / (om (lb - l))
-    den = (om * (lam1.conj() - lam1))[:, None]
-    f = plant.dist.astype(R)
-    VB = np.concatenate([-f / den, f / den])
-    P0t = -H * (R(plant.w) * VB @ VB.T)
-    dt = np.concatenate([plant.offtrack.astype(R) * om] * 2).astype(np.clongdouble)
-    return _Extended(H, P0t, dt, om, (dt @ P0t @ dt).real)
-
-
-def _polish(eb: Eigenbasis, rows: np.ndarray, G: np.ndarray, steps: int = 6, rtol: float = 1e-5):
-    """Mixed-precision iterative refinement of converged gains and their cost.
-
-    At a high signal-to-noise ratio the Newton system is ill conditioned and the double
-    precision gain stalls at a relative accuracy ~1e-11; ``J`` (eq. 24, evaluated as
-    ``J_open`` minus the estimate variance) is first-order sensitive to that error, by up to
-    ~1e3 relative at ``J ~ 1e-10 J_open``.  Each step here computes the fixed-point residual
-    ``G - P0~ C~^T - (H o G G^T) C~^T / v`` and the cost in ``np.longdouble`` (80-bit on x86:
-    eps 1.1e-19, from the plant's own data, not its rounded eigenbasis), and the Newton
-    correction in double precision -- classic iterative refinement, converging to an
-    extended-precision solution while the system's condition number is below ~1/eps.
-
-    ``rows`` (B, r, n) gage gains, ``G`` (B, 2n, r) ``Gamma~`` in double.  Returns
-    ``(G, J, settled)``: refined gains (double), costs ``J`` (B,) float (m^2) and whether
-    ``J`` changed by at most ``rtol |J|`` over the last two steps.  Where ``np.longdouble``
-    is plain double (some platforms) this is ordinary refinement, and a cost that cannot
-    be settled is left unsettled (reported by the caller).
-    """
-    X = _extended(eb.plant)
-    v = eb.plant.v
-    Ct = np.concatenate([rows.astype(np.longdouble) * X.omega] * 2, axis=2).astype(np.clongdouble)
-    Ctd = Ct.astype(complex)
-    rhs0 = np.einsum("pq,bkq->bpk", X.P0t, Ct)
-    Gx = G.astype(np.clongdouble)
-    Js = []
-    for _ in range(steps):
-        Gd = Gx.astype(complex)
-        res = Gx - rhs0 - np.einsum("bpq,bkq->bpk", X.H * np.einsum("bps,bqs->bpq", Gx, Gx), Ct) / v
-        B, N, r = Gd.shape
-        dlt = np.linalg.solve(_newton_matrix(eb.H, Gd, Ctd, v), res.astype(complex).reshape(B, N * r, 1))
-        Gx = Gx - dlt.reshape(B, N, r)
-        z = X.dt[None, :, None] * Gx
-        Js.append(X.J0 + np.einsum("bps,pq,bqs->b", z, X.H, z).real / v)
-        if len(Js) >= 3:
-            J = Js[-1]
-            with np.errstate(invalid="ignore"):
-                settled = (np.abs(Js[-1] - Js[-2]) <= rtol * np.abs(J)) & (np.abs(Js[-2] - Js[-3]) <= rtol * np.abs(J))
-            if settled.all():
-                break
-    return Gx.astype(complex), np.asarray(Js[-1], dtype=float), settled & np.isfinite(Js[-1])
-
-
-def _nk_general(eb: Eigenbasis, rows: np.ndarray, tol: float = 1e-12, max_iter: int = 400,
-                stall: float = 1e-6, snr_stage: float = 1e3):
-    """Batched Newton-Kleinman for sets of ``r`` gages, with a continuation in the noise intensity.
-
-    ``rows`` (B, r, n) gage gains.  Returns ``Gamma~`` (B, 2n, r), the costs ``J`` (B,),
-    m^2, and a converged mask.
-
-    Newton-Kleinman from the zero gain converges monotonically to the stabilizing solution
-    in exact arithmetic, but from zero at a high signal-to-noise ratio ``s`` (:func:`snr`)
-    its first gain overshoots by ~``sqrt(s)``; the huge intermediate iterates lose the
-    accuracy of the gain and, from ``s ~ 1e14``, can land on a non-stabilizing Riccati
-    solution.  So each candidate starts at a noise ``v_eff = v max(1, s/snr_stage)``
-    (signal-to-noise ratio ``<= snr_stage``) from the zero gain, and every time its step
-    falls below ``stall`` the noise is divided by ``snr_stage`` (not below ``v``) keeping
-    the Kalman gain ``L = Gamma/v_eff``: a stabilizing gain stays stabilizing whatever the
-    noise, so every stage starts stabilizing and overshoots by at most ~``sqrt(snr_stage)``.
-
-    At the true ``v`` a candidate's Newton iteration ends when its relative step is below
-    ``tol`` or -- at a high signal-to-noise ratio the Newton system ``I - T/v`` is ill
-    conditioned and the step stalls at a round-off floor above ``tol`` (1e-13..1e-8) -- once
-    its step is below ``stall`` but no longer falls quadratically (``step > step_prev / 4``).
-    Its gain and cost are then refined in extended precision (:func:`_polish`).  A cost
-    that does not settle there, ``J < J_RESOLUTION J0``, a candidate still moving after
-    ``max_iter`` steps, or a filter closed loop ``Lambda - Gamma~ C~ / v`` that is not
-    Hurwitz (round-off can land on a non-stabilizing Riccati solution at ``s > 1e20``) is
-    left unconverged, so the caller reports it instead of returning an unresolved number.
-    Candidates iterate only while they are unconverged.
-    """
-    p = eb.plant
-    v = p.v
-    H, P0t = eb.H, eb.P0t
-    B, r, n = rows.shape
-    N = 2 * n
-    Ct = np.concatenate([rows * p.omega] * 2, axis=2)  # C~ = C V, (B, r, 2n)
-    rhs_all = np.einsum("pq,bkq->bpk", P0t, Ct)  # P0t C~^T
-    veff_all = v * np.maximum(1.0, snr(eb, rows).max(axis=1) / snr_stage)
-    G_all = np.zeros((B, N, r), dtype=complex)
-    ended = np.zeros(B, dtype=bool)
-    act = np.arange(B)
-    Ca, rhs0, G, veff = Ct, rhs_all, G_all, veff_all
-    prev = np.full(B, np.inf)
-    for _ in range(max_iter):
-        Jm = _newton_matrix(H, G, Ca, veff)
-        HGG = H * np.einsum("bps,bqs->bpq", G, G)
-        rhs = rhs0 - np.einsum("bpq,bkq->bpk", HGG, Ca) / veff[:, None, None]
-        Gn = np.linalg.solve(Jm, rhs.reshape(-1, N * r, 1))[..., 0].reshape(-1, N, r)
-        step = np.abs(Gn - G).max(axis=(1, 2)) / (np.abs(Gn).max(axis=(1, 2)) + 1e-300)
-        final = veff <= v
-        stalled = (step < stall) & (step > 0.25 * prev)  # no longer quadratic
-        done = final & ((step < tol) | stalled) & np.isfinite(step)
-        nxt = ~final & (step < stall)  # next stage: less noise, same Kalman gain
-        if nxt.any():
-            vn = np.maximum(veff[nxt] / snr_stage, v)
-            Gn[nxt] *= (vn / veff[nxt])[:, None, None]
-            veff = veff.copy()
-            veff[nxt] = vn
-        G_all[act] = Gn
-        ended[act[done]] = True
-        keep = ~done
-        if not keep.any():
-            break
-        act, Ca, rhs0, G, veff = act[keep], Ca[keep], rhs0[keep], Gn[keep], veff[keep]
-        prev = np.where(nxt, np.inf, step)[keep]
-    J = np.full(B, np.nan)
-    conv = np.zeros(B, dtype=bool)
-    ok = np.flatnonzero(ended)
-    if ok.size:
-        G_all[ok], J[ok], conv[ok] = _polish(eb, rows[ok], G_all[ok])
-        conv &= J >= J_RESOLUTION * eb.J0
-    # the stabilizing solution only: the filter closed loop Lambda - Gamma~ C~ / v is Hurwitz
-    ok = np.flatnonzero(conv)
-    if ok.size:
-        F = np.diag(eb.lam)[None] - np.einsum("bps,bsq->bpq", G_all[ok], Ct[ok]) / v
-        conv[ok] = np.linalg.eigvals(F).real.max(axis=1) < 0
-    return G_all, J, conv
-
-
-#: Smallest resolvable ``J / J_open``: ``J`` is ``J_open`` minus the variance of the off-track
-#: estimate, so its absolute round-off is ~10 eps J_open; below 1e4 eps J_open a cost would
-#: carry less than ~3 correct digits and is reported as unresolved instead.
-J_RESOLUTION = 1e4 * np.finfo(float).eps
-
-
 def _checks(eb: Eigenbasis, J: np.ndarray, md: np.ndarray) -> np.ndarray:
     """Sign checks ``0 <= J <= J_open``, ``m_ii >= 0`` (round-off relative to the open-loop
     variance of each mode) and the resolution ``J >= J_RESOLUTION J_open``."""
@@ -426,19 +264,6 @@ def _checks(eb: Eigenbasis, J: np.ndarray, md: np.ndarray) -> np.ndarray:
         & (J <= eb.J0 * (1 + tol))
         & np.all(md >= -1e-6 * md0, axis=-1)
     )
-
-
-def snr(eb: Eigenbasis, rows: np.ndarray) -> np.ndarray:
-    """Largest per-mode gage signal-to-noise ratio ``max_i sum_k c_ki^2 P0_ii / (v omega_i)``.
-
-    ``rows`` (..., n) or (..., r, n); returns (...,) for single gages, (...) per set.  A
-    dimensionless measure of how informative a gage is (``P0_ii`` open-loop variance of
-    mode ``i``); the exact cost is computed reliably up to about 1e28.
-    """
-    rows = np.asarray(rows, dtype=float)
-    p0 = np.diag(eb.P0)[0::2]
-    s = rows**2 * p0 / (eb.plant.v * eb.plant.omega)
-    return s.max(axis=-1)
 
 
 def _unresolved(eb: Eigenbasis, rows: np.ndarray, J: np.ndarray, total: int, which=None) -> PlacementError:
@@ -605,74 +430,6 @@ def lqg_cost_multi(plant: ModalPlant | Eigenbasis, rows: np.ndarray, *, chunk: i
         J[start : start + c.shape[0]] = Jc
         md[start : start + c.shape[0]] = mdc
     return LQGResult(J.reshape(shape), md.reshape(shape + (n,)), eb.J0, 0, 0)
-
-
-def zoh(plant: ModalPlant, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Zero-order-hold discretization ``(A_d, B_wd)`` of the disturbance model (eq. 143)."""
-    import scipy.linalg as sl
-
-    if not (np.isfinite(dt) and dt > 0):
-        raise PlacementError(f"sample time dt must be > 0, got {dt!r}")
-    A, Bw = plant.A(), plant.Bw()
-    N, l = Bw.shape
-    E = sl.expm(np.block([[A, Bw], [np.zeros((l, N + l))]]) * dt)
-    return E[:N, :N], E[:N, N:]
-
-
-def lqg_cost_discrete(
-    plant: ModalPlant, rows: np.ndarray, dt: float, *, tol: float = 1e-13, max_iter: int = 60, chunk: int = 256
-) -> LQGResult:
-    """Exact cheap-control cost of the sampled system, ``J_d = tr(D_d^T D_d M_d)`` (eq. 159).
-
-    ``M_d`` is the a-priori error covariance of the discrete Kalman filter (eq. 150) for the
-    ZOH model (143-145) with ``E[w(k) w(k)^T] = w I`` and ``E[v(k)^2] = v`` (Oldham's
-    convention; then ``M_d -> M dt`` as ``dt -> 0``, eq. 161).  Solved batched over
-    candidates by the structure-preserving doubling algorithm (quadratic convergence;
-    the dual of the control-DARE doubling with ``G = C^T C / v``, ``H = B_wd w B_wd^T``).
-
-    ``rows`` (..., n) single gages or, as (..., r, n) with ``rows.ndim >= 3``, gage sets
-    are not distinguished: pass single gages as (..., n).
-    """
-    Ad, Bwd = zoh(plant, dt)
-    n = plant.n_modes
-    rows = np.asarray(rows, dtype=float)
-    if rows.shape[-1] != n:
-        raise PlacementError(f"gage rows have {rows.shape[-1]} modes, the plant has {n}")
-    shape = rows.shape[:-1]
-    flat = rows.reshape(-1, n)
-    Q = plant.w * Bwd @ Bwd.T
-    D = plant.D()[0]
-    N = 2 * n
-    I = np.eye(N)
-    J = np.empty(flat.shape[0])
-    md = np.empty((flat.shape[0], n))
-    for s in range(0, flat.shape[0], chunk):
-        c = flat[s : s + chunk]
-        B = c.shape[0]
-        Cb = np.zeros((B, N))
-        Cb[:, 0::2] = c
-        Ak = np.broadcast_to(Ad.T, (B, N, N)).copy()
-        Gk = np.einsum("bi,bj->bij", Cb, Cb) / plant.v
-        Hk = np.broadcast_to(Q, (B, N, N)).copy()
-        conv = np.zeros(B, dtype=bool)
-        for _ in range(max_iter):
-            W = I + Gk @ Hk
-            WA = np.linalg.solve(W, Ak)  # W^-1 A
-            WG = np.linalg.solve(W, Gk)  # W^-1 G
-            Hn = Hk + np.swapaxes(Ak, 1, 2) @ Hk @ WA
-            Gk = Gk + Ak @ WG @ np.swapaxes(Ak, 1, 2)
-            Ak = Ak @ WA
-            dH = np.abs(Hn - Hk).max(axis=(1, 2)) / np.abs(Hn).max(axis=(1, 2))
-            Hk = Hn
-            conv = dH < tol
-            if conv.all():
-                break
-        if not conv.all():
-            raise PlacementError(f"discrete Riccati doubling did not converge for gage rows {c[~conv][:3].tolist()}")
-        Hk = 0.5 * (Hk + np.swapaxes(Hk, 1, 2))
-        J[s : s + B] = np.einsum("i,bij,j->b", D, Hk, D)
-        md[s : s + B] = np.diagonal(Hk, axis1=1, axis2=2)[:, 0::2]
-    return LQGResult(J.reshape(shape), md.reshape(shape + (n,)), float("nan"), 0, 0)
 
 
 def riccati_reference(plant: ModalPlant, rows: np.ndarray) -> tuple[float, np.ndarray]:
