@@ -32,9 +32,12 @@ Backends (``backend=`` or the environment variable ``FLEXGAGE_SPARSE_BACKEND``),
     A single name other than ``auto`` means that backend for both jobs (``"pardiso"``:
     SuperLU for the solves).
 
-Measured on a folded 50k-DOF channel, 20 modes (CPU s, load ~11, one thread): SuperLU
-factor 1.3 / count 1.3; CHOLMOD factor 0.44, simplicial count 2.5; SuperLU count in
-CHOLMOD's ordering 0.95; PARDISO count 0.61 (``benchmarks/modal_folded.py``).
+Measured on a folded 50k-DOF channel, 20 modes (CPU s, load ~11, one thread, CHOLMOD on the
+reference BLAS): SuperLU factor 1.3 / count 1.3; CHOLMOD factor 0.44, simplicial count 2.5;
+SuperLU count in CHOLMOD's ordering 0.95; PARDISO count 0.61.  On the 99k-DOF channel
+(2026-12-25, load 7-9, CHOLMOD on OpenBLAS): CHOLMOD AMD analysis 0.10 + factor 0.76-0.8, an
+8-column solve 65 ms; PARDISO count in CHOLMOD's ordering 0.16 + 0.59 (its own METIS: 0.76 +
+0.56) (``benchmarks/modal_folded.py``).
 All give the same eigenvalues to round-off and the same counts
 (``tests/fem/test_fem_factor.py`` checks them against a dense count).
 """
