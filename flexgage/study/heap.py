@@ -27,10 +27,12 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import functools
 import os
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
+from pathlib import Path
 
 __all__ = ["array_heap", "fixed_trim_threshold"]
 
@@ -55,13 +57,30 @@ def _glibc() -> ctypes.CDLL | None:
         return None
 
 
-def fixed_trim_threshold() -> int | None:
-    """The worker's ``MALLOC_TRIM_THRESHOLD_`` (bytes) when it is set, else None."""
-    value = os.environ.get("MALLOC_TRIM_THRESHOLD_")
+@functools.cache
+def _start_environ() -> dict[str, str]:
+    """The environment this process was started with -- what glibc read at start-up --
+    from ``/proc/self/environ`` (later changes of ``os.environ`` are not in it: a nanny
+    writes its workers' variables into the environment of the process that starts them);
+    ``os.environ`` where there is no ``/proc``."""
     try:
-        return int(value) if value is not None else None
-    except ValueError:
+        raw = Path("/proc/self/environ").read_bytes()
+    except OSError:
+        return dict(os.environ)
+    pairs = (item.split(b"=", 1) for item in raw.split(b"\0") if b"=" in item)
+    return {k.decode(errors="replace"): v.decode(errors="replace") for k, v in pairs}
+
+
+def _start_int(name: str) -> int | None:
+    try:
+        return int(_start_environ()[name])
+    except (KeyError, ValueError):
         return None
+
+
+def fixed_trim_threshold() -> int | None:
+    """The ``MALLOC_TRIM_THRESHOLD_`` (bytes) this process was started with, else None."""
+    return _start_int("MALLOC_TRIM_THRESHOLD_")
 
 
 @contextmanager
@@ -91,10 +110,7 @@ def array_heap() -> Iterator[bool]:
         with _lock:
             _depth -= 1
             if _depth == 0:
-                try:
-                    mmap = int(os.environ.get("MALLOC_MMAP_THRESHOLD_", _MMAP_DEFAULT))
-                except ValueError:
-                    mmap = _MMAP_DEFAULT
-                libc.mallopt(_M_MMAP_THRESHOLD, mmap)
+                mmap = _start_int("MALLOC_MMAP_THRESHOLD_")
+                libc.mallopt(_M_MMAP_THRESHOLD, _MMAP_DEFAULT if mmap is None else mmap)
                 libc.mallopt(_M_TRIM_THRESHOLD, trim)
                 libc.malloc_trim(0)

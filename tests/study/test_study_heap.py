@@ -12,7 +12,6 @@ import sys
 
 import pytest
 
-from flexgage.study.heap import array_heap
 
 #: a vectorized loop like the placement stage's Newton sweeps: 1 MiB temporaries. Prints
 #: the minor page faults before, inside and after :func:`array_heap`.
@@ -64,8 +63,20 @@ def test_array_heap_leaves_a_default_process_alone():
     r = _loop(None)
     assert r["changed"] is False
     assert r["before"] < 100 * 256 / 10, r  # glibc's dynamic threshold: the heap is reused
-    with array_heap() as changed:
-        assert changed is (os.environ.get("MALLOC_TRIM_THRESHOLD_") is not None)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's allocator")
+def test_array_heap_ignores_a_variable_set_after_start():
+    """A nanny started in this process (a LocalCluster of the user's own) writes
+    ``MALLOC_TRIM_THRESHOLD_`` into ``os.environ``; glibc never read it here, so the
+    allocator is left alone (fixing thresholds would switch off the dynamic one for good)."""
+    code = ("import os, json; os.environ['MALLOC_TRIM_THRESHOLD_'] = '65536'\n" + _LOOP)
+    env = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                       timeout=120, check=True)
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["changed"] is False
+    assert out["after"] < 100 * 256 / 10, out
 
 
 def test_local_cluster_workers_start_without_dasks_trim_threshold(monkeypatch):
