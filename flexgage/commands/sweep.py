@@ -40,6 +40,10 @@ def run(args: argparse.Namespace) -> int:
     from flexgage.design import load_design
     from flexgage.study import load_study, run_study
 
+    if args.executor == "process":  # the workers' imports overlap the checks of the files
+        from flexgage.study.executors import prestart_pool
+
+        prestart_pool()
     design = load_design(args.design)
     study = load_study(args.study, design)
     out = Path(args.out) if args.out else Path(args.study).with_name(Path(args.study).stem + "-results")

@@ -28,7 +28,7 @@ from typing import Any
 
 from ..errors import DesignError
 
-__all__ = ["Executor", "make_executor", "EXECUTORS", "one_thread"]
+__all__ = ["Executor", "make_executor", "EXECUTORS", "one_thread", "prestart_pool"]
 
 EXECUTORS = ("serial", "process", "dask")
 
@@ -151,6 +151,18 @@ def _pool_context() -> Any:
         ctx.set_forkserver_preload(list(_PRELOAD))
         return ctx
     return multiprocessing.get_context("spawn")  # pragma: no cover - not POSIX
+
+
+def prestart_pool() -> None:
+    """Start the process pool's fork server now (it imports the stage code, about 2.5 s of
+    CPU, in its own process), so that the import overlaps what the driver does before the
+    study runs -- reading and checking the study file (``flexgage sweep``). The pool made
+    later uses this server; without the call it starts on the first task."""
+    ctx = _pool_context()
+    if ctx.get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
 
 
 class ProcessExecutor(Executor):
