@@ -40,8 +40,10 @@ from typing import Any
 
 from placement.config import OPTIONS as PLACEMENT_OPTIONS
 from placement.config import normalize_options
+from placement.errors import PlacementError
 
 from .errors import DesignError
+from .where import error_line, locate
 from .schema import (GEOMETRY, MATERIAL, MODES, OUTPUT, PLACEMENT, PLACEMENT_RUN, SCHEMA, SECTION,
                      SET_BY_THE_RUN, SUPPORT, SYNTHESIS, _show, _table, _typename)
 
@@ -76,6 +78,19 @@ class Design:
     @property
     def name(self) -> str:
         return self.path.name if self.path else "(embedded default design)"
+
+    def refusal(self, message: str) -> str:
+        """``message`` (naming a key, ``modes.count = 0: ...``) as a one-line refusal naming
+        the design file and the key's line, ``design.toml:4: modes.count = 0: ...``. A
+        message that names no line of the file (a command-line option, the embedded default
+        design) is returned as it is."""
+        if self.path is None:
+            return message
+        where = str(self.path)
+        bare = message.removeprefix(where + ": ")
+        if error_line(self.text, bare, tuple(SCHEMA)) is None:
+            return message
+        return locate(bare, self.text, where, tuple(SCHEMA))
 
     def resolve(self, p: str) -> Path:
         """A path from the design file, relative to :attr:`base_dir`."""
@@ -193,7 +208,12 @@ def parse_design(text: str, path: str | Path | None = None) -> Design:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise DesignError(f"{where}: not valid TOML ({exc})") from None
-    return design_from_mapping(raw, path, text)
+    if path is None:
+        return design_from_mapping(raw, path, text)
+    try:
+        return design_from_mapping(raw, path, text)
+    except (DesignError, PlacementError) as exc:  # the refusal names the file and line
+        raise DesignError(locate(str(exc), text, path, tuple(SCHEMA))) from None
 
 
 def design_from_mapping(raw: dict[str, Any], path: str | Path | None = None,

@@ -167,11 +167,19 @@ def run_design(
     DesignError, MeshError, FemError, PlacementError, SynthesisError, OSError
         Every failure names its input; nothing is written to the results folder.
     """
+    from placement.errors import PlacementError
+
     from .stages.tasks import plan
 
     stream = stream if stream is not None else sys.stderr
     outp = check_output_dir(output_dir(design, out), force)
-    tasks = plan(design, stop_after)  # resolves every stage's inputs: cheap checks first
+    try:
+        tasks = plan(design, stop_after)  # resolves every stage's inputs: cheap checks first
+    except (DesignError, PlacementError) as exc:  # a key's value: name the file and line
+        refused = design.refusal(str(exc))
+        if refused == str(exc):
+            raise
+        raise DesignError(refused) from None
     root = check_writable(cache_root(outp, cache_dir), "cache folder", "--cache")  # before work
     with Cache(root) as cache:  # leases its entries until the end
         if skip_current and not force and not cache_only:
@@ -285,7 +293,10 @@ def _run(design: Design, outp: Path, tasks: list[Any], cache: Cache, *, force: b
         if rec.status == "ran":
             release_memory()
         if stage.check is not None:
-            stage.check(DesignView(design, stage.check_reads, stage.name), value)
+            try:
+                stage.check(DesignView(design, stage.check_reads, stage.name), value)
+            except DesignError as exc:  # a key the mesh refuses: name the file and line
+                raise DesignError(design.refusal(str(exc))) from None
         values[stage.name], keys[stage.name] = value, rec.key
         records.append(rec)
         if drawer is not None and report is not None and nxt is not None and nxt is not report:

@@ -38,7 +38,7 @@ from .columns import check_expression
 from .keys import NUMERIC, DesignKey, base_tables, design_key, variant_design
 from .checks import (check_axis, check_outputs_reached, check_size, check_values, extremes,
                      plan_checks)
-from .where import error_line
+from ..where import STUDY_TABLES, locate
 
 __all__ = ["Study", "Parameter", "Constraint", "parse_study", "load_study", "KINDS"]
 
@@ -231,8 +231,7 @@ def parse_study(text: str, design: Design, path: str | Path | None = None) -> St
     try:
         study = _parse(raw, design)
     except DesignError as exc:
-        line = error_line(text, str(exc))
-        raise DesignError(f"{where}:{line}: {exc}" if line else f"{where}: {exc}") from None
+        raise DesignError(locate(str(exc), text, where, STUDY_TABLES)) from None
     study.path = Path(path) if path else None
     study.text = text
     return study

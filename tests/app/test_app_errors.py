@@ -113,7 +113,7 @@ def test_app_error_subprocess_no_traceback_and_debug(tmp_path):
     cmd = [sys.executable, "-m", "flexgage", "run", str(d), "--out", str(tmp_path / "r")]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert p.returncode == 2
-    assert p.stderr.strip() == "flexgage: error: modes.count = -2: must be an integer >= 1"
+    assert p.stderr.strip() == f"flexgage: error: {d}:2: modes.count = -2: must be an integer >= 1"
     p = subprocess.run([sys.executable, "-m", "flexgage", "--debug"] + cmd[3:],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode != 0 and "Traceback" in p.stderr and "DesignError" in p.stderr
@@ -164,3 +164,22 @@ def test_app_infeasible_synthesis(tmp_path, capsys, monkeypatch):
     assert {p.name for p in out.iterdir()} == {".flexgage-cache"}
     cached = sorted(p.name.split("-")[0] for p in (out / ".flexgage-cache").iterdir())
     assert cached == ["mesh", "modes", "placement"]
+
+
+LOCATED = [  # (design text, the text of the line the refusal must name)
+    ("# a comment\n[modes]\ncount = -2\n", "count = -2"),
+    ("[modes]\ncount = 3\n\n[placement]\n# the step\ntheta_step_deg = 0\n", "theta_step_deg = 0"),
+    ("[modes]\ncont = 3\n", "cont = 3"),
+    ("[output]\ndpi = 30\n[mode]\ncount = 3\n", "[mode]"),
+    # a check of the mesh stage (names against the mesh), after the design was read
+    (SMALL + "[placement]\nregions = [\"hinge\", \"gimbal\"]\n", 'regions = ["hinge", "gimbal"]'),
+]
+
+
+@pytest.mark.parametrize("text, line", LOCATED, ids=[c[1] for c in LOCATED])
+def test_app_design_errors_name_file_and_line(tmp_path, capsys, text, line):
+    """A refused design names the file and the line of the key: ``d.toml:N: key ...``."""
+    d = _design(tmp_path, text)
+    code, _, err = _run(["run", str(d), "--out", str(tmp_path / "res")], capsys)
+    n = text.splitlines().index(line) + 1
+    assert code == 2 and err.strip().splitlines()[-1].startswith(f"flexgage: error: {d}:{n}: "), err

@@ -1,10 +1,12 @@
-"""The line of the study file an error is about.
+"""The line of a TOML input file (design or study) an error is about.
 
-The checks of :mod:`flexgage.study.spec` name the key they refuse the way the study file
-spells its tables (``study.n``, ``parameters."geometry.suspension.hinge_thickness".bounds``,
+The checks of :mod:`flexgage.design` and :mod:`flexgage.study.spec` name the key they
+refuse the way the file spells its tables (``modes.count``, ``supports[0].node_set``,
+``study.n``, ``parameters."geometry.suspension.hinge_thickness".bounds``,
 ``constraints[1].min``, ``unknown table [studies]``); :func:`error_line` finds the line of
-that key in the file's text -- the key's own line, else the line of its table -- so that
-the one-line refusal reads ``study.toml:7: study.n = 0: must be an integer >= 1``.
+that key in the file's text -- the key's own line, else the line of its table -- and
+:func:`locate` prefixes the message with ``FILE:LINE:``, so that the one-line refusal reads
+``study.toml:7: study.n = 0: must be an integer >= 1``.
 
 >>> text = '[study]\\nkind = "sample"\\nn = 0\\n\\n[parameters."a.b"]\\nbounds = [1, 0]\\n'
 >>> error_line(text, "study.n = 0: must be an integer >= 1")
@@ -17,21 +19,38 @@ the one-line refusal reads ``study.toml:7: study.n = 0: must be an integer >= 1`
 4
 >>> error_line('# typo\\n[paramters."modes.count"]\\nvalues = [3]\\n', "unknown table [paramters]; allowed")
 2
+>>> tables = ('modes', 'supports')
+>>> design = '[modes]\\ncount = 0\\n[[supports]]\\ndofs = [1]\\n'
+>>> locate("modes.count = 0: must be an integer >= 1", design, "d.toml", tables)
+'d.toml:2: modes.count = 0: must be an integer >= 1'
+>>> locate("supports[0].node_set is required", design, "d.toml", tables)
+'d.toml:3: supports[0].node_set is required'
+>>> locate("a message naming no key", design, "d.toml", tables)
+'d.toml: a message naming no key'
+>>> locate("d.toml: modes.count = 0: ...", design, "d.toml", tables)
+'d.toml:2: modes.count = 0: ...'
 """
 
 from __future__ import annotations
 
 import re
 
-__all__ = ["error_line", "key_paths"]
+__all__ = ["error_line", "key_paths", "locate", "STUDY_TABLES"]
 
 _PART = r'(?:"(?:[^"\\]|\\.)*"|\'[^\']*\'|[A-Za-z0-9_\-]+)'
 _DOTTED = rf"{_PART}(?:\s*\.\s*{_PART})*"
 _HEADER = re.compile(rf"^\s*(\[\[?)\s*({_DOTTED})\s*\]\]?\s*(?:#.*)?$")
 _KEYVAL = re.compile(rf"^\s*({_DOTTED})\s*=")
 _SPLIT = re.compile(_PART)
-#: where an error message names a location: study.KEY, parameters."K".KEY, constraints[i]
-_LOCATION = re.compile(rf'\b(study|parameters|constraints)((?:\.{_PART}|\[\d+\])*)')
+#: the top-level tables of the study file: where its error messages name a location
+#: (``study.KEY``, ``parameters."K".KEY``, ``constraints[i]``); a design file's are its
+#: schema's (``modes.KEY``, ``supports[i]``)
+STUDY_TABLES = ("study", "parameters", "constraints")
+
+
+def _location(tables: tuple[str, ...]) -> re.Pattern[str]:
+    names = "|".join(map(re.escape, tables))
+    return re.compile(rf'(?<![\w.])({names})((?:\.{_PART}|\[\d+\])*)')
 _TABLE = re.compile(r"unknown table \[([^\]]+)\]")
 
 
@@ -69,11 +88,11 @@ def key_paths(text: str) -> list[tuple[int, str]]:
     return out
 
 
-def _target(message: str) -> str | None:
+def _target(message: str, tables: tuple[str, ...]) -> str | None:
     m = _TABLE.search(message)
     if m:
         return ".".join(_parts(m.group(1)))
-    m = _LOCATION.search(message)
+    m = _location(tables).search(message)
     if not m:
         return None
     tail = m.group(2)
@@ -83,12 +102,12 @@ def _target(message: str) -> str | None:
     return path
 
 
-def error_line(text: str, message: str) -> int | None:
-    """The line (1-based) of the key or table ``message`` names in the study ``text``:
-    the key's line when the file has it, else its table's (a missing key, a check on the
-    whole table); None when the message names no place of the file (a combination of
-    values, a missing table)."""
-    target = _target(message)
+def error_line(text: str, message: str, tables: tuple[str, ...] = STUDY_TABLES) -> int | None:
+    """The line (1-based) of the key or table ``message`` names in the TOML ``text`` whose
+    top-level tables are ``tables``: the key's line when the file has it, else its table's
+    (a missing key, a check on the whole table); None when the message names no place of
+    the file (a combination of values, a missing table)."""
+    target = _target(message, tables)
     if not target:
         return None
     paths = key_paths(text)
@@ -104,3 +123,17 @@ def error_line(text: str, message: str) -> int | None:
         cut = max(target.rfind("."), target.rfind("["))
         target = target[:cut]
     return None
+
+
+def locate(message: str, text: str, path: str | object, tables: tuple[str, ...]) -> str:
+    """``message`` as a one-line refusal naming the file and, where it can be found, the
+    line: ``FILE:LINE: message``, else ``FILE: message``. A message that already names
+    the file is returned as it is."""
+    where = str(path)
+    named = re.match(rf"{re.escape(where)}:(\d+:)? ?", message)
+    if named and named.group(1):
+        return message
+    if named:  # "FILE: key ...": find the key's line
+        message = message[named.end():]
+    line = error_line(text, message, tables)
+    return f"{where}:{line}: {message}" if line else f"{where}: {message}"
