@@ -186,13 +186,11 @@ def _L_eval(L, w):
 
 
 def _L_evaluator(L):
-    """A function ``w -> L(jw)`` (or ``L(e^{jw dt})``) of a SISO ``L``, with the
-    decomposition of ``A`` computed once (the margin searches evaluate one point at a time):
-    the modal form when its eigenvectors are well conditioned, else the complex Schur form
-    and one triangular solve per frequency — O(n²) a point (the loops of multi-loop designs
-    are copies of plant and controller, ~100+ states with near-defective eigenvectors)."""
-    import scipy.linalg as sla
-
+    """A function ``w -> L(jw)`` (or ``L(e^{jw dt})``) of a SISO ``L``, with the choice of
+    method and the modal decomposition made once (the margin searches evaluate one point at
+    a time; recomputing eig and cond at every point cost ~0.25 s each on the ~100-state loops
+    of a dual-stage design): the modal form when its eigenvectors are well conditioned, else
+    resolvent solves."""
     A, B, C, D = ssdata(L)
     dt = timebase(L)
     d0 = complex(D[0, 0]) if D.size else 0.0
@@ -210,18 +208,27 @@ def _L_evaluator(L):
             return lambda w: (cv * vb / (points(w)[:, None] - lam[None, :])).sum(axis=1) + d0
     except np.linalg.LinAlgError:
         pass
-    T, Z = sla.schur(A.astype(complex), output="complex")
-    cz, zb = (C @ Z)[0], (np.conj(Z.T) @ B)[:, 0]
-    eye = np.eye(n)
+    # resolvent solves, a block of frequencies at a time ((F, n, n) complex at once is
+    # 16 F n^2 bytes: 4000 frequencies at n = 60 would be 230 MB). (A Schur form with
+    # triangular solves is O(n^2) a point, but on these badly scaled loops its error reached
+    # 5e-4 of |L| where |L| is small, even after balancing; LU of sI - A is exact to 1e-10.)
+    eye = np.eye(n)[None]
 
-    def schur_eval(w):
+    def resolvent(w):
         s = points(w)
-        out = np.empty(s.shape, complex)
-        for k, sk in enumerate(s):
-            out[k] = cz @ sla.solve_triangular(sk * eye - T, zb, check_finite=False) + d0
+        out = np.empty(s.shape, dtype=complex)
+        for a in range(0, s.size, _EVAL_BLOCK):
+            sb = s[a:a + _EVAL_BLOCK]
+            x = np.linalg.solve(sb[:, None, None] * eye - A[None],
+                                np.broadcast_to(B, (sb.size,) + B.shape))
+            out[a:a + _EVAL_BLOCK] = (C[None] @ x)[:, 0, 0] + d0
         return out
 
-    return schur_eval
+    return resolvent
+
+
+#: Frequencies per block of resolvent solves in :func:`_L_evaluator`.
+_EVAL_BLOCK = 256
 
 
 def classical_margins(L, f_min: float = 0.1, f_max: float | None = None, npts: int = 4000):

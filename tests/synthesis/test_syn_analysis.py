@@ -95,9 +95,9 @@ def test_perturb_modes_moves_resonance():
     assert np.allclose(np.sort(np.abs(G2.poles())), 150.0)
 
 
-def test_loop_eval_defective_modal_form_by_schur():
-    # a Jordan block (modal form ill-conditioned): the Schur path (one triangular solve per
-    # frequency) equals C (sI - A)^-1 B + D at every one of 1000 frequencies
+def test_loop_eval_defective_modal_form_in_frequency_blocks():
+    # a Jordan block (modal form ill-conditioned): the resolvent path, evaluated in blocks of
+    # frequencies, equals C (sI - A)^-1 B + D at every one of 1000 frequencies
     from synthesis.analysis import _L_eval
 
     A = np.array([[-2.0, 1.0, 0.0], [0.0, -2.0, 1.0], [0.0, 0.0, -2.0]])
