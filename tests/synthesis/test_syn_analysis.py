@@ -106,3 +106,21 @@ def test_loop_eval_defective_modal_form_in_frequency_blocks():
     got = _L_eval(ct.ss(A, B, C, D), w)
     ref = np.array([(C @ np.linalg.solve(1j * x * np.eye(3) - A, B))[0, 0] + D[0, 0] for x in w])
     np.testing.assert_allclose(got, ref, rtol=1e-12)
+
+
+def test_loop_eval_badly_scaled_defective_loop():
+    """The same Jordan loop in badly scaled coordinates (states scaled by 1e-6 ... 1e6, as
+    in SI plants with nm-level modes): the evaluator still equals per-frequency LU solves
+    of the unscaled system to 1e-9, on the grid and point by point (a Schur-form evaluation
+    was off by 1 % on the default design's 46-state best-gage loop)."""
+    from synthesis.analysis import _L_evaluator
+
+    A = np.array([[-2.0, 1.0, 0.0], [0.0, -2.0, 1.0], [0.0, 0.0, -2.0]])
+    B, C, D = np.array([[0.0], [0.0], [1.0]]), np.array([[1.0, 0.5, 0.2]]), np.array([[0.1]])
+    t = np.array([1e-6, 1.0, 1e6])
+    As, Bs, Cs = A * (1 / t)[:, None] * t[None, :], B / t[:, None], C * t[None, :]
+    w = np.logspace(-2, 3, 400)
+    ev = _L_evaluator(ct.ss(As, Bs, Cs, D))
+    ref = np.array([(C @ np.linalg.solve(1j * x * np.eye(3) - A, B))[0, 0] + D[0, 0] for x in w])
+    np.testing.assert_allclose(ev(w), ref, rtol=1e-9)
+    np.testing.assert_allclose([ev(np.array([x]))[0] for x in w[::40]], ref[::40], rtol=1e-9)
