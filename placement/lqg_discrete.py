@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import PlacementError
-from .lqg import LQGResult
+from .lqg_basis import LQGResult
 from .model import ModalPlant
 
 __all__ = ["zoh", "lqg_cost_discrete"]

@@ -15,7 +15,7 @@ import numpy as np
 from .model import ModalPlant
 
 if TYPE_CHECKING:
-    from .lqg import Eigenbasis
+    from .lqg_basis import Eigenbasis
 
 __all__ = ["J_RESOLUTION", "snr"]
 
