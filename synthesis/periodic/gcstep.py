@@ -76,20 +76,14 @@ def gc_synthesis_step(Pu: UncertainPeriodicSS, L=None, R=None, F_fixed=None, fix
             Bv.append(None)
             Dv.append(None)
             continue
-        if fB is None:
-            v = cp.Variable((n, act.size), name=f"Bh{k}")
-            Bv.append(v)
-            Bh.append(v @ S)
-        else:
-            Bv.append(None)
-            Bh.append(np.asarray(fB))
-        if fD is None:
-            v = cp.Variable((nu, act.size), name=f"Dh{k}")
-            Dv.append(v)
-            Dh.append(v @ S)
-        else:
-            Dv.append(None)
-            Dh.append(np.asarray(fD))
+        for fix, rows, name, var, mat in ((fB, n, "Bh", Bv, Bh), (fD, nu, "Dh", Dv, Dh)):
+            if fix is None:  # free on the measured rows only
+                v = cp.Variable((rows, act.size), name=f"{name}{k}")
+                var.append(v)
+                mat.append(v @ S)
+            else:
+                var.append(None)
+                mat.append(np.asarray(fix))
     FAB, FCD, cons = [], [], []
     I = np.eye(n)
     for k, d in enumerate(parts):

@@ -2,13 +2,8 @@
 steps 1–6) of Conway & Horowitz, "A μ-synthesis approach to guaranteed cost control in
 track-following servos".
 
-For ``||L H^Δ R||²_2 < γ`` over all Δ_k^{AB}, Δ_k^{CD} in the structured sets, Theorem 5
-asks for block-diagonal scalings F_k^{AB} ∈ S^{AB}, F_k^{CD} ∈ S^{CD} and P_k, G_k, W_k with
-(8a) γ > (1/N) Σ tr W_k and the LMIs (8b), (8c) for k = 0..N-1 (P_N = P_0). When
-E¹³_k = 0 (resp. L E²³_k = 0) the uncertainty does not enter that inequality and (8c)
-(resp. (8b)) is replaced by its 2nd–4th block rows/columns — Lemma 2's (1c) (resp. (1b)) —
-which is exact and smaller (section 2.2). The per-output guaranteed RMS values are
-``sqrt(diag((1/N) Σ W_k))`` (Table 2).
+The analysis (Theorem 5: the scalings F_k^{AB}, F_k^{CD} and P_k, G_k, W_k of (8a)–(8c))
+is :func:`gc_analysis` (:mod:`.gcanalysis`, where the LMIs are written out).
 
 Synthesis uses the generalized Lyapunov shaping change of variables (11)
 (G̃_k = [[X_k, I], [Z_k, Y_k]], P̃_k = [[P¹_k, P²_k], [•, P³_k]], Â, B̂, Ĉ, D̂), which makes
