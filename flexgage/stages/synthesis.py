@@ -174,7 +174,7 @@ def _compute_lti(spec: dict, modal, gages, prog, placement=None) -> "SynthesisVa
                                             windage=windage)
         figures["gage_comparison"] = rows
         figures.update(summary)
-        figures["pes_sigma_without_gages_nm"] = rows[0]["pes_sigma_nm"]
+        figures["pes_sigma_without_gages_nm"] = rows[0].get("pes_sigma_nm")
     elif gages:
         with prog.ticker("reference design without gage feedback"):
             P0, info0, _ = plant(spec, modal, [], runout=drive, windage=windage)
@@ -375,7 +375,9 @@ def _section(value: SynthesisValue) -> dict[str, Any]:
     d["comparison"] = [[names[r["case"]], ", ".join(r["gages"]) or "—", r["pes_3sigma_nm"],
                         r.get("bandwidth_hz"), _num(r.get("gain_margin_db")),
                         _num(r.get("phase_margin_deg")), _num(r.get("disk_margin_db")),
-                        r["max_sensitivity_db"]] for r in comp]
+                        r["max_sensitivity_db"]] if "error" not in r else
+                       [names[r["case"]], ", ".join(r["gages"]) or "—",
+                        f"not designed: {r['error']}", "", "", "", "", ""] for r in comp]
     poor = next((r["map"] for r in comp if r["case"] == "poor_gage"), None)
     d["poor_why"] = "" if poor is None else (
         f"element {poor['element']} ({poor['region']}), rank {poor['rank']} of {poor['of']}: "

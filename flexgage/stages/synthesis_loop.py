@@ -254,8 +254,12 @@ def gage_comparison(spec: Mapping[str, Any], modal, method: str, f_hz: np.ndarra
     e.g. the main design);
     the others are designed here. ``best``/``poor``: gage dicts (``element``, ``surface``,
     ``theta_deg``), None to leave the case out; ``windage``: as :func:`plant`. Returns ``(rows, summary)``: one dict per
-    case (gages, the figures of :func:`evaluate`) and the flat :data:`SUMMARY_KEYS`.
+    case (gages, the figures of :func:`evaluate`, or ``error``: the one-line reason why a case
+    other than the run's own design could not be designed) and the flat :data:`SUMMARY_KEYS`
+    (None for such a case).
     """
+    from synthesis.errors import SynthesisError
+
     want = {"no_gage": [], "best_gage": [best] if best else None,
             "poor_gage": [poor] if poor else None}
     rows, summary = [], {}
@@ -263,19 +267,27 @@ def gage_comparison(spec: Mapping[str, Any], modal, method: str, f_hz: np.ndarra
         gages = want[case]
         if gages is None:
             continue
-        if case in loops:
-            P, info, K, ev = loops[case]
-        else:
-            P, info, _ = plant(spec, modal, gages, windage=windage,
-                               runout=spec.get("disturbance_model") == "drive")
-            K, _, _ = design(method, P, info)
-            ev = evaluate(P, info, K, f_hz)
-        ev = {k: v for k, v in ev.items() if k != "margins"}
         row = {"case": case, "gages": [f"{int(g['element'])}:{g['surface']}:{float(g['theta_deg']):g}"
-                                       for g in gages], **ev}
+                                       for g in gages]}
         if case == "poor_gage":
             row["map"] = dict(poor)
         rows.append(row)
+        if case in loops:
+            P, info, K, ev = loops[case]
+        else:
+            try:
+                P, info, _ = plant(spec, modal, gages, windage=windage,
+                                   runout=spec.get("disturbance_model") == "drive")
+                K, _, _ = design(method, P, info)
+                ev = evaluate(P, info, K, f_hz)
+            except SynthesisError as exc:
+                # a comparison loop the library cannot design (e.g. a gage that sees almost
+                # no strain makes the filter Riccati ill-conditioned): that row says why and
+                # its summary keys are None; the run's own design is not affected
+                row["error"] = str(exc).splitlines()[0]
+                summary.update({key.format(case=case): None for key in SUMMARY_KEYS})
+                continue
+        row.update({k: v for k, v in ev.items() if k != "margins"})
         for key in SUMMARY_KEYS:
             name = key.split("_{case}")[0]
             summary[key.format(case=case)] = ev.get(

@@ -175,3 +175,21 @@ def test_app_gage_worth(small_run):
     assert "The gage's worth in closed loop" in html and f"element {poor['element']}" in html
     frag = synthesis_fragment(json.loads((d / "res" / "synthesis.json").read_text()))
     assert frag["pes_3sigma_poor_gage_nm"] == f["pes_3sigma_poor_gage_nm"]
+
+
+def test_app_gage_worth_poor_gage_that_cannot_be_designed(tmp_path):
+    """With criteria that give no observability measure (``lqg_exact`` alone) the poor gage is
+    the map's worst element, which sees almost no strain: its H2 filter Riccati equation is
+    ill-conditioned and the library refuses it. That comparison row then says why, its
+    summary keys are None, and the run — whose own design is the best gage's — completes
+    (it used to fail as a whole: every variant of benchmarks/sweep.py's study did)."""
+    text = SMALL.replace("[placement]\n", '[placement]\ncriteria = ["lqg_exact"]\n')
+    (tmp_path / "d.toml").write_text(text)
+    res = run_design(load_design(tmp_path / "d.toml"), tmp_path / "res", quiet=True)
+    f = res.values["synthesis"].figures
+    rows = {r["case"]: r for r in f["gage_comparison"]}
+    assert rows["poor_gage"]["map"]["rule"] == "worst"
+    assert "Riccati" in rows["poor_gage"]["error"] and "pes_3sigma_nm" not in rows["poor_gage"]
+    assert f["pes_3sigma_poor_gage_nm"] is None and f["phase_margin_poor_gage_deg"] is None
+    assert isinstance(f["pes_3sigma_best_gage_nm"], float) and f["pes_3sigma_nm"] == f["pes_3sigma_best_gage_nm"]
+    assert "not designed: discrete H2 filter Riccati" in (tmp_path / "res" / "report.html").read_text()
