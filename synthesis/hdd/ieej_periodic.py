@@ -30,6 +30,8 @@ Verification, independent of the design grid and of the lifted design model:
 
 from __future__ import annotations
 
+import math
+
 import control as ct
 import numpy as np
 
@@ -39,7 +41,7 @@ from ..periodic.system import PeriodicSS
 from . import ieej
 from . import ieej_data as data
 
-__all__ = ["lift_controller", "periodic_form", "periodic_design", "monodromy_radius",
+__all__ = ["lift_controller", "reduce_controller", "periodic_form", "periodic_design", "monodromy_radius",
            "simulate_periodic", "loop"]
 
 
@@ -93,6 +95,61 @@ def lift_controller(K: ct.StateSpace, filters, M: int = data.MR_F) -> ct.StateSp
     return ct.ss(A, B, C, D, K.dt)
 
 
+def reduce_controller(KL: ct.StateSpace, order: int, unit_tol: float = 1e-4) -> tuple[ct.StateSpace, dict]:
+    """Balanced truncation of a controller with poles on the unit circle (the integrator):
+    the additive decomposition ``K = K_s + K_u`` (``K_u`` the poles with ``|z| ≥ 1 − unit_tol``,
+    kept exactly), square-root balanced truncation of the stable part ``K_s`` to ``order``
+    states (Moore; Gawronski (4.25)-(4.30)), ``K_r = K_{s,r} + K_u``.
+
+    Parameters
+    ----------
+    KL : control.StateSpace
+        Discrete controller (here the lifted one: 1 input, 4 outputs at ``T``).
+    order : int
+        States kept of the stable part (the result has ``order + n_u`` states).
+
+    Returns
+    -------
+    (K_r, info)
+        ``info``: ``hsv`` (Hankel singular values of ``K_s``, descending), ``bound`` = Glover's
+        ``2 Σ_{i>order} σ_i`` (``‖K − K_r‖∞ ≤ bound``: the error is that of the stable part),
+        ``unit_circle_states`` (``n_u``).
+    """
+    import scipy.linalg as sla
+
+    A, B, C, D = (np.atleast_2d(np.asarray(X, float)) for X in (KL.A, KL.B, KL.C, KL.D))
+    n = A.shape[0]
+    T, Z, ns = sla.schur(A, output="real", sort=lambda re, im: math.hypot(re, im) < 1.0 - unit_tol)
+    if not 0 < order <= ns:
+        raise SynthesisError(f"reduce_controller: order must be in 1..{ns} (stable states), got {order}")
+    # block-diagonalize [[A_s, A_su], [0, A_u]]: x_s + X x_u decouples (Sylvester A_s X − X A_u = −A_su)
+    X = sla.solve_sylvester(T[:ns, :ns], -T[ns:, ns:], -T[:ns, ns:])
+    W = np.eye(n)
+    W[:ns, ns:] = X
+    Bt = np.linalg.solve(W, Z.T @ B)
+    Ct = C @ Z @ W
+    As, Bs, Cs = T[:ns, :ns], Bt[:ns], Ct[:, :ns]
+
+    def factor(Q):  # Q = L L^T for a PSD gramian (eigh: robust to tiny negative eigenvalues)
+        w, V = np.linalg.eigh(0.5 * (Q + Q.T))
+        return V * np.sqrt(np.maximum(w, 0.0))[None, :]
+
+    Lc = factor(sla.solve_discrete_lyapunov(As, Bs @ Bs.T))
+    Lo = factor(sla.solve_discrete_lyapunov(As.T, Cs.T @ Cs))
+    U, hsv, Vt = np.linalg.svd(Lo.T @ Lc)
+    if hsv[order - 1] <= 1e-14 * hsv[0]:
+        raise SynthesisError(f"reduce_controller: Hankel singular value {order} is numerically zero; "
+                             "choose a lower order")
+    s = hsv[:order] ** -0.5
+    Tl = s[:, None] * (U[:, :order].T @ Lo.T)
+    Tr = (Lc @ Vt[:order].T) * s[None, :]
+    Ar = sla.block_diag(Tl @ As @ Tr, T[ns:, ns:])
+    Br = np.vstack([Tl @ Bs, Bt[ns:]])
+    Cr = np.hstack([Cs @ Tr, Ct[:, ns:]])
+    Kr = ct.ss(Ar, Br, Cr, D, KL.dt, inputs=list(KL.input_labels), outputs=list(KL.output_labels))
+    return Kr, {"hsv": hsv, "bound": 2.0 * float(np.sum(hsv[order:])), "unit_circle_states": n - ns}
+
+
 def periodic_form(KL: ct.StateSpace, M: int = data.MR_F) -> PeriodicSS:
     """The lifted controller (1 input, ``p·M`` outputs at ``T``) as a periodic controller at
     ``T/M`` (period ``M``): states ``[x; v_1..v_{M−1}]`` (``v_r`` the ``p`` pending outputs
@@ -122,16 +179,22 @@ def periodic_form(KL: ct.StateSpace, M: int = data.MR_F) -> PeriodicSS:
     return PeriodicSS(As, Bs, Cs, Ds, float(KL.dt) / M)
 
 
-def periodic_design(start: ct.StateSpace | None = None, **kw):
+def periodic_design(start: ct.StateSpace | None = None, order: int | None = 14, **kw):
     """The periodic controller by :func:`.ieej_design.robust_design` over the four lifted
     outputs, from ``start`` (a controller at ``T`` used with the benchmark's filters; default:
-    the provided one) lifted by :func:`lift_controller`. Keyword arguments go to
+    the provided one) lifted by :func:`lift_controller` and, with ``order``, reduced by
+    :func:`reduce_controller` to ``order`` stable states plus the integrator (the basis of the
+    design: ``5·(order + 1) + 4`` parameters, and the cone programs' dense constraint matrix
+    is that many columns wide; with the full lifted basis, 48 states and 244 parameters, a
+    design did not finish in 34 min CPU). Keyword arguments go to
     ``robust_design``. Returns ``(MultiModelResult, [LiftedCase], log)``; ``result.K`` is the
     lifted controller (:func:`periodic_form` for its ``T/2`` form)."""
     from .ieej_design import robust_design
 
     K0, F0 = ieej.benchmark_controller()
     KL0 = lift_controller(K0 if start is None else start, F0)
+    if order is not None:
+        KL0 = reduce_controller(KL0, order)[0]
     return robust_design(K0=KL0, lifted_outputs=True, **kw)
 
 

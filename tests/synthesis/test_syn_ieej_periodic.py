@@ -65,3 +65,25 @@ def test_lifted_case_with_four_controls_sees_the_same_loop():
         return np.sum(np.real(np.einsum("za,zab,zb->z", np.conj(v), M, v)) / np.abs(1 + np.sum(G * Kf, axis=1)) ** 2)
 
     assert grid_3sigma(lc4, KL) == pytest.approx(grid_3sigma(lc2, K), rel=1e-8)
+
+
+def test_reduced_lifted_controller_within_glover_bound():
+    """reduce_controller on the lifted provided controller (48 states, one integrator): the
+    integrator is kept, and the error of the truncated stable part on a dense grid above
+    10 Hz is below Glover's bound 2 Σ tail σ_i and at least a tenth of it (a real truncation),
+    for three orders; an order beyond the stable states is refused."""
+    from synthesis.errors import SynthesisError
+    from synthesis.multimodel import frequency_response
+
+    K, F = ieej.benchmark_controller()
+    KL = ip.lift_controller(K, F)
+    om = np.geomspace(2 * np.pi * 10.0, np.pi / data.TS, 4000)
+    full = frequency_response(KL, om)
+    for order in (10, 20, 30):
+        Kr, info = ip.reduce_controller(KL, order)
+        assert Kr.nstates == order + 1 and info["unit_circle_states"] == 1
+        assert np.sum(np.abs(np.abs(np.linalg.eigvals(Kr.A)) - 1.0) < 1e-9) == 1  # z = 1 kept
+        err = np.linalg.norm(full - frequency_response(Kr, om), ord=2, axis=(1, 2)).max()
+        assert 0.1 * info["bound"] <= err <= info["bound"], (order, err, info["bound"])
+    with pytest.raises(SynthesisError):
+        ip.reduce_controller(KL, 48)
