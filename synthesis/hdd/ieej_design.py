@@ -102,7 +102,7 @@ def lifted_case(case: int, filters=None, lifted_outputs: bool = False) -> Lifted
     return LiftedCase(G0, lifted, nw)
 
 
-def design_grid(step_hz: float = 30.0, fan_step_hz: float = 4.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def design_grid(step_hz: float = 30.0, fan_step_hz: float = 4.0, extra_hz=()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Frequency grid (rad/s) for the design: 150 log-spaced points to 1 kHz, ``step_hz`` steps
     to the PES Nyquist frequency, ``fan_step_hz`` steps within ±40 Hz of every fan resonance
     (ζ = 0.005: half-power width 2ζf ≈ 22-40 Hz), and the RRO harmonics.
@@ -114,7 +114,7 @@ def design_grid(step_hz: float = 30.0, fan_step_hz: float = 4.0) -> tuple[np.nda
     f = [np.logspace(0, 3, 150), np.arange(1000.0, f_nyq, step_hz)]
     for _, _, ff in data.FAN:
         f.append(np.arange(ff - 40.0, ff + 40.0, fan_step_hz))
-    fg = np.unique(np.concatenate(f))
+    fg = np.unique(np.concatenate(f + [np.asarray(extra_hz, float)]))
     fg = fg[(fg > 0) & (fg < f_nyq)]
     f_rev = 1.0 / (data.NUM_SECTOR * data.TS)
     h = np.arange(1, data.NUM_SECTOR // 2 + 1)
@@ -168,7 +168,7 @@ def robust_design(cases=DESIGN_CASES, s_max_db: float = 7.4, disk_alpha: float =
                   extra_poles=(), max_iter: int = 8, rounds: int = 3, step_hz: float = 100.0,
                   fan_step_hz: float = 8.0, accept_s_db: float = 8.0, accept_alpha: float = 0.5,
                   keep_integral_gain: bool = True, verbose: bool = False, K0: ct.StateSpace | None = None,
-                  lifted_outputs: bool = False):
+                  lifted_outputs: bool = False, extra_hz=()):
     """The multi-model design from the benchmark's controller, by rounds: a design over the
     working set ``cases``, then every one of the nine cases evaluated from state space
     (:func:`synthesis.multimodel.check_multimodel`); the cases that miss the acceptance bounds
@@ -183,13 +183,14 @@ def robust_design(cases=DESIGN_CASES, s_max_db: float = 7.4, disk_alpha: float =
     ``K0`` (default: the provided controller) is the initial controller; with
     ``lifted_outputs`` it is a periodic controller at ``T/2`` in lifted form (1 input, 4
     outputs; :mod:`.ieej_periodic`) and the design is over its four outputs, without filters.
+    ``extra_hz`` are further grid frequencies (:func:`design_grid`).
 
     Returns ``(MultiModelResult, [LiftedCase] of all nine cases, log)``, ``log`` a list of
     ``{"cases", "iterations", "worst_cost", "violating"}`` per round; the controller keeps the
     benchmark's multi-rate filters (unless ``lifted_outputs``).
     """
     K = ieej.benchmark_controller()[0] if K0 is None else K0
-    omega, weight, rro_index = design_grid(step_hz, fan_step_hz)
+    omega, weight, rro_index = design_grid(step_hz, fan_step_hz, extra_hz)
     lcs = [lifted_case(c, lifted_outputs=lifted_outputs) for c in range(9)]
     costs = {}
     work, log, res, history = list(cases), [], None, []

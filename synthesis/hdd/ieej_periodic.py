@@ -41,7 +41,7 @@ from ..periodic.system import PeriodicSS
 from . import ieej
 from . import ieej_data as data
 
-__all__ = ["lift_controller", "reduce_controller", "periodic_form", "periodic_design", "monodromy_radius",
+__all__ = ["lift_controller", "reduce_controller", "peak_sweep", "periodic_form", "periodic_design", "monodromy_radius",
            "simulate_periodic", "loop"]
 
 
@@ -179,23 +179,104 @@ def periodic_form(KL: ct.StateSpace, M: int = data.MR_F) -> PeriodicSS:
     return PeriodicSS(As, Bs, Cs, Ds, float(KL.dt) / M)
 
 
-def periodic_design(start: ct.StateSpace | None = None, order: int | None = 14, **kw):
-    """The periodic controller by :func:`.ieej_design.robust_design` over the four lifted
-    outputs, from ``start`` (a controller at ``T`` used with the benchmark's filters; default:
+def peak_sweep(G0s, K: ct.StateSpace, step_hz: float = 2.0) -> list[dict]:
+    """Per plant the peaks of ``|S|`` and ``|S − 1/2|`` of the loop broken at the PES sampler
+    by a sweep at ``step_hz`` from 1 kHz to the PES Nyquist frequency (below 1 kHz ``|S|`` is
+    small), refined to 0.05 Hz around each maximum: ``{"s_hz", "s_peak", "d_hz",
+    "disk_alpha"}`` (``s_peak`` absolute, ``disk_alpha = 1 / max |S − 1/2|``).
+
+    A lower bound on the norms, independent of :func:`synthesis.multimodel.check_multimodel`:
+    on the reduced provided controller (LT, PZT +5 %) the sweep finds ``|S|`` = 1.8047 at
+    11955 Hz where hinfnorm reports ``‖S‖∞`` = 1.7766 (at 12478 Hz) — the state-space figure
+    can miss a sharp peak, so the design and the checks use the larger of the two."""
+    from ..multimodel import frequency_response
+
+    f_nyq = 0.5 / data.TS
+    f = np.arange(1000.0, f_nyq, step_hz)
+
+    def sens(G, ff):
+        w = 2 * math.pi * ff
+        L = np.sum(frequency_response(G, w)[:, 0, :] * frequency_response(K, w)[:, :, 0], axis=1)
+        return 1.0 / (1.0 + L)
+
+    out = []
+    for G in G0s:
+        S = sens(G, f)
+        row = {}
+        for shift, fk, vk in ((0.0, "s_hz", "s_peak"), (0.5, "d_hz", "disk_alpha")):
+            f0 = f[int(np.argmax(np.abs(S - shift)))]
+            ff = np.clip(np.arange(f0 - step_hz, f0 + step_hz, 0.05), 1.0, f_nyq * (1 - 1e-9))
+            v = np.abs(sens(G, ff) - shift)
+            i = int(np.argmax(v))
+            row[fk], row[vk] = float(ff[i]), float(v[i]) if shift == 0.0 else 1.0 / float(v[i])
+        out.append(row)
+    return out
+
+
+def periodic_design(start: ct.StateSpace | None = None, order: int | None = 10, iterations: int = 8,
+                    cases=(3, 5), checkpoint=None, s_max_db: float = 7.4, disk_alpha: float = 0.55, **kw):
+    """The periodic controller by the multi-model design of :func:`.ieej_design.robust_design`
+    over the four lifted outputs, one convex step at a time, with the frequency grid refined
+    where the off-grid peaks are.
+
+    The start is ``start`` (a controller at ``T`` used with the benchmark's filters; default:
     the provided one) lifted by :func:`lift_controller` and, with ``order``, reduced by
-    :func:`reduce_controller` to ``order`` stable states plus the integrator (the basis of the
-    design: ``5·(order + 1) + 4`` parameters, and the cone programs' dense constraint matrix
-    is that many columns wide; with the full lifted basis, 48 states and 244 parameters, a
-    design did not finish in 34 min CPU). Keyword arguments go to
-    ``robust_design``. Returns ``(MultiModelResult, [LiftedCase], log)``; ``result.K`` is the
-    lifted controller (:func:`periodic_form` for its ``T/2`` form)."""
-    from .ieej_design import robust_design
+    :func:`reduce_controller` to ``order`` stable states plus the integrator: the design's
+    basis has ``5·(order + 1) + 4`` parameters, and the cone programs' dense constraint matrix
+    is that many columns wide (with the full lifted basis, 48 states and 244 parameters, a
+    design did not finish in 34 min CPU). Every step is one iteration of ``robust_design``
+    (``rounds = 1``, ``max_iter = 1``: the coprime basis is re-derived from the current
+    controller) over the working set ``cases``, followed by the check of all nine cases from
+    state space; the cases that miss the acceptance bounds join the working set at once.
+    The bounds ``s_max_db`` / ``disk_alpha`` hold on the grid only; a periodic controller
+    uses the loop up to the Nyquist frequency, where the plants' lightly damped modes make
+    ``|S|`` and ``|S − 1/2|`` peak between grid points (0.49 instead of 0.55 at 13.19 kHz, 6 Hz
+    from a grid point). So after every step the peaks of every case are located
+    (:func:`peak_sweep`, a 2 Hz sweep refined to 0.05 Hz; the larger of it and hinfnorm's
+    figure counts) and those that exceed the design bounds join the grid (``extra_hz`` of ``robust_design``) with ±0.1 % neighbours.
+    ``checkpoint(step, K, log)`` is called after every step (the design is long: a stored
+    intermediate controller is a result). Stops after ``iterations`` steps, or when a step
+    makes no progress with every case accepted. Keyword arguments go to ``robust_design``.
+
+    Returns ``(MultiModelResult of the last step, [LiftedCase] of all nine cases, log)``,
+    ``log`` one entry per step: ``cases``, ``worst_cost`` (m², over the working set),
+    ``violating``, ``grid_added_hz``; ``result.K`` is the lifted controller
+    (:func:`periodic_form` for its ``T/2`` form) and ``result.history`` the start's worst
+    cost, then the worst cost after every step (each over that step's working set).
+    """
+    from ..multimodel import check_multimodel
+    from .ieej_design import lifted_case, robust_design
 
     K0, F0 = ieej.benchmark_controller()
-    KL0 = lift_controller(K0 if start is None else start, F0)
+    K = lift_controller(K0 if start is None else start, F0)
     if order is not None:
-        KL0 = reduce_controller(KL0, order)[0]
-    return robust_design(K0=KL0, lifted_outputs=True, **kw)
+        K = reduce_controller(K, order)[0]
+    G0s = [lifted_case(c, lifted_outputs=True).G0 for c in range(9)]
+    s_max, d_max = 10 ** (s_max_db / 20), 1.0 / disk_alpha
+    work, log, history, res, lcs, extra = list(cases), [], [], None, None, []
+    for step in range(1, iterations + 1):
+        res, lcs, lg = robust_design(cases=work, K0=K, lifted_outputs=True, rounds=1, max_iter=1,
+                                     s_max_db=s_max_db, disk_alpha=disk_alpha, extra_hz=extra, **kw)
+        moved = len(res.history) > 1
+        K = res.K
+        history += [res.history[0]] * (not history) + [res.history[-1]]
+        added, violating = [], set(lg[0]["violating"])
+        for c, (pk, chk) in enumerate(zip(peak_sweep(G0s, K), check_multimodel(G0s, K))):
+            sp, al = max(pk["s_peak"], chk.s_peak), min(pk["disk_alpha"], chk.disk_alpha)
+            for fp, bad in ((pk["s_hz"], sp > s_max), (pk["d_hz"], 1.0 / al > d_max)):
+                if bad:
+                    added += [fp * 0.999, fp, fp * 1.001]
+            if sp > 10 ** (kw.get("accept_s_db", 8.0) / 20) or al < kw.get("accept_alpha", 0.5):
+                violating.add(c)
+        extra = sorted(set(extra) | set(added))
+        entry = dict(lg[0], step=step, violating=sorted(violating), grid_added_hz=sorted(set(added)))
+        log.append(entry)
+        if checkpoint is not None:
+            checkpoint(step, K, log)
+        if not moved and not entry["violating"] and not added:
+            break
+        work += [c for c in entry["violating"] if c not in work]
+    return res._replace(history=history), lcs, log
 
 
 def monodromy_radius(case: int, KL: ct.StateSpace) -> float:
