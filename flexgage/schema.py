@@ -154,6 +154,21 @@ SYNTHESIS = {
     "compare_gages": Key("bool", True, "lqg/h2/hinf: also design the loop without gage and "
                          "with a poor gage of the placement map, beside the best gage (the "
                          "gage's worth in closed loop)"),
+    "margin_design": Key("str", "ltr", "h2/lqg: `ltr` — the H2 optimum if it meets the margin "
+                         "targets below, else loop-transfer recovery at the VCM input and a "
+                         "search on the effort weight for the smallest PES 3σ that meets them "
+                         "(synthesis.margin_h2; every loop of the gage comparison alike); "
+                         "`none` — the H2 optimum as it is. The report says whether each loop "
+                         "meets the targets", choices=("ltr", "none")),
+    "min_phase_margin_deg": Key("float", 30.0, "lqg/h2/hinf margin target: phase margin at "
+                                "every control input, degrees", check=_nonneg),
+    "min_gain_margin_db": Key("float", 6.0, "margin target: gain margin (up and down) at every "
+                              "control input, dB", check=_nonneg),
+    "max_sensitivity_db": Key("float", 8.0, "margin target: peak of the PES sensitivity |S|, dB "
+                              "(the IEEJ benchmark's robustness target)"),
+    "min_disk_margin": Key("float", 0.5, "margin target: symmetric disk margin alpha at every "
+                           "control input (0.5: gain -4.4/+4.4 dB with 28 deg phase at once; "
+                           "the IEEJ benchmark's target)", check=_nonneg),
     "pes_noise_nm": Key("float", 1.0, "RMS PES measurement noise at the PES sample rate, nm "
                         "(1 nm: Conway & Horowitz's; the IEEJ benchmark has none)",
                         check=_positive),
@@ -166,9 +181,8 @@ SYNTHESIS = {
                             "150 %); [] for none", check=_all_positive),
     "vcm_disturbance": Key("float", 1e-8, "disturbance_model = `white` and periodic: intensity "
                            "of the VCM input disturbance, V^2 s", check=_positive),
-    "effort_weight": Key("float", 1e-6, "weight of the VCM voltage in the cost, m/V (1e-6: "
-                         "about 1.2 kHz crossover, 5 dB gain and 35 deg phase margin on the "
-                         "bundled suspension; smaller is faster but fragile)",
+    "effort_weight": Key("float", 1e-6, "weight of the VCM voltage in the cost, m/V: of the "
+                         "H2 optimum, and where margin_design = `ltr` starts its search",
                          check=_positive),
     "max_control_v": Key("float", 3.0, "VCM voltage limit, V", check=_positive),
     "arm_length_m": Key("optfloat", None, "pivot-to-head distance of the VCM, m (default: from "

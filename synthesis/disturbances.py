@@ -106,7 +106,13 @@ def harmonic_sigma(H: ct.StateSpace, f_hz, amplitude) -> float:
     f = np.asarray(f_hz, float)
     s = 2j * np.pi * f
     z = np.exp(s * H.dt) if H.dt else s
-    g = np.array([complex(np.squeeze(H(zk))) for zk in z])
+    A, B, C, D = (np.atleast_2d(np.asarray(M, float)) for M in (H.A, H.B, H.C, H.D))
+    if A.shape[0]:  # all harmonics in one batched LU solve of (zI - A) x = B
+        X = np.linalg.solve(z[:, None, None] * np.eye(A.shape[0])[None] - A[None],
+                            np.broadcast_to(B, (z.size,) + B.shape))
+        g = (C[None] @ X)[:, 0, 0] + D[0, 0]
+    else:
+        g = np.full(z.size, D[0, 0], complex)
     return float(np.sqrt(np.sum(np.abs(g) ** 2 * np.asarray(amplitude, float) ** 2) / 2.0))
 
 

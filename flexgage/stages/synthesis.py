@@ -34,7 +34,7 @@ import numpy as np
 from ..figures import freq_response
 from ..serialize import json_text
 from .base import DesignView, Stage
-from .synthesis_loop import OBSERVABLE_FLOOR
+from .synthesis_loop import LTR_NOISE_V, OBSERVABLE_FLOOR
 from .synthesis_value import SynthesisValue, ss_arrays
 
 __all__ = ["STAGE", "SynthesisValue", "synthesize"]
@@ -44,7 +44,9 @@ _COMMON = ("method", "sample_rate_hz", "use_gages", "vcm", "microactuator", "eff
            "max_control_v", "arm_length_m")
 #: ... and those of the LTI methods (lqg, h2, hinf), of their ``white`` disturbance model,
 #: or of the periodic design.
-_LTI = ("pes_noise_nm", "resonance_scales", "disturbance_model", "compare_gages")
+_LTI = ("pes_noise_nm", "resonance_scales", "disturbance_model", "compare_gages",
+        "margin_design", "min_phase_margin_deg", "min_gain_margin_db", "max_sensitivity_db",
+        "min_disk_margin")
 _WHITE = ("windage", "vcm_disturbance")
 _PERIODIC = ("fast_rate_hz", "uncertain_modes", "freq_uncertainty", "max_iterations",
              "monte_carlo_samples", "vcm_disturbance")
@@ -116,8 +118,9 @@ def _compute_lti(spec: dict, modal, gages, prog, placement=None) -> "SynthesisVa
     from synthesis import output_rms, pes_sigma
     from synthesis.errors import SynthesisError
 
-    from .synthesis_loop import (design, drive_windage, evaluate, gage_comparison, pes_figures,
-                                 plant, poor_gage)
+    from .synthesis_loop import (design, design_figures, drive_windage, evaluate,
+                                 frequency_grid, gage_comparison, pes_figures, plant, poor_gage,
+                                 targets)
 
     method = spec["method"]
     drive = spec["disturbance_model"] == "drive"
@@ -125,32 +128,38 @@ def _compute_lti(spec: dict, modal, gages, prog, placement=None) -> "SynthesisVa
         windage = drive_windage(spec, modal) if drive else None
         P, info, g_objs = plant(spec, modal, gages, runout=drive, windage=windage)
     nmeas, ncon = info.nmeas, info.ncon
-    with prog.ticker(f"{method} synthesis ({P.nstates} plant states)"):
-        K, CL, gamma = design(method, P, info)
+    dt = float(P.dt or 0.0)
+    f_hz = frequency_grid(dt)
+    ltr = spec.get("margin_design") == "ltr" and method != "hinf"
+    with prog.ticker(f"{method} synthesis ({P.nstates} plant states)"
+                     + (", margin-constrained" if ltr else "")):
+        K, CL, gamma, record = design(method, P, info, spec, f_hz)
     s1 = pes_sigma(CL, "pes")[0]  # the stochastic part (CL has no runout input)
     nw = P.ninputs - ncon
     nz = P.noutputs - nmeas
     G = P[list(range(nz, P.noutputs)), list(range(nw, P.ninputs))]  # P22: u -> y
     Tw = CL  # w -> z
     rms = output_rms(CL)
-    dt = float(P.dt or 0.0)
     stable, rho = _closed_loop_stable(CL)
     if not stable or not math.isfinite(s1):
         raise SynthesisError(
             f"synthesis.method = {method!r}: the controller does not stabilize the plant "
             f"(closed-loop {'spectral radius' if dt else 'largest real part of the poles'} "
             f"{rho:.6g}); try another method or sample rate")
-    f_max = 0.5 / dt if dt else 1e5
-    f_hz = np.logspace(1, np.log10(f_max * 0.999), 600)
     with prog.ticker("PES budget and loop margins"):
-        ev = evaluate(P, info, K, f_hz)
+        ev = dict(evaluate(P, info, K, f_hz, targets(spec)),
+                  **design_figures(record, spec["effort_weight"]))
     figures: dict[str, Any] = {
         "pes_sigma_nm": ev["pes_sigma_nm"], "pes_3sigma_nm": ev["pes_3sigma_nm"],
         "pes_sigma_stochastic_nm": s1 * 1e9, "pes_budget_nm": ev["pes_budget_nm"],
         "disturbance_model": spec["disturbance_model"], "gamma": float(gamma),
         "controller_states": int(K.nstates), "plant_states": int(P.nstates),
         "closed_loop_stable": stable,
+        "margin_targets": dict(ev["targets"], met=ev["targets_met"],
+                               violations=ev["target_violations"]),
     }
+    if record is not None:
+        figures["margin_design"] = _record_summary(record, spec["effort_weight"])
     if drive:
         from synthesis.hdd.drive import SOURCES, fan_sigma
 
@@ -178,7 +187,7 @@ def _compute_lti(spec: dict, modal, gages, prog, placement=None) -> "SynthesisVa
     elif gages:
         with prog.ticker("reference design without gage feedback"):
             P0, info0, _ = plant(spec, modal, [], runout=drive, windage=windage)
-            K0, _, _ = design(method, P0, info0)
+            K0 = design(method, P0, info0, spec, f_hz)[0]
             figures["pes_sigma_without_gages_nm"] = pes_figures(P0, info0, K0)["pes_sigma_nm"]
     if spec["resonance_scales"]:
         with prog.ticker("the controller on plants with shifted resonances"):
@@ -216,6 +225,32 @@ def _compute_lti(spec: dict, modal, gages, prog, placement=None) -> "SynthesisVa
     info_out = {"method": method, "dt": dt, "figures": figures, "plant": plant_info,
                 "controller_inputs": list(K.input_labels), "controller_outputs": list(K.output_labels)}
     return SynthesisValue(arrays, json.loads(json_text(info_out)))
+
+
+def _targets_text(t: Mapping[str, Any]) -> str:
+    """``margin targets (PM ≥ 30°, GM ≥ 6 dB, |S| ≤ 8 dB, disk α ≥ 0.5)``."""
+    return (f"margin targets (PM ≥ {t['phase_margin_deg']:g}°, GM ≥ {t['gain_margin_db']:g} dB, "
+            f"|S| ≤ {t['max_sensitivity_db']:g} dB, disk α ≥ {t['disk_alpha']:g})")
+
+
+def _record_summary(record: dict, effort_weight: float) -> dict[str, Any]:
+    """The margin-constrained design's search (:func:`synthesis.margin_h2.margin_h2`) for
+    ``synthesis.json``: recipe, the effort weight chosen (m/V), the unconstrained H2
+    optimum's PES 3σ (nm), and every design tried (effort weight, 3σ, sweep margins)."""
+    return {
+        "recipe": record["recipe"], "met_by_sweep": record["met"],
+        "effort_weight": effort_weight * record["effort_scale"],
+        "optimum_pes_3sigma_nm": record["optimum_score"],
+        "shape_hz": record["shape_hz"],
+        "ltr_noise_v": LTR_NOISE_V if record["recipe"] == "ltr" else None,
+        "gage_shape_gain": record["shape_gain"],
+        "steps": [{"effort_weight": effort_weight * st["effort_scale"], "ltr": st["ltr"],
+                   "pes_3sigma_nm": st["score"] if math.isfinite(st["score"]) else None,
+                   "stable": st["stable"], **{k: st["figures"].get(k) for k in (
+                       "phase_margin_deg", "gain_margin_db", "max_sensitivity_db",
+                       "disk_alpha", "crossover_hz")}, "violations": st["violations"]}
+                  for st in record["steps"]],
+    }
 
 
 def _gage_keys(gages) -> list[tuple[int, str, float]]:
@@ -355,6 +390,17 @@ def _section(value: SynthesisValue) -> dict[str, Any]:
         ["closed loop stable", f["closed_loop_stable"]],
         ["max |S| (dB)", f.get("max_sensitivity_db")],
     ]
+    mt = f.get("margin_targets")
+    if mt:
+        rows.append([_targets_text(mt), "met" if mt["met"] else
+                     "NOT met: " + "; ".join(mt["violations"])])
+    md = f.get("margin_design")
+    if md:
+        rows.append(["design", "the H2 optimum (it meets the margin targets)"
+                     if md["recipe"] == "optimum" else
+                     f"loop-transfer recovery at the VCM input, effort weight "
+                     f"{md['effort_weight']:.3g} m/V ({len(md['steps'])} designs searched)"])
+        rows.append(["PES 3σ of the unconstrained H2 optimum (nm)", md["optimum_pes_3sigma_nm"]])
     for m in f.get("margins", []):
         rows.append([f"loop {m['loop']}: gain / phase margin",
                      f"{_num(m['gain_margin_db'])} dB / {_num(m['phase_margin_deg'])}°"])
@@ -375,9 +421,13 @@ def _section(value: SynthesisValue) -> dict[str, Any]:
     d["comparison"] = [[names[r["case"]], ", ".join(r["gages"]) or "—", r["pes_3sigma_nm"],
                         r.get("bandwidth_hz"), _num(r.get("gain_margin_db")),
                         _num(r.get("phase_margin_deg")), _num(r.get("disk_margin_db")),
-                        r["max_sensitivity_db"]] if "error" not in r else
+                        r["max_sensitivity_db"],
+                        "met" if r.get("targets_met") else
+                        "not met: " + "; ".join(r.get("target_violations") or ["unknown"]),
+                        r.get("optimum_pes_3sigma_nm", "")] if "error" not in r else
                        [names[r["case"]], ", ".join(r["gages"]) or "—",
-                        f"not designed: {r['error']}", "", "", "", "", ""] for r in comp]
+                        f"not designed: {r['error']}", "", "", "", "", "", "", ""] for r in comp]
+    d["targets_text"] = _targets_text(mt) if mt else "margin targets"
     poor = next((r["map"] for r in comp if r["case"] == "poor_gage"), None)
     d["poor_why"] = "" if poor is None else (
         f"element {poor['element']} ({poor['region']}), rank {poor['rank']} of {poor['of']}: "

@@ -29,7 +29,8 @@ import numpy as np
 from ..figures import freq_response
 from .synthesis_value import CASES, SUMMARY_KEYS
 
-__all__ = ["plant", "drive_windage", "design", "evaluate", "poor_gage", "gage_comparison", "pes_figures", "CASES",
+__all__ = ["plant", "drive_windage", "design", "design_figures", "frequency_grid", "targets",
+           "evaluate", "poor_gage", "gage_comparison", "pes_figures", "CASES",
            "SUMMARY_KEYS", "OBSERVABLE_FLOOR"]
 
 #: A candidate of the placement map is *observable* when its smallest observability
@@ -38,6 +39,16 @@ __all__ = ["plant", "drive_windage", "design", "evaluate", "poor_gage", "gage_co
 #: strain at all (cost = the open-loop cost J_open): its loop is the no-gage loop by
 #: construction.
 OBSERVABLE_FLOOR = 1e-3
+
+#: Loop-transfer recovery of the margin-constrained design (``margin_design = "ltr"``):
+#: RMS of the fictitious VCM input noise, V per PES sample (a third of the default 3 V
+#: limit; the recovery is saturated from about 0.3 V on the bundled suspension: 3σ within
+#: 0.5 % from 0.3 to 30 V) ...
+LTR_NOISE_V = 1.0
+#: ... and the gages' design noise below the H2 loop's crossover, times their own noise σ
+#: (1e3: the best gage keeps its 1.4 % over no gage; 1e2 lets the recovery turn into
+#: high-gain gage feedback, 1e4 and up ignores the gage below the crossover).
+GAGE_SHAPE_GAIN = 1e3
 
 
 def _vcm(spec: Mapping[str, Any]):
@@ -125,22 +136,76 @@ def _lqg(P, info):
                  outputs=list(P.input_labels[nw:]), name="K_lqg")
 
 
-def design(method: str, P, info):
-    """``(K, CL, gamma)``: the controller of ``method`` (``h2``, ``hinf``, ``lqg``) for the
-    plant ``P`` without its deterministic ``runout`` input, and that closed loop (w -> z)."""
+def design(method: str, P, info, spec: Mapping[str, Any] | None = None,
+           f_hz: np.ndarray | None = None) -> tuple[Any, Any, float, dict | None]:
+    """``(K, CL, gamma, record)``: the controller of ``method`` (``h2``, ``hinf``, ``lqg``)
+    for the plant ``P`` without its deterministic ``runout`` input, and that closed loop
+    (w -> z).
+
+    With ``spec["margin_design"] == "ltr"`` (``h2`` and ``lqg``) the controller is the
+    margin-constrained design of :func:`synthesis.margin_h2.margin_h2`: the H2 optimum if it
+    meets the ``[synthesis]`` margin targets (:func:`targets`), else loop-transfer recovery at
+    the VCM input with the gages' low-frequency design noise and a search on the effort
+    weight, scored by the PES 3σ of :func:`pes_figures` (with the RRO when ``P`` has it) on
+    the grid ``f_hz`` (Hz). ``record`` is the search's (None without it); ``gamma`` is the
+    closed-loop H2 norm of the returned controller on the real plant.
+    """
     from synthesis import h2norm, h2syn, hinfsyn
     from synthesis.h2 import closed_loop
 
     Ps = info.synthesis_plant(P)
-    if method == "h2":
-        K, CL, gamma, _ = h2syn(Ps, info.nmeas, info.ncon)
-    elif method == "hinf":
+    record = None
+    if method == "hinf":
         K, CL, gamma, _ = hinfsyn(Ps, info.nmeas, info.ncon)
+        return K, CL, float(gamma), None
+    if spec is not None and spec.get("margin_design", "none") == "ltr" and f_hz is not None:
+        from synthesis.margin_h2 import margin_h2
+
+        meas = list(info.outputs["measurement"])
+
+        def solve(Pd):
+            return h2syn(Pd, info.nmeas, info.ncon)[0] if method == "h2" else _lqg(Pd, info)
+
+        dt = float(P.dt or 0.0)
+        pes_rate = 1.0 / dt if dt else 5e4
+        K, record = margin_h2(
+            Ps, info.nmeas, info.ncon, solve, lambda k: pes_3sigma_nm(P, info, k),
+            f_hz, y_index=meas.index("pes_meas"), targets=targets(spec),
+            ltr_variance=LTR_NOISE_V**2 if dt else LTR_NOISE_V**2 / pes_rate,
+            shaped=[i for i, n in enumerate(meas) if n.startswith("gage_")],
+            shape_gain=GAGE_SHAPE_GAIN)
+    elif method == "h2":
+        K = h2syn(Ps, info.nmeas, info.ncon)[0]
     else:
         K = _lqg(Ps, info)
-        CL = closed_loop(Ps, K, info.nmeas, info.ncon)
-        gamma = h2norm(CL)
-    return K, CL, float(gamma)
+    CL = closed_loop(Ps, K, info.nmeas, info.ncon)
+    return K, CL, float(h2norm(CL)), record
+
+
+def design_figures(record: dict | None, effort_weight: float) -> dict[str, Any]:
+    """What a loop's figures say of its margin-constrained design: the effort weight used
+    (m/V) and the PES 3σ (nm) of the unconstrained H2 optimum (empty without the search)."""
+    if record is None:
+        return {}
+    return {"effort_weight": effort_weight * record["effort_scale"],
+            "optimum_pes_3sigma_nm": record["optimum_score"], "recipe": record["recipe"]}
+
+
+def frequency_grid(dt: float) -> np.ndarray:
+    """(600,) Hz: the grid of the margins search, the sensitivity peak and the figures — 10 Hz
+    to 0.999 × Nyquist (continuous: to 100 kHz), logarithmic."""
+    f_max = 0.5 / dt if dt else 1e5
+    return np.logspace(1, np.log10(f_max * 0.999), 600)
+
+
+def targets(spec: Mapping[str, Any]):
+    """The margin targets of ``[synthesis]`` (:class:`synthesis.margin_h2.MarginTargets`)."""
+    from synthesis.margin_h2 import MarginTargets
+
+    return MarginTargets(phase_margin_deg=spec.get("min_phase_margin_deg", 30.0),
+                         gain_margin_db=spec.get("min_gain_margin_db", 6.0),
+                         max_sensitivity_db=spec.get("max_sensitivity_db", 8.0),
+                         disk_alpha=spec.get("min_disk_margin", 0.5))
 
 
 def _channels(info) -> dict[str, list[str]]:
@@ -152,6 +217,36 @@ def _channels(info) -> dict[str, list[str]]:
                  "rpes_noise" if name == "n_rpes" else "gage_noise")
         groups.setdefault(label, []).append(name)
     return groups
+
+
+def pes_3sigma_nm(P, info, K) -> float:
+    """PES 3σ (nm) of the loop of ``K`` on ``P`` — :func:`pes_figures`' total without the
+    budget: one H2 norm over every stochastic input and the RRO's harmonic response."""
+    from synthesis import h2norm
+    from synthesis.disturbances import harmonic_sigma
+    from synthesis.h2 import closed_loop
+
+    CLr = closed_loop(P, K, info.nmeas, info.ncon)
+    ins = list(CLr.input_labels)
+    io = list(CLr.output_labels).index("pes")
+    idx = [ins.index(n) for names in _channels(info).values() for n in names]
+    A, B, C, D = (np.asarray(M, float) for M in (CLr.A, CLr.B, CLr.C, CLr.D))
+    var = h2norm(ct_ss(A, B[:, idx], C[io:io + 1], D[io:io + 1][:, idx], CLr.dt)) ** 2
+    if info.inputs.get("runout"):
+        from synthesis.hdd.drive import rro
+
+        j = ins.index("runout")
+        f_rro, a_rro = rro()
+        var += harmonic_sigma(ct_ss(A, B[:, j:j + 1], C[io:io + 1], D[io:io + 1, j:j + 1],
+                                    CLr.dt), f_rro, a_rro) ** 2
+    return float(3e9 * np.sqrt(var))
+
+
+def ct_ss(A, B, C, D, dt):
+    """``control.ss`` (imported on use)."""
+    import control as ct
+
+    return ct.ss(A, B, C, D, dt)
 
 
 def pes_figures(P, info, K) -> dict[str, Any]:
@@ -174,21 +269,29 @@ def pes_figures(P, info, K) -> dict[str, Any]:
             "pes_sigma_nm": b["total_sigma"] * 1e9, "pes_3sigma_nm": b["3sigma"] * 1e9}
 
 
-def evaluate(P, info, K, f_hz: np.ndarray) -> dict[str, Any]:
+def evaluate(P, info, K, f_hz: np.ndarray, margin_targets=None) -> dict[str, Any]:
     """Figures of one loop: PES σ per source and 3σ (m), margins at the VCM input, PES
-    sensitivity peak on ``f_hz`` (Hz).
+    sensitivity peak on ``f_hz`` (Hz), and whether the loop meets ``margin_targets``.
 
     Parameters
     ----------
     P, info : the plant of :func:`plant` (with ``runout`` when the model has RRO)
     K : control.StateSpace, y -> u (positive feedback)
     f_hz : (F,) frequency grid of the sensitivity peak, Hz
+    margin_targets : synthesis.margin_h2.MarginTargets, optional (default: the defaults)
+
+    The targets are checked on :func:`synthesis.loop_margins` (every control input: the
+    smallest gain, phase and disk margin) and the sensitivity peak; a loop whose margins the
+    library cannot define misses them. Adds ``targets`` (dict), ``targets_met`` (bool) and
+    ``target_violations`` (list of str).
     """
     from synthesis import loop_margins
     from synthesis.errors import SynthesisError
+    from synthesis.margin_h2 import MarginTargets
 
     out: dict[str, Any] = pes_figures(P, info, K)
     G = info.loop_plant(P)
+    worst: dict[str, Any] = {}
     try:
         margins = loop_margins(G, K)
         out["margins"] = [{k: getattr(mk, k) for k in (
@@ -199,6 +302,8 @@ def evaluate(P, info, K, f_hz: np.ndarray) -> dict[str, Any]:
         out.update(bandwidth_hz=m.gain_crossover_hz, gain_margin_db=m.gain_margin_db,
                    phase_margin_deg=m.phase_margin_deg, disk_alpha=m.disk_alpha,
                    disk_margin_db=m.disk_gain_margin_db)
+        worst = {k: min(abs(getattr(mk, k)) for mk in margins)
+                 for k in ("gain_margin_db", "phase_margin_deg", "disk_alpha")}
     except SynthesisError as exc:  # margins the library cannot define: reported as such
         out["margins_error"] = str(exc).splitlines()[0]
     dt = float(P.dt or 0.0)
@@ -208,6 +313,9 @@ def evaluate(P, info, K, f_hz: np.ndarray) -> dict[str, Any]:
     iy = list(info.outputs["measurement"]).index("pes_meas")
     So = np.linalg.inv(np.eye(Gf.shape[1])[None] - Gf @ Kf)
     out["max_sensitivity_db"] = float(20 * np.log10(np.max(np.abs(So[:, iy, iy]))))
+    tg = margin_targets or MarginTargets()
+    viol = tg.violations({**worst, "max_sensitivity_db": out["max_sensitivity_db"]})
+    out.update(targets=dataclasses.asdict(tg), targets_met=not viol, target_violations=viol)
     return out
 
 
@@ -278,8 +386,9 @@ def gage_comparison(spec: Mapping[str, Any], modal, method: str, f_hz: np.ndarra
             try:
                 P, info, _ = plant(spec, modal, gages, windage=windage,
                                    runout=spec.get("disturbance_model") == "drive")
-                K, _, _ = design(method, P, info)
-                ev = evaluate(P, info, K, f_hz)
+                K, _, _, rec = design(method, P, info, spec, f_hz)
+                ev = dict(evaluate(P, info, K, f_hz, targets(spec)), **design_figures(
+                    rec, spec["effort_weight"]))
             except SynthesisError as exc:
                 # a comparison loop the library cannot design (e.g. a gage that sees almost
                 # no strain makes the filter Riccati ill-conditioned): that row says why and

@@ -140,8 +140,9 @@ def test_app_gage_worth(small_run):
     re-evaluated by an independent route (the integrated PES spectrum plus the RRO through
     the loop at its harmonics): within 0.5 % (the trapezoid rule on 2^16 points resolves the
     ζ = 0.02 resonances), and the ranking of the map holds in closed loop as computed:
-    best < poor <= none (on the small design: 9.78, 10.127, 10.129 nm)."""
-    from flexgage.stages.synthesis_loop import CASES, SUMMARY_KEYS, design, plant
+    best < poor <= none (on the small design: 9.78, 10.127, 10.129 nm for the H2 optimum;
+    every loop is the margin-constrained design, whose recipe the test repeats)."""
+    from flexgage.stages.synthesis_loop import CASES, SUMMARY_KEYS, design, frequency_grid, plant
     from flexgage.study.columns import synthesis_fragment
     from fem import load_modal
 
@@ -161,7 +162,8 @@ def test_app_gage_worth(small_run):
     indep = {}
     for case, gages in (("no_gage", []), ("best_gage", [best]), ("poor_gage", [poor])):
         P, info, _ = plant(spec, modal, gages, runout=True)
-        K = sv.system("K") if case == "best_gage" else design(spec["method"], P, info)[0]
+        K = sv.system("K") if case == "best_gage" else design(
+            spec["method"], P, info, spec, frequency_grid(P.dt))[0]
         indep[case] = _pes_3sigma_by_spectrum(P, info, K)
         assert indep[case] == pytest.approx(f[f"pes_3sigma_{case}_nm"], rel=5e-3), case
         r = rows[case]
@@ -193,3 +195,81 @@ def test_app_gage_worth_poor_gage_that_cannot_be_designed(tmp_path):
     assert f["pes_3sigma_poor_gage_nm"] is None and f["phase_margin_poor_gage_deg"] is None
     assert isinstance(f["pes_3sigma_best_gage_nm"], float) and f["pes_3sigma_nm"] == f["pes_3sigma_best_gage_nm"]
     assert "not designed: discrete H2 filter Riccati" in (tmp_path / "res" / "report.html").read_text()
+
+
+def _independent_margins(P, info, K) -> dict:
+    """Margins of the loop (P, K) by a route that shares nothing with the stage's: closed-loop
+    eigenvalues (numpy) for stability, and a dense sweep — 2^13 log points from 1 Hz to
+    Nyquist, one scipy.linalg.solve of ``(zI - A) X = B`` per point for the plant and the
+    controller — of the loop broken at the VCM input ``L = -K G`` for the classical margins
+    (``|L| = 1`` and ``Im L = 0, Re L < 0`` crossings at the nearest grid point), the symmetric
+    disk margin ``1/max|1/(1+L) - 1/2|`` and the PES sensitivity ``[(I - G K)^{-1}]_pes``
+    (the state-space data diagonally balanced first)."""
+    import scipy.linalg as sla
+    from synthesis.h2 import closed_loop
+
+    CL = closed_loop(info.synthesis_plant(P), K, info.nmeas, info.ncon)
+    stable = bool(np.max(np.abs(np.linalg.eigvals(np.asarray(CL.A)))) < 1)
+    G = info.loop_plant(P)
+    dt = float(P.dt)
+    z = np.exp(2j * np.pi * np.logspace(0, np.log10(0.5 / dt), 2**13) * dt)
+
+    def fr(sys):
+        A, B, C, D = (np.asarray(x, float) for x in (sys.A, sys.B, sys.C, sys.D))
+        _, (sc, _) = sla.matrix_balance(A, permute=False, separate=True)  # SI states span
+        A, B, C = A / sc[:, None] * sc[None, :], B / sc[:, None], C * sc[None, :]  # decades
+        eye = np.eye(A.shape[0])
+        return np.array([C @ sla.solve(zk * eye - A, B) + D for zk in z])
+
+    Gf, Kf = fr(G), fr(K)
+    L = -(Kf @ Gf)[:, 0, 0]
+    iy = list(info.outputs["measurement"]).index("pes_meas")
+    S = np.linalg.inv(np.eye(Gf.shape[1])[None] - Gf @ Kf)[:, iy, iy]
+    gc = np.flatnonzero(np.diff(np.sign(np.abs(L) - 1.0)))
+    pm = min(180.0 - abs(np.degrees(np.angle(L[k]))) for k in gc)
+    pc = [k for k in np.flatnonzero(np.diff(np.sign(L.imag))) if L[k].real < 0]
+    gm = min(abs(20 * np.log10(abs(L[k]))) for k in pc) if pc else np.inf
+    return {"stable": stable, "phase_margin_deg": pm, "gain_margin_db": gm,
+            "disk_alpha": 1.0 / np.max(np.abs(1.0 / (1.0 + L) - 0.5)),
+            "max_sensitivity_db": 20 * np.log10(np.max(np.abs(S)))}
+
+
+def test_app_margin_targets_verified_independently(small_run):
+    """The default design (margin_design = "ltr") meets the track-following targets — PM ≥
+    30°, GM ≥ 6 dB, |S| ≤ 8 dB, disk α ≥ 0.5 — as verified by closed-loop eigenvalues and a
+    dense scipy sweep of L(e^{jωT}) (:func:`_independent_margins`; grid tolerance 0.5° /
+    0.1 dB against the stage's refined crossings). The unconstrained H2 optimum of the same
+    loop (margin_design = "none", the default before) fails them: PM ≈ 16°, |S| ≈ 11.7 dB."""
+    from fem import load_modal
+    from flexgage.stages.synthesis_loop import design, frequency_grid, plant
+
+    d, res = small_run
+    sv = res.values["synthesis"]
+    f = sv.figures
+    assert f["margin_targets"]["met"] and not f["margin_targets"]["violations"]
+    assert f["margin_design"]["recipe"] == "ltr" and f["margin_design"]["met_by_sweep"]
+    rows = {r["case"]: r for r in f["gage_comparison"]}
+    assert all(r["targets_met"] for r in rows.values()), rows
+    spec = sv.info["inputs"]
+    modal = load_modal(d / "res" / "modal.npz")
+    P, info, _ = plant(spec, modal, res.values["placement"].chosen, runout=True)
+    m = _independent_margins(P, info, sv.system("K"))
+    assert m["stable"]
+    assert m["phase_margin_deg"] >= 30 - 0.5 and m["gain_margin_db"] >= 6 - 0.1
+    assert m["max_sensitivity_db"] <= 8 + 0.1 and m["disk_alpha"] >= 0.5 - 0.005
+    vcm = f["margins"][0]
+    assert vcm["loop"] == "u_vcm"
+    assert m["phase_margin_deg"] == pytest.approx(vcm["phase_margin_deg"], abs=0.5)
+    assert m["gain_margin_db"] == pytest.approx(abs(vcm["gain_margin_db"]), abs=0.1)
+    assert m["max_sensitivity_db"] == pytest.approx(f["max_sensitivity_db"], abs=0.1)
+    # the 3σ price of the margins is stated and is the unconstrained optimum's
+    K0 = design(spec["method"], P, info, dict(spec, margin_design="none"), frequency_grid(P.dt))[0]
+    m0 = _independent_margins(P, info, K0)
+    assert m0["stable"] and m0["phase_margin_deg"] < 25 and m0["max_sensitivity_db"] > 10
+    from flexgage.stages.synthesis_loop import pes_3sigma_nm
+
+    assert f["margin_design"]["optimum_pes_3sigma_nm"] == pytest.approx(
+        pes_3sigma_nm(P, info, K0), rel=1e-9)
+    html = (d / "res" / "report.html").read_text()
+    assert "margin targets (PM ≥ 30°, GM ≥ 6 dB, |S| ≤ 8 dB, disk α ≥ 0.5)" in html
+    assert "loop-transfer recovery at the VCM input" in html
