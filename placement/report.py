@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -23,7 +23,7 @@ from .config import CRITERIA
 from .run import PlacementResult
 
 __all__ = ["write_json", "write_figures", "figure_data", "figure_pngs", "FIGURE_NAMES", "write_vtu",
-           "write_all", "plain_log_label", "plain_log_ticks"]
+           "write_all", "plain_log_label", "plain_log_ticks", "figure_job", "warm_figures"]
 
 
 def _jsonable(obj: Any) -> Any:
@@ -300,11 +300,40 @@ def figure_pngs(fd: dict[str, np.ndarray], summary: dict[str, Any]) -> dict[str,
     return out
 
 
-def write_figures(res: PlacementResult, data, outdir: Path) -> list[Path]:
+def figure_job(fd: dict[str, np.ndarray], summary: dict[str, Any]) -> list[tuple[str, bytes, str]]:
+    """:func:`figure_pngs` as a drawing job (:class:`flexgage.drawing.Job`): a list of
+    ``(name, png bytes, "")``, for ``flexgage place``'s drawing worker."""
+    return [(name, png, "") for name, png in figure_pngs(fd, summary).items()]
+
+
+def warm_figures() -> list:
+    """Draw one small figure of the placement figures' kind (log axis, plain-text labels,
+    title glyphs, tight layout, PNG), so that matplotlib's first-use set-up (font loading,
+    ~0.6 s CPU) is done before the real figures. Returns ``[]`` (a drawing job without
+    pictures, submitted to the drawing worker while the map runs)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(2, 2))
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    ax.semilogy([0.0, 1.0], [1.0, 10.0])
+    ax.set_title("θ ★ ☆ nε")
+    ax.set_xlabel("x (mm)")
+    plain_log_ticks(fig)
+    fig.tight_layout()
+    _png(fig)
+    return []
+
+
+def write_figures(res: PlacementResult, data, outdir: Path,
+                  pngs: Callable[[], dict[str, bytes]] | None = None) -> list[Path]:
     """``placement_map.png``, ``placement_theta.png``, ``sensor_requirement.png``
-    (:func:`figure_pngs` of :func:`figure_data`)."""
+    (:func:`figure_pngs` of :func:`figure_data`; ``pngs()`` gives them when drawn elsewhere,
+    e.g. by ``flexgage place``'s drawing worker)."""
     files = []
-    for name, png in figure_pngs(figure_data(res, data), res.summary).items():
+    drawn = pngs() if pngs is not None else figure_pngs(figure_data(res, data), res.summary)
+    for name, png in drawn.items():
         files.append(Path(outdir) / f"{name}.png")
         atomic_write(files[-1], lambda tmp, png=png: Path(tmp).write_bytes(png))
     return files
@@ -343,9 +372,11 @@ def write_vtu(res: PlacementResult, data, path: Path) -> None:
     atomic_write(Path(path), write)
 
 
-def write_all(res: PlacementResult, data, outdir: str | Path, full_csv: bool = False) -> list[Path]:
+def write_all(res: PlacementResult, data, outdir: str | Path, full_csv: bool = False,
+              pngs: Callable[[], dict[str, bytes]] | None = None) -> list[Path]:
     """Write every output into ``outdir`` (``full_csv``: also every candidate as text);
-    returns the files written."""
+    returns the files written. The figures come last: ``pngs()`` (figures drawn elsewhere,
+    see :func:`write_figures`) is called after the tables and the VTU are written."""
     from .table import BEST_CSV, FULL_CSV, TABLE, write_best_csv, write_full_csv, write_table
 
     outdir = Path(outdir)
@@ -354,9 +385,9 @@ def write_all(res: PlacementResult, data, outdir: str | Path, full_csv: bool = F
     write_json(res, files[-1])
     if full_csv:
         files.append(write_full_csv(res, outdir / FULL_CSV))
-    if res.config.figures:
-        files += write_figures(res, data, outdir)
     if res.config.vtu:
         files.append(outdir / "placement.vtu")
         write_vtu(res, data, files[-1])
+    if res.config.figures:
+        files += write_figures(res, data, outdir, pngs)
     return files

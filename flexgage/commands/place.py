@@ -34,10 +34,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from fem.modal_data import load_modal
+    from flexgage.drawing import Job, collect, drawing
     from flexgage.outputs import ResultsFolder, check_output_dir
     from flexgage.progress import Progress
     from placement.config import load_config
-    from placement.report import write_all
+    from placement.report import figure_data, write_all
     from placement.run import run_placement
 
     inputs = [args.modal, Path(args.modal).with_suffix(".json")] + ([args.config] if args.config else [])
@@ -46,10 +47,26 @@ def run(args: argparse.Namespace) -> int:
     data = load_modal(args.modal)
     t0 = time.perf_counter()
     prog = Progress("placement", quiet=bool(getattr(args, "quiet", False)))
-    res = run_placement(data, cfg, lambda done, total: prog.update(done, total, "elements"))
-    with ResultsFolder(args.out, force=args.overwrite, inputs=inputs, option="--overwrite") as rf:
-        written = write_all(res, data, rf.tmp, full_csv=args.full_csv)
-        out = rf.commit()
+    # The figures are drawn by a second process (flexgage.drawing): it imports matplotlib and
+    # sets up its fonts while the map runs (whose threads leave part of the second core
+    # idle), then draws while this process writes the table, CSV, JSON and VTU. The same
+    # function draws them here when there is no worker (FLEXGAGE_DRAW_WORKER=0, not POSIX).
+    with drawing(cfg.figures) as drawer:
+        if drawer is not None:
+            drawer.submit(Job("warm", "placement.report:warm_figures", ()))
+        res = run_placement(data, cfg, lambda done, total: prog.update(done, total, "elements"))
+        pngs = None
+        if cfg.figures:
+            job = Job("placement", "placement.report:figure_job", (figure_data(res, data), res.summary))
+            if drawer is not None:
+                drawer.submit(job)
+
+            def pngs() -> dict[str, bytes]:
+                return {name: png for name, png, _ in collect([job])}
+
+        with ResultsFolder(args.out, force=args.overwrite, inputs=inputs, option="--overwrite") as rf:
+            written = write_all(res, data, rf.tmp, full_csv=args.full_csv, pngs=pngs)
+            out = rf.commit()
     b = res.summary["best"][0]
     log.info(
         "placement: %d candidates in %.1f s; best %s = %.4g at element %d (%s, %s surface, theta = %g deg)",

@@ -87,6 +87,31 @@ def test_place_cli_defaults_and_determinism(modal_file, tmp_path):
     assert info["parameters"]["b"] == [[1.0]] * 5  # Oldham default: one disturbance, b_i = 1
 
 
+def test_place_figures_drawn_by_the_worker_are_the_same_files(modal_file, tmp_path, monkeypatch):
+    # flexgage place draws its figures in flexgage.drawing's worker process while it writes
+    # the tables: the same bytes as drawing in its own process (FLEXGAGE_DRAW_WORKER=0)
+    import placement.report
+
+    path, _ = modal_file
+    cfg = tmp_path / "p.toml"
+    cfg.write_text("theta_step_deg = 30\nvtu = false\n")
+    here, there = tmp_path / "here", tmp_path / "worker"
+    monkeypatch.setenv("FLEXGAGE_DRAW_WORKER", "0")
+    assert main(["place", str(path), "--config", str(cfg), "--out", str(here)]) == 0
+    monkeypatch.setenv("FLEXGAGE_DRAW_WORKER", "1")
+
+    def not_here(*a, **k):
+        raise AssertionError("drawn in the command's process, not in the worker")
+
+    monkeypatch.setattr(placement.report, "figure_pngs", not_here)
+    assert main(["place", str(path), "--config", str(cfg), "--out", str(there)]) == 0
+    names = sorted(f.name for f in here.iterdir())
+    assert names == sorted(f.name for f in there.iterdir()) and "placement_map.png" in names
+    for name in names:
+        if name != "manifest.json":
+            assert (here / name).read_bytes() == (there / name).read_bytes(), name
+
+
 def test_place_cli_errors(modal_file, tmp_path, capsys):
     path, _ = modal_file
     bad = tmp_path / "bad.toml"
