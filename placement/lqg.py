@@ -19,7 +19,14 @@ candidate axis plus element-wise work.  We solve it by block-Newton sweeps (each
 2x2 real block exactly, the coupling between modes lagged), started from Oldham's
 approximation (eq. 30), and fall back to the batched full Newton-Kleinman iteration for
 every candidate that does not converge or fails the sign checks (``0 <= m_ii``,
-``0 <= J <= J_open``).  No per-candidate scipy call is made.
+``0 <= J <= J_open``).  No per-candidate scipy call is made.  With numba installed (the
+``fast`` extra) the sweeps are compiled (:mod:`placement._lqg_kernel`): each candidate
+iterates until its own step is below the tolerance -- and, while it converges only linearly,
+until the error left after the step (step x rho / (1 - rho)) is -- without the GIL, so the
+map's threads run it in parallel; ``FLEXGAGE_LQG_SWEEPS=numpy`` forces the batched numpy
+sweeps.  On the design run's 612,360 candidates (w scaled to the off-track target: the batch
+needs 26-40 sweeps, the median candidate ~6) 4.8 -> 2.3-2.5 us per candidate, one thread
+(2026-12-25, load 6-9); the costs agree with the numpy path to 4.3e-10.
 
 The fallback (:mod:`placement.lqg_nk`) is built for very informative gages (signal-to-noise
 ratio :func:`snr` up to ~1e28): a continuation in the noise intensity from a stabilizing gain, acceptance at the
@@ -46,6 +53,19 @@ from .model import ModalPlant
 
 __all__ = ["LQGResult", "Eigenbasis", "J_RESOLUTION", "snr", "lqg_cost", "lqg_cost_multi",
            "lqg_cost_discrete", "zoh", "riccati_reference"]
+
+
+#: ``FLEXGAGE_LQG_SWEEPS=numpy`` forces the numpy sweeps (default: compiled when numba is there).
+ENV_VAR = "FLEXGAGE_LQG_SWEEPS"
+
+
+def _compiled() -> bool:
+    """Whether the block-Newton sweeps run compiled (numba installed, not forced to numpy)."""
+    import os
+
+    from .top_eig import compiled_available
+
+    return os.environ.get(ENV_VAR, "").strip().lower() != "numpy" and compiled_available()
 
 
 def _oldham_start(eb: Eigenbasis, c: np.ndarray) -> np.ndarray:
@@ -113,6 +133,24 @@ class _Single:
         return ((c * self.eb.plant.omega) @ self.Pw).view(complex)
 
     def sweeps(self, c, e, u, tol, max_sweeps):
+        """Block-Newton sweeps from ``u``: compiled (:mod:`placement._lqg_kernel`, each
+        candidate until its own convergence, without the GIL) when numba is installed, else
+        :meth:`sweeps_numpy`.
+
+        Returns (u, converged, sweeps).
+        """
+        if _compiled():
+            from ._lqg_kernel import sweeps_kernel
+
+            out = np.empty(u.shape, dtype=complex)
+            ok = np.empty(u.shape[0], dtype=bool)
+            sw = sweeps_kernel(np.ascontiguousarray(e, dtype=complex), np.ascontiguousarray(u, dtype=complex),
+                               self.W, np.ascontiguousarray(self.h1, dtype=complex), np.ascontiguousarray(self.h2, dtype=float),
+                               float(tol), int(max_sweeps), out, ok)
+            return out, ok, int(sw)
+        return self.sweeps_numpy(c, e, u, tol, max_sweeps)
+
+    def sweeps_numpy(self, c, e, u, tol, max_sweeps):
         """Block-Newton sweeps from ``u`` (active set shrinks as candidates converge).
 
         Returns (u, converged, sweeps).
