@@ -25,25 +25,30 @@ def sturm(a, e2, x):
 
 
 #: Candidates per group: the tridiagonalization runs on ``LANES`` matrices at once, the group
-#: index innermost, so that every scalar operation of the algorithm is a SIMD loop.
-LANES = 8
+#: index innermost, so that every scalar operation of the algorithm is a SIMD loop. The kernel
+#: gets the count at run time (argument ``lanes``): with a compile-time count LLVM unrolls the
+#: lane loops into scalar code (measured 2.6 us per 16x16 matrix); with a run-time count it
+#: vectorizes them (AVX2: 1.3-1.5 us at 32-64 lanes, 2026-12-25, load 7).
+LANES = 64
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
 def _tridiagonalize(K, d, b0, A, a, e2, scale):
     """Householder tridiagonalization of ``P_l = diag(d[b0 + l]) K diag(d[b0 + l]) / scale_l``,
-    ``l < LANES`` (rows past the end of ``d`` repeat its last row): diagonals into ``a`` (m,
-    LANES), squared off-diagonals into ``e2`` (m, LANES), the scale (largest diagonal entry of
-    ``P_l``; 1 for a zero matrix) into ``scale`` (LANES)."""
+    ``l < nl`` lanes (``nl = A.shape[2]``; rows past the end of ``d`` repeat its last row):
+    diagonals into ``a`` (m, nl), squared off-diagonals into ``e2`` (m, nl), the scale (largest
+    diagonal entry of ``P_l``; 1 for a zero matrix) into ``scale`` (nl). ``A`` (m, m, nl) is
+    work space."""
     B, m = d.shape
-    v = np.empty((m, LANES))
-    p = np.empty((m, LANES))
-    dl = np.empty((m, LANES))
-    nrm = np.empty(LANES)
-    alpha = np.empty(LANES)
-    w2 = np.empty(LANES)
-    c = np.empty(LANES)
-    for l in range(LANES):
+    nl = A.shape[2]  # lanes: a run-time count, so that LLVM vectorizes the lane loops
+    v = np.empty((m, nl))
+    p = np.empty((m, nl))
+    dl = np.empty((m, nl))
+    nrm = np.empty(nl)
+    alpha = np.empty(nl)
+    w2 = np.empty(nl)
+    c = np.empty(nl)
+    for l in range(nl):
         b = min(b0 + l, B - 1)
         s = 0.0
         for i in range(m):
@@ -53,57 +58,57 @@ def _tridiagonalize(K, d, b0, A, a, e2, scale):
     # 1. P, lower triangle, scaled
     for i in range(m):
         for j in range(i + 1):
-            for l in range(LANES):
+            for l in range(nl):
                 A[i, j, l] = K[i, j] * dl[i, l] * dl[j, l] / scale[l]
     # 2. Householder reflections H_k = I - 2 v v^T / v^T v, k = 0 .. m - 3
     for k in range(m - 2):
-        for l in range(LANES):
+        for l in range(nl):
             nrm[l] = 0.0
         for i in range(k + 1, m):
-            for l in range(LANES):
+            for l in range(nl):
                 nrm[l] += A[i, k, l] * A[i, k, l]
-        for l in range(LANES):
+        for l in range(nl):
             a[k, l] = A[k, k, l]
             e2[k, l] = nrm[l]
             r = np.sqrt(nrm[l])
             alpha[l] = r if A[k + 1, k, l] < 0.0 else -r
         for i in range(k + 1, m):
-            for l in range(LANES):
+            for l in range(nl):
                 v[i, l] = A[i, k, l]
                 p[i, l] = 0.0
-        for l in range(LANES):
+        for l in range(nl):
             v[k + 1, l] -= alpha[l]
             w2[l] = 0.0
         for i in range(k + 1, m):
-            for l in range(LANES):
+            for l in range(nl):
                 w2[l] += v[i, l] * v[i, l]
-        for l in range(LANES):
+        for l in range(nl):
             w2[l] = 2.0 / w2[l] if w2[l] > 0.0 else 0.0  # 2 / v^T v (0: no reflection needed)
         # p = (2 / v^T v) A22 v from the lower triangle
         for i in range(k + 1, m):
             for j in range(k + 1, i):
-                for l in range(LANES):
+                for l in range(nl):
                     p[i, l] += A[i, j, l] * v[j, l]
                     p[j, l] += A[i, j, l] * v[i, l]
-            for l in range(LANES):
+            for l in range(nl):
                 p[i, l] += A[i, i, l] * v[i, l]
-        for l in range(LANES):
+        for l in range(nl):
             c[l] = 0.0
         for i in range(k + 1, m):
-            for l in range(LANES):
+            for l in range(nl):
                 p[i, l] *= w2[l]
                 c[l] += p[i, l] * v[i, l]
         # w = p - (p^T v / v^T v) v ;  A22 -= v w^T + w v^T
-        for l in range(LANES):
+        for l in range(nl):
             c[l] *= 0.5 * w2[l]
         for i in range(k + 1, m):
-            for l in range(LANES):
+            for l in range(nl):
                 p[i, l] -= c[l] * v[i, l]
         for i in range(k + 1, m):
             for j in range(k + 1, i + 1):
-                for l in range(LANES):
+                for l in range(nl):
                     A[i, j, l] -= v[i, l] * p[j, l] + p[i, l] * v[j, l]
-    for l in range(LANES):
+    for l in range(nl):
         a[m - 2, l] = A[m - 2, m - 2, l]
         a[m - 1, l] = A[m - 1, m - 1, l]
         e2[m - 2, l] = A[m - 1, m - 2, l] * A[m - 1, m - 2, l]
@@ -168,19 +173,21 @@ def _largest(a, e2, tau):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def top_eig_kernel(K, d, tau, out):
+def top_eig_kernel(K, d, tau, out, lanes):
     """``out[b] = lambda_max(diag(d[b]) K diag(d[b]))`` for ``K`` (m, m) symmetric positive
-    definite, ``d`` (B, m); 0 where that matrix is zero."""
+    definite, ``d`` (B, m); 0 where that matrix is zero. ``lanes``: matrices tridiagonalized at
+    once (:data:`LANES`)."""
     B, m = d.shape
-    A = np.empty((m, m, LANES))
-    a = np.empty((m, LANES))
-    e2 = np.zeros((m, LANES))
-    scale = np.empty(LANES)
+    nl = lanes
+    A = np.empty((m, m, nl))
+    a = np.empty((m, nl))
+    e2 = np.zeros((m, nl))
+    scale = np.empty(nl)
     at = np.empty(m)
     et = np.zeros(m)
-    for b0 in range(0, B, LANES):
+    for b0 in range(0, B, nl):
         _tridiagonalize(K, d, b0, A, a, e2, scale)
-        for l in range(min(LANES, B - b0)):
+        for l in range(min(nl, B - b0)):
             zero = True
             for i in range(m):
                 if d[b0 + l, i] != 0.0:
@@ -192,3 +199,4 @@ def top_eig_kernel(K, d, tau, out):
                 at[i] = a[i, l]
                 et[i] = e2[i, l]
             out[b0 + l] = _largest(at, et, tau) * scale[l]
+

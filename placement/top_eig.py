@@ -13,7 +13,7 @@ eigensolver is a relative one):
   1. scale ``P`` by its largest diagonal entry (no overflow in what follows);
   2. Householder tridiagonalization ``T = Q^T P Q`` (backward stable: ``T`` is exactly similar
      to ``P + E``, ``||E|| <= c m eps ||P||``; Golub & Van Loan, *Matrix Computations*,
-     sec. 8.3), on groups of 8 matrices at once;
+     sec. 8.3), on groups of 64 matrices at once (SIMD across the group);
   3. Laguerre's iteration on ``p(x) = det(T - x I)`` from the Gershgorin upper bound: for a
      polynomial with real roots it decreases monotonically to the largest root, cubically
      near it (Wilkinson, *The Algebraic Eigenvalue Problem*, ch. 7); ``p``, ``p'``, ``p''`` by
@@ -25,7 +25,10 @@ eigensolver is a relative one):
 
 Measured 2026-12-25 on the bundled suspension's 1,224,720 candidates (m = 16, one thread,
 load 15 on 2 cores): the two paths agree to 2.4e-15 relative (max over all candidates);
-``eigvalsh`` 12-15 us per matrix, the compiled kernel 2.6-3.3 us.  The first call of a process
+``eigvalsh`` 12-15 us per matrix, the compiled kernel 2.6-3.3 us with 8 lanes unrolled to
+scalar code; with the lane count given at run time (vectorized, 64 lanes) the whole
+``obs_min_eig`` criterion went from 3.0-3.4 to 1.7-1.8 us per candidate (same values to the
+last bit; one thread, load 8, 2026-12-25).  The first call of a process
 imports numba and loads the cached machine code (0.75 s CPU); the very first call after an
 install compiles it (~3 s CPU) into ``__pycache__`` (numba's ``cache=True``).
 
@@ -69,11 +72,11 @@ def compiled_available() -> bool:
 def top_eig_compiled(K: np.ndarray, d: np.ndarray) -> np.ndarray:
     """As :func:`top_eig_numpy`, by the compiled kernel (numba; compiled on first use and cached
     on disk: later processes load it)."""
-    from ._top_eig_kernel import top_eig_kernel  # imports numba on first use only
+    from ._top_eig_kernel import LANES, top_eig_kernel  # imports numba on first use only
 
     d = np.ascontiguousarray(d, dtype=float)
     out = np.empty(d.shape[0])
-    top_eig_kernel(np.ascontiguousarray(K, dtype=float), d, TAU, out)
+    top_eig_kernel(np.ascontiguousarray(K, dtype=float), d, TAU, out, LANES)
     out[~np.isfinite(d).all(axis=1)] = np.nan  # as eigvalsh: no number from a non-finite matrix
     return out
 

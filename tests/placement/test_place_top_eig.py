@@ -36,8 +36,9 @@ def test_compiled_bisection_fallback_and_degenerate_rows():
     d[5, :15] = 0.0  # rank one: lambda_max = K_ii d_i^2
     ref = top_eig_numpy(K, d)
     out = np.empty(40)
-    top_eig_kernel(K, d, -1.0, out)  # a certificate that cannot hold: every matrix by bisection
-    np.testing.assert_allclose(out, ref, rtol=1e-14, atol=0)
+    for lanes in (1, 8, 64):  # full groups, a partial last group, one partial group
+        top_eig_kernel(K, d, -1.0, out, lanes)  # a certificate that cannot hold: every matrix by bisection
+        np.testing.assert_allclose(out, ref, rtol=1e-14, atol=0)
     got = top_eig_compiled(K, d)
     np.testing.assert_allclose(got, ref, rtol=1e-13, atol=0)
     assert got[3] == 0.0 and got[5] == pytest.approx(K[15, 15] * d[5, 15] ** 2, rel=1e-14)
