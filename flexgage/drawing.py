@@ -8,8 +8,9 @@ so it inherits no threads and no solver state) that imports matplotlib while the
 mesh and the modes are computed, and draws the figures of every stage as soon as the stage
 has its value -- the mode pictures while the placement map is evaluated, the placement
 figures during the synthesis. The report stage (:mod:`flexgage.stages.report`) draws the
-figures of the last stage (the synthesis) itself while the worker finishes its queue, then
-collects the worker's pictures (:func:`collect`).
+first job of the last stage (the synthesis: Bode and sensitivity) itself while the worker
+finishes its queue and draws that stage's other jobs (the PES spectrum), then collects the
+worker's pictures (:func:`collect`).
 
 Results do not depend on it: a job is a module-level function of picklable arguments
 (:class:`Job`), run by the same code in either process, and the report stage draws any job

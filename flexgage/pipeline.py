@@ -299,13 +299,14 @@ def _run(design: Design, outp: Path, tasks: list[Any], cache: Cache, *, force: b
                 raise DesignError(design.refusal(str(exc))) from None
         values[stage.name], keys[stage.name] = value, rec.key
         records.append(rec)
-        if drawer is not None and report is not None and nxt is not None and nxt is not report:
-            # the figures of this value, drawn by the worker while the later stages run;
-            # those of the last stage are drawn by the report stage itself, while the worker
-            # finishes its queue (drawing.collect)
+        if drawer is not None and report is not None and nxt is not None:
+            # the figures of this value, drawn by the worker while the later stages run; of
+            # the last stage before the report, the first job is drawn by the report stage
+            # itself while the worker finishes its queue and draws the others (drawing.collect)
             from .stages.report import jobs
 
-            for job in jobs(stage.name, value, report.inputs):
+            todo = jobs(stage.name, value, report.inputs)
+            for job in todo[1:] if nxt is report else todo:
                 drawer.submit(job)
 
     summary = _summary(design, values)

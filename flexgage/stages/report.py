@@ -75,8 +75,10 @@ def jobs(name: str, value: Any, inputs: Mapping[str, Any]) -> list[Job]:
         with np.load(value.dir / placement_stage.FIGURE_DATA, allow_pickle=False) as z:
             fd = {k: z[k] for k in z.files}
         return [Job("placement", f"{here}:draw_placement", (fd, value.summary))]
-    if name == "synthesis":
-        return [Job("synthesis", f"{here}:draw_synthesis", (value, dpi))]
+    if name == "synthesis":  # two jobs: the report stage draws the first while the worker
+        # draws the second (the PES spectrum: ~0.5 of the ~1.1 s CPU of the three figures)
+        return [Job("synthesis", f"{here}:draw_synthesis", (value, dpi, 0, SYNTHESIS_SPLIT)),
+                Job("synthesis-2", f"{here}:draw_synthesis", (value, dpi, SYNTHESIS_SPLIT, None))]
     return []
 
 
@@ -104,10 +106,17 @@ def draw_placement(fd: dict[str, np.ndarray], summary: dict) -> list:
     return [(name, pngs[name], caption) for name, caption in placement_stage.FIGURES.items()]
 
 
-def draw_synthesis(sv, dpi: int) -> list:
-    """The synthesis figures (:func:`flexgage.figures.synthesis_figures`) of ``sv``, a
-    :class:`~flexgage.stages.synthesis_value.SynthesisValue`."""
-    return [(name, png_bytes(fig, dpi=dpi), cap) for name, fig, cap in F.synthesis_figures(sv)]
+#: The synthesis figures ``[:SYNTHESIS_SPLIT]`` are one drawing job, the rest another.
+SYNTHESIS_SPLIT = 2
+
+
+def draw_synthesis(sv, dpi: int, start: int = 0, stop: int | None = None) -> list:
+    """The synthesis figures ``[start:stop]`` (:func:`flexgage.figures.synthesis_figures`) of
+    ``sv``, a :class:`~flexgage.stages.synthesis_value.SynthesisValue`; the others are built
+    (cheap: ~0.02 s each, plain Agg figures) but not drawn."""
+    return [(name, png_bytes(fig, dpi=dpi), cap)
+            for k, (name, fig, cap) in enumerate(F.synthesis_figures(sv))
+            if k >= start and (stop is None or k < stop)]
 
 
 def _compute(inputs: Mapping[str, Any], upstream: Mapping[str, Any], prog) -> FiguresValue:

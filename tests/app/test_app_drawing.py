@@ -70,10 +70,10 @@ def test_run_with_and_without_the_worker_is_byte_identical(small_run, tmp_path, 
     (tmp_path / "small.toml").write_text(SMALL)
     with_worker = tmp_path / "a"
     run_design(load_design(tmp_path / "small.toml"), with_worker, quiet=True)
-    assert calls == ["synthesis"]  # every other figure came from the worker
+    assert calls == ["synthesis"]  # every other figure (synthesis-2 too) came from the worker
     monkeypatch.setenv("FLEXGAGE_DRAW_WORKER", "0")
     run_design(load_design(tmp_path / "small.toml"), tmp_path / "b", quiet=True)
-    assert calls[1:] == ["mesh", "mode01", "mode02", "placement", "synthesis"]
+    assert calls[1:] == ["mesh", "mode01", "mode02", "placement", "synthesis", "synthesis-2"]
     a, b = _files(with_worker), _files(tmp_path / "b")
     assert a == b and any(k.startswith("figures/") for k in a)
     assert _files(d / "res") == a
