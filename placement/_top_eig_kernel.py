@@ -173,6 +173,89 @@ def _largest(a, e2, tau):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
+def _largest_lanes(a, e2, tau, x, ok):
+    """:func:`_largest`'s Laguerre iteration and certificate on the ``nl`` lanes of ``a``, ``e2``
+    (m, nl) at once (lane loops innermost: SIMD), the same operations in the same order per
+    lane: ``x`` (nl) the largest eigenvalues, ``ok[l]`` whether lane ``l``'s certificate holds
+    (else :func:`_largest` is to be called for it: bisection)."""
+    m, nl = a.shape
+    hi = np.empty(nl)
+    p0 = np.empty(nl)
+    p1 = np.empty(nl)
+    d0 = np.empty(nl)
+    d1 = np.empty(nl)
+    s0 = np.empty(nl)
+    s1 = np.empty(nl)
+    done = np.zeros(nl, dtype=np.bool_)
+    for l in range(nl):
+        hi[l] = -np.inf
+    for i in range(m):
+        for l in range(nl):
+            r = 0.0
+            if i > 0:
+                r += np.sqrt(e2[i - 1, l])
+            if i < m - 1:
+                r += np.sqrt(e2[i, l])
+            hi[l] = max(hi[l], a[i, l] + r)
+    for l in range(nl):
+        x[l] = hi[l]
+    for _ in range(40):
+        for l in range(nl):
+            p0[l] = 1.0
+            p1[l] = a[0, l] - x[l]
+            d0[l] = 0.0
+            d1[l] = -1.0
+            s0[l] = 0.0
+            s1[l] = 0.0
+        for i in range(1, m):
+            for l in range(nl):
+                u = a[i, l] - x[l]
+                e = e2[i - 1, l]
+                p2 = u * p1[l] - e * p0[l]
+                d2 = -p1[l] + u * d1[l] - e * d0[l]
+                s2 = -2.0 * d1[l] + u * s1[l] - e * s0[l]
+                p0[l] = p1[l]
+                p1[l] = p2
+                d0[l] = d1[l]
+                d1[l] = d2
+                s0[l] = s1[l]
+                s1[l] = s2
+        n_done = 0
+        for l in range(nl):
+            q = p1[l]
+            G = d1[l] / q
+            H = G * G - s1[l] / q
+            disc = (m - 1) * (m * H - G * G)
+            den = abs(G) + np.sqrt(max(disc, 0.0))
+            step = m / den
+            stop = done[l] or q == 0.0 or den == 0.0
+            xn = x[l] - step
+            x[l] = x[l] if stop else xn
+            done[l] = stop or step <= 2.2e-16 * abs(xn)
+            n_done += done[l]
+        if n_done == nl:
+            break
+    # certificate: Sturm counts at x (1 - tau) and x (1 + tau), as :func:`sturm`
+    ql = p0  # work arrays reused
+    qh = p1
+    cl = d0
+    ch = d1
+    for i in range(m):
+        for l in range(nl):
+            u = a[i, l]
+            vl = u - x[l] * (1.0 - tau) - (e2[i - 1, l] / ql[l] if i > 0 else 0.0)
+            vh = u - x[l] * (1.0 + tau) - (e2[i - 1, l] / qh[l] if i > 0 else 0.0)
+            vl = -PIVMIN if abs(vl) < PIVMIN else vl
+            vh = -PIVMIN if abs(vh) < PIVMIN else vh
+            ql[l] = vl
+            qh[l] = vh
+            cl[l] = (cl[l] if i > 0 else 0.0) + (1.0 if vl < 0.0 else 0.0)
+            ch[l] = (ch[l] if i > 0 else 0.0) + (1.0 if vh < 0.0 else 0.0)
+    for l in range(nl):
+        ok[l] = cl[l] < m and ch[l] == m
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def top_eig_kernel(K, d, tau, out, lanes):
     """``out[b] = lambda_max(diag(d[b]) K diag(d[b]))`` for ``K`` (m, m) symmetric positive
     definite, ``d`` (B, m); 0 where that matrix is zero. ``lanes``: matrices tridiagonalized at
@@ -185,8 +268,11 @@ def top_eig_kernel(K, d, tau, out, lanes):
     scale = np.empty(nl)
     at = np.empty(m)
     et = np.zeros(m)
+    x = np.empty(nl)
+    ok = np.empty(nl, dtype=np.bool_)
     for b0 in range(0, B, nl):
         _tridiagonalize(K, d, b0, A, a, e2, scale)
+        _largest_lanes(a, e2, tau, x, ok)
         for l in range(min(nl, B - b0)):
             zero = True
             for i in range(m):
@@ -194,6 +280,9 @@ def top_eig_kernel(K, d, tau, out, lanes):
                     zero = False
             if zero:
                 out[b0 + l] = 0.0
+                continue
+            if ok[l]:
+                out[b0 + l] = x[l] * scale[l]
                 continue
             for i in range(m):
                 at[i] = a[i, l]

@@ -17,7 +17,8 @@ eigensolver is a relative one):
   3. Laguerre's iteration on ``p(x) = det(T - x I)`` from the Gershgorin upper bound: for a
      polynomial with real roots it decreases monotonically to the largest root, cubically
      near it (Wilkinson, *The Algebraic Eigenvalue Problem*, ch. 7); ``p``, ``p'``, ``p''`` by
-     the three-term recurrence of the leading minors;
+     the three-term recurrence of the leading minors (steps 3 and 4 also on the 64 lanes at
+     once, each lane frozen when it has converged: the same operations as one matrix alone);
   4. a certificate: the Sturm counts (negative pivots of ``T - x I = L D L^T``) at
      ``x (1 - tau)`` and ``x (1 + tau)``, ``tau = 1e-13``, must be below ``m`` and equal to
      ``m``, i.e. ``lambda_max(T)`` lies in that interval; otherwise bisection on the Sturm
@@ -27,8 +28,9 @@ Measured 2026-12-25 on the bundled suspension's 1,224,720 candidates (m = 16, on
 load 15 on 2 cores): the two paths agree to 2.4e-15 relative (max over all candidates);
 ``eigvalsh`` 12-15 us per matrix, the compiled kernel 2.6-3.3 us with 8 lanes unrolled to
 scalar code; with the lane count given at run time (vectorized, 64 lanes) the whole
-``obs_min_eig`` criterion went from 3.0-3.4 to 1.7-1.8 us per candidate (same values to the
-last bit; one thread, load 8, 2026-12-25).  The first call of a process
+``obs_min_eig`` criterion went from 3.0-3.4 to 1.7-1.8 us per candidate, and with Laguerre and
+the certificate on the lanes too (``_largest_lanes``) to 1.15-1.2 us (same values to the last
+bit; one thread, load 8, 2026-12-25).  The first call of a process
 imports numba and loads the cached machine code (0.75 s CPU); the very first call after an
 install compiles it (~3 s CPU) into ``__pycache__`` (numba's ``cache=True``).
 
