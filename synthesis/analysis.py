@@ -146,14 +146,17 @@ class Margins:
     extra: dict = field(default_factory=dict)
 
 
-def disk_margin(L, f_min: float = 0.1, f_max: float | None = None, npts: int = 4000) -> tuple[float, float, float]:
+def disk_margin(L, f_min: float = 0.1, f_max: float | None = None, npts: int = 4000,
+                evaluator=None) -> tuple[float, float, float]:
     """Symmetric disk margin of a SISO loop ``L`` (negative-feedback form).
 
     ``alpha = 1/max_w |S(jw) - 1/2|`` with ``S = 1/(1 + L)`` (Seiler, Packard & Gahinet 2020,
     skew 0), evaluated on a log frequency grid refined around the peak (the loop of a
     stable closed loop; closed-loop stability is checked separately). Returns
     ``(alpha, gain margin dB, phase margin deg)`` with the disk-based gain range
-    ``[(2 - a)/(2 + a), (2 + a)/(2 - a)]`` and phase ``2 arctan(a/2)``.
+    ``[(2 - a)/(2 + a), (2 + a)/(2 - a)]`` and phase ``2 arctan(a/2)``. ``evaluator``: a
+    ``w -> L(jw)`` of ``L`` to use (default :func:`_L_evaluator`; :func:`loop_margins` shares
+    one with :func:`classical_margins`).
     """
     from scipy.optimize import minimize_scalar
 
@@ -161,7 +164,7 @@ def disk_margin(L, f_min: float = 0.1, f_max: float | None = None, npts: int = 4
     if f_max is None:
         f_max = 0.5 / dt if dt else 1e6
     w = 2 * np.pi * np.logspace(np.log10(f_min), np.log10(f_max), npts)
-    ev = _L_evaluator(L)
+    ev = evaluator or _L_evaluator(L)
     with np.errstate(all="ignore"):
         val = np.abs(1.0 / (1.0 + ev(w)) - 0.5)
     val = np.where(np.isfinite(val), val, np.inf)
@@ -227,18 +230,39 @@ def _L_evaluator(L):
     return resolvent
 
 
+def _grid_memo(ev):
+    """``ev`` (a ``w -> L(jw)``) that keeps its last evaluation on a grid (more than one
+    frequency) and returns it, read-only, when asked for the same grid again."""
+    last: list = [None, None]
+
+    def f(w):
+        w = np.asarray(w, float)
+        if last[0] is not None and w.shape == last[0].shape and np.array_equal(w, last[0]):
+            return last[1]
+        out = ev(w)
+        if w.size > 1:
+            out = np.asarray(out)
+            out.flags.writeable = False
+            last[0], last[1] = w.copy(), out
+        return out
+
+    return f
+
+
 #: Frequencies per block of resolvent solves in :func:`_L_evaluator`.
 _EVAL_BLOCK = 256
 
 
-def classical_margins(L, f_min: float = 0.1, f_max: float | None = None, npts: int = 4000):
+def classical_margins(L, f_min: float = 0.1, f_max: float | None = None, npts: int = 4000,
+                      evaluator=None):
     """Gain margin (ratio), phase margin (deg) and their crossover frequencies (rad/s) of a
     SISO loop ``L`` (negative-feedback form) from its frequency response.
 
     Crossings are bracketed on a log grid and refined by Brent's method (robust for the
     high-order, badly scaled loops where the polynomial method of
     :func:`control.stability_margins` loses accuracy). Returns
-    ``(gm, pm, w_pc, w_gc)``; ``inf``/``nan`` when there is no crossing.
+    ``(gm, pm, w_pc, w_gc)``; ``inf``/``nan`` when there is no crossing. ``evaluator``: as
+    in :func:`disk_margin`.
     """
     from scipy.optimize import brentq
 
@@ -246,7 +270,7 @@ def classical_margins(L, f_min: float = 0.1, f_max: float | None = None, npts: i
     if f_max is None:
         f_max = 0.5 / dt * 0.9999 if dt else 1e6
     w = 2 * np.pi * np.logspace(np.log10(f_min), np.log10(f_max), npts)
-    ev = _L_evaluator(L)
+    ev = evaluator or _L_evaluator(L)
     Lw = ev(w)
     mag = np.abs(Lw)
 
@@ -293,8 +317,14 @@ def loop_margins(G, K, names=None) -> list[Margins]:
     out = []
     for i in range(G.ninputs):
         L = _loop_at_input(G, K, i)
-        gm, pm, wpc, wgc = classical_margins(L)
-        a, dgm, dpm = disk_margin(L)
+        # one evaluator and one grid for both margins (the grid's 4000 resolvent solves were
+        # half of the design run's synthesis stage): the disk margin's grid ends where the
+        # classical one does, 1e-4 below the Nyquist frequency of a sampled loop (whose
+        # response is flat there: the peak of |S - 1/2| moves by ~1e-8 at most)
+        ev = _grid_memo(_L_evaluator(L))
+        dt = timebase(L)
+        gm, pm, wpc, wgc = classical_margins(L, evaluator=ev)
+        a, dgm, dpm = disk_margin(L, f_max=0.5 / dt * 0.9999 if dt else None, evaluator=ev)
         fac = 1.0 / (2 * math.pi) if not L.dt else 1.0 / (2 * math.pi)
         gm = float(gm) if gm is not None else math.inf
         out.append(

@@ -60,6 +60,33 @@ def test_margins_vs_stability_margins():
     assert m.phase_margin_deg == pytest.approx(pm2, rel=1e-6)
 
 
+def test_loop_margins_one_grid_for_both_margins(monkeypatch):
+    """loop_margins evaluates a sampled loop once on one 4000-point grid (the design run's
+    synthesis stage spent half its time on the two margins' grids) and gives the margins of
+    classical_margins and disk_margin called on their own: the disk margin's grid then ends
+    1e-4 below the Nyquist frequency, where the sampled response is flat."""
+    import synthesis.analysis as an
+
+    Lc = ct.ss(ct.tf([4e7, 4e10], [1.0, 600.0, 4e6, 0.0]))  # an integrator, a resonance
+    L = ct.c2d(Lc, 4e-5, "zoh")
+    ref_c, ref_d = classical_margins(L), disk_margin(L)
+    grids = []
+    real = an._L_evaluator
+
+    def counting(sys):
+        ev = real(sys)
+        return lambda w: (grids.append(np.size(w)) if np.size(w) > 1 else None) or ev(w)
+
+    monkeypatch.setattr(an, "_L_evaluator", counting)
+    m = loop_margins(L, ct.ss([], [], [], [[-1.0]], 4e-5))[0]
+    assert grids == [4000]
+    assert np.isfinite(ref_c[0]) and np.isfinite(ref_c[1]) and 0 < ref_d[0] < 2
+    assert m.gain_margin == pytest.approx(ref_c[0], rel=1e-9)
+    assert m.phase_margin_deg == pytest.approx(ref_c[1], rel=1e-9)
+    assert m.disk_alpha == pytest.approx(ref_d[0], rel=1e-9)
+    assert m.disk_phase_margin_deg == pytest.approx(ref_d[2], rel=1e-9)
+
+
 def test_disk_margin_integrator():
     # L = 1/s: S = s/(s+1), |S - 1/2| = 1/2 everywhere -> alpha = 2, PM = 90 deg, GM infinite
     a, gm, pm = disk_margin(ct.ss(ct.tf([1.0], [1.0, 0.0])))
