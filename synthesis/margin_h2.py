@@ -179,7 +179,8 @@ def ltr_plant(P, nmeas: int, ncon: int, variance: float, shaped: list[int] = (),
     """The design plant of loop-transfer recovery at control input ``control``.
 
     A fictitious white input of variance ``variance`` enters like that control (column
-    ``sqrt(variance) B2[:, control]``); each measurement in ``shaped`` (indices among the
+    ``sqrt(variance) B2[:, control]``, and ``D22``'s column into the measurements, but no
+    direct path into the performance outputs); each measurement in ``shaped`` (indices among the
     ``nmeas`` measurements) gets fictitious noise ``shape_gain σ_k`` through a second-order
     low-pass at ``shape_hz`` (``σ_k``: the measurement's own noise, the norm of its ``D21``
     row). The new inputs are inserted before the controls, the low-pass states appended.
@@ -189,7 +190,8 @@ def ltr_plant(P, nmeas: int, ncon: int, variance: float, shaped: list[int] = (),
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
     nw, ny0 = m - ncon, p - nmeas
     cols_B = [math.sqrt(variance) * B[:, nw + control]]
-    cols_D = [math.sqrt(variance) * D[:, nw + control]]
+    cols_D = [np.zeros(p)]  # no direct path to z (D11 = 0: only the filter sees it) ...
+    cols_D[0][ny0:] = math.sqrt(variance) * D[ny0:, nw + control]  # ... but to y like u
     blocks = []
     for k in shaped:
         sig = float(np.linalg.norm(D[ny0 + k, :nw]))
