@@ -38,10 +38,21 @@ values = [5e-7, 1e-6, 2e-6]
 """
 
 
+def _h2_design(strip):
+    """The strip design with the H2 optimum (``margin_design = "none"``), next to it."""
+    from study_fixtures import STRIP_DESIGN
+
+    h2 = strip.parent / "h2.toml"
+    h2.write_text(STRIP_DESIGN + '[synthesis]\nmargin_design = "none"\n')
+    return h2
+
+
 @pytest.fixture(scope="module")
 def effort_grid(strip):
-    """The effort-weight grid, serial executor: (result, study)."""
-    d = load_design(strip)
+    """The effort-weight grid, serial executor: (result, study). The H2 optimum
+    (``margin_design = "none"``): its PES is monotone in the effort weight, while the default
+    margin-constrained design starts its own effort-weight search there."""
+    d = load_design(_h2_design(strip))
     s = load_study(_study(strip.parent, EFFORT_GRID), d)
     return run_study(d, s, strip.parent / "effort", executor="serial", quiet=True), s
 
@@ -65,7 +76,8 @@ def test_sweep_of_a_synthesis_key_computes_the_shared_stages_once(effort_grid, s
     # the row of the default weight is the design run's summary
     from flexgage.pipeline import run_design
 
-    run = run_design(load_design(strip), strip.parent / "run", quiet=True, stop_after="synthesis")
+    run = run_design(load_design(strip.parent / "h2.toml"), strip.parent / "run", quiet=True,
+                     stop_after="synthesis")
     syn = json.loads((strip.parent / "run" / "synthesis.json").read_text())
     modes = json.loads((strip.parent / "run" / "modes.json").read_text())
     assert res.rows[1]["pes_sigma_nm"] == syn["pes_sigma_nm"]
@@ -188,7 +200,10 @@ def test_differential_evolution_with_a_margin_constraint(strip):
     from study_fixtures import STRIP_DESIGN
 
     white = strip.parent / "white.toml"
-    white.write_text(STRIP_DESIGN + '[synthesis]\ndisturbance_model = "white"\n')
+    # the H2 optimum (margin_design = "none"): the default margin-constrained design would
+    # meet its own targets whatever the effort weight
+    white.write_text(STRIP_DESIGN + '[synthesis]\ndisturbance_model = "white"\n'
+                     'margin_design = "none"\n')
     d = load_design(white)
     s = load_study(_study(strip.parent, OPT.format(method="differential_evolution", constraints="""
 [[constraints]]
@@ -217,7 +232,7 @@ min = 33.0
 
 
 def test_nelder_mead_keeps_every_evaluation(strip):
-    d = load_design(strip)
+    d = load_design(_h2_design(strip))  # the H2 optimum: PES monotone in the effort weight
     s = load_study(_study(strip.parent, OPT.format(method="nelder-mead", constraints="").replace(
         "popsize = 4\n", "").replace("maxiter = 2\n", "")), d)
     res = run_study(d, s, strip.parent / "nm", executor="serial", quiet=True)
