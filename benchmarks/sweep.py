@@ -82,6 +82,24 @@ def _cpu_seconds() -> tuple[float, float]:
     return own.ru_utime + own.ru_stime, kids.ru_utime + kids.ru_stime
 
 
+def _forkserver_cpu() -> float:
+    """User + system CPU seconds (s) of the process pool's fork server and of the workers
+    it has reaped (``/proc/PID/stat`` utime, stime, cutime, cstime): the pool's workers
+    are the fork server's children, not the driver's, and its own import of the stage code
+    is no task. 0 when no fork server runs."""
+    try:
+        from multiprocessing import forkserver
+
+        pid = forkserver._forkserver._forkserver_pid  # no public API for this
+        if not pid:
+            return 0.0
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return sum(int(x) for x in fields[11:15]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, AttributeError, ValueError, IndexError):
+        return 0.0
+
+
 @contextmanager
 def _one_cpu(pin: bool):
     """The serial baseline on one CPU: the placement stage sizes its thread pool by the
@@ -95,6 +113,54 @@ def _one_cpu(pin: bool):
     finally:
         if saved is not None:
             os.sched_setaffinity(0, saved)
+
+
+def _union_within(intervals: list[tuple[float, float]], a: float, b: float) -> float:
+    """Length (s) of the union of ``intervals`` clipped to [a, b]."""
+    iv = sorted((max(x, a), min(y, b)) for x, y in intervals if y > a and x < b)
+    total, end = 0.0, a
+    for x, y in iv:
+        x = max(x, end)
+        if y > x:
+            total, end = total + y - x, y
+    return total
+
+
+def idle_accounting(res, workers: int) -> list[str]:
+    """Where the workers' time went between the executor being ready and the last task
+    done: per worker process, busy (task wall time), waiting for its first task (start-up of
+    the fork server and the worker), gaps between tasks while some submitted task waited
+    (dispatch: the driver or the queue), gaps while no task was ready (a dependency stall:
+    every ready task ran elsewhere), and the tail after its last task. Lines of text."""
+    tl = res.timeline
+    if not tl or not tl["tasks"]:
+        return []
+    t_start, t_ready, t_done, t_closed, t_end = tl["marks"]
+    tasks = tl["tasks"]
+    waiting = [(sub, st) for _s, _w, sub, st, _d, _c in tasks]
+    by_worker: dict[str, list] = {}
+    for stage, w, sub, st, dur, cpu in tasks:
+        by_worker.setdefault(w, []).append((st, st + dur, stage, cpu))
+    lines = [f"  timeline: start-up {t_ready - t_start:.2f} s, tasks {t_done - t_ready:.2f} s, "
+             f"executor close {t_closed - t_done:.2f} s, tables + study.html {t_end - t_closed:.2f} s"]
+    idle_total = 0.0
+    for w, iv in sorted(by_worker.items()):
+        iv.sort()
+        busy = sum(e - s for s, e, _st, _c in iv)
+        cpu = sum(c for *_x, c in iv)
+        first = iv[0][0] - t_ready
+        gaps = [(iv[i][1], iv[i + 1][0]) for i in range(len(iv) - 1)]
+        gap = sum(max(0.0, b - a) for a, b in gaps)
+        dispatch = sum(_union_within(waiting, a, b) for a, b in gaps if b > a)
+        tail = t_done - iv[-1][1]
+        idle_total += first + gap + tail
+        lines.append(f"  worker {w}: {len(iv)} tasks, busy {busy:.2f} s (CPU {cpu:.2f} s), "
+                     f"first task after {first:.2f} s, gaps {gap:.2f} s (dispatch {dispatch:.2f}, "
+                     f"no task ready {gap - dispatch:.2f}), tail {tail:.2f} s")
+    missing = max(0, workers - len(by_worker))
+    lines.append(f"  worker idle time in the task window: {idle_total:.2f} s"
+                 + (f" ({missing} worker(s) ran no task)" if missing else ""))
+    return lines
 
 
 def main(argv=None) -> int:
@@ -123,10 +189,10 @@ def main(argv=None) -> int:
             out = Path(tmp) / name
             print(f"\n{name}: load before {_uptime()}", flush=True)
             with _one_cpu(name == "serial"):
-                t0, c0 = time.perf_counter(), _cpu_seconds()
+                t0, c0, f0 = time.perf_counter(), _cpu_seconds(), _forkserver_cpu()
                 res = run_study(design, study, out, executor=name,
                                 workers=None if name == "serial" else args.workers, quiet=True)
-                c1 = _cpu_seconds()
+                c1, pool_cpu = _cpu_seconds(), _forkserver_cpu() - f0
                 wall, driver_cpu, reaped_cpu = time.perf_counter() - t0, c1[0] - c0[0], c1[1] - c0[1]
                 t0 = time.perf_counter()
                 again = run_study(design, study, out, executor=name,
@@ -137,9 +203,15 @@ def main(argv=None) -> int:
             task_s = sum(s["seconds"] for s in res.counts["stages"].values())
             task_cpu = sum(s["cpu_seconds"] for s in res.counts["stages"].values())
             per_worker = sorted(res.counts["worker_cpu_seconds"].values(), reverse=True)
-            # serial: the tasks ran in the driver; otherwise the driver plus the workers' task
-            # CPU (a fork-server pool's workers are not the driver's children: rusage misses them)
-            cpu = driver_cpu if name == "serial" else driver_cpu + task_cpu
+            # serial: the tasks ran in the driver; process: the driver plus the fork server and
+            # its workers (all their CPU: tasks, start-up, figures); dask: the driver plus the
+            # workers' task CPU (the LocalCluster's worker processes are reaped children)
+            if name == "serial":
+                cpu = driver_cpu
+            elif name == "process" and pool_cpu > 0:
+                cpu = driver_cpu + pool_cpu
+            else:
+                cpu = driver_cpu + task_cpu
             w = 1 if name == "serial" else args.workers
             print(f"{name}: {res.executor}")
             print(f"  wall {wall:8.1f} s  (summed task time {task_s:.1f} s)  "
@@ -153,12 +225,16 @@ def main(argv=None) -> int:
                   f"{wall - eng - res.startup_seconds:.1f} s")
             print(f"  executor overhead per variant: {(eng - task_s / w) / n:6.3f} s "
                   f"(engine time - task time / workers)")
+            if name != "serial":
+                print("\n".join(idle_accounting(res, args.workers)))
             print(f"  CPU time (driver + tasks) {cpu:.1f} s = {cpu / n:.2f} s per variant; "
                   f"CPU / wall = {cpu / wall:.2f} cores; driver {driver_cpu:.1f} s")
             print(f"  task CPU {task_cpu:.1f} s, by worker process "
                   f"{', '.join(f'{c:.1f}' for c in per_worker)} s; by stage "
                   + ", ".join(f"{k} {c['cpu_seconds']:.1f}" for k, c in res.counts["stages"].items())
-                  + f" s; reaped child processes {reaped_cpu:.1f} s")
+                  + f" s; reaped child processes {reaped_cpu:.1f} s"
+                  + (f"; fork server + pool workers {pool_cpu:.1f} s (of which not in tasks "
+                     f"{pool_cpu - task_cpu:.1f} s)" if name == "process" else ""))
             cpu_runs[name] = (cpu, driver_cpu, per_worker)
             print(f"  rerun on the full cache: {warm:.1f} s, engine {again.engine_seconds:.1f} s = "
                   f"{again.engine_seconds / n:.3f} s per variant ({again.counts['reused']} tasks "

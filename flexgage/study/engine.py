@@ -51,6 +51,7 @@ class _Node:
     variants: set[int] = field(default_factory=set)
     state: str = "pending"  # pending, submitted, done
     result: TaskResult | None = None
+    submitted: float = 0.0  # time.time() of the submission (its inputs exist from then on)
 
 
 @dataclass
@@ -87,6 +88,9 @@ class Engine:
         self.counts: dict[str, StageCounts] = {}
         self.worker_cpu: dict[str, float] = {}  # task CPU seconds by worker process
         self.driver_seconds = 0.0
+        #: per computed or reused task: (stage, worker, submitted, started, seconds, cpu
+        #: seconds), times in s since the epoch -- where the workers were busy or waiting
+        self.timeline: list[tuple[str, str, float, float, float, float]] = []
         self.label = ""  # shown before the task counts (an optimizer's generation)
 
     # -- planning ---------------------------------------------------------------------------
@@ -140,6 +144,7 @@ class Engine:
                 if all(self.nodes[d].state == "done" for d in deps):
                     pending.discard(key)
                     node.state = "submitted"
+                    node.submitted = time.time()
                     fut = self.executor.submit(run_stage, node.stage, node.key, node.inputs,
                                                node.upstream, str(self.cache_root),
                                                key=f"{node.stage}-{node.key}")
@@ -175,6 +180,8 @@ class Engine:
         c.seconds += r.seconds
         c.cpu_seconds += r.cpu_seconds
         self.worker_cpu[r.worker] = self.worker_cpu.get(r.worker, 0.0) + r.cpu_seconds
+        self.timeline.append((node.stage, r.worker, node.submitted, r.started, r.seconds,
+                              r.cpu_seconds))
         if r.status != "ok":
             c.failed += 1
         elif r.reused:

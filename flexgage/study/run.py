@@ -47,6 +47,10 @@ class StudyResult:
     best: dict[str, Any] | None = None
     optimizer: dict[str, Any] | None = None
     best_toml: str | None = None
+    #: ``tasks``: :attr:`Engine.timeline`; ``marks``: time.time() of the run's start, the
+    #: executor ready, the tasks done, the executor closed, the folder written (s since the
+    #: epoch)
+    timeline: dict[str, Any] = field(default_factory=dict)
 
     @property
     def failed(self) -> list[dict[str, Any]]:
@@ -76,7 +80,7 @@ def run_study(design: Design, study: Study, out: str | Path, *, executor: str = 
         Bad executor options, an unreachable scheduler, an output folder that is not a
         flexgage results folder; failing variants do not raise (they are rows).
     """
-    t0 = time.perf_counter()
+    t0, epoch0 = time.perf_counter(), time.time()
     outp = Path(out).expanduser().absolute()
     check_output_dir(outp)
     cache_root = flexgage_cache_root(outp, cache_dir)
@@ -86,6 +90,7 @@ def run_study(design: Design, study: Study, out: str | Path, *, executor: str = 
     t_start = time.perf_counter()
     with make_executor(executor, workers, scheduler) as ex:
         startup = time.perf_counter() - t_start
+        epoch_ready = time.time()
         prog.message(f"{_describe(study)} on {ex.describe()}")
         engine = Engine(ex, cache_root, through=study.options["through"], progress=prog)
         variants: list[Variant] = []
@@ -120,9 +125,11 @@ def run_study(design: Design, study: Study, out: str | Path, *, executor: str = 
                 vs.append(v)
             variants = vs
             engine.run(vs)
+        epoch_engine = time.time()
         executor_text = ex.describe()
         kept = _keep_results(study, ex, variants, outp, cache_root, prog) \
             if study.options["keep_results"] else {}
+    epoch_closed = time.time()
     rows = [engine.row(v) for v in variants]
     best = None
     if study.kind == "optimize":
@@ -137,6 +144,9 @@ def run_study(design: Design, study: Study, out: str | Path, *, executor: str = 
     result = StudyResult(outp, rows, cols, engine.summary(), executor_text, seconds,
                          engine.driver_seconds, startup, engine.errors, best, optimizer)
     _write(result, study, engine, variants, kept)
+    result.timeline = {"tasks": engine.timeline,
+                       "marks": (epoch0, epoch_ready, epoch_engine, epoch_closed,
+                                 time.time())}
     prog.done(f"{len(rows)} variants, {len(result.failed)} failed, "
               f"{result.counts['computed']} tasks computed, {result.counts['reused']} reused, "
               f"{seconds:.1f} s")

@@ -46,7 +46,8 @@ class TaskResult:
     the value came from the cache (resumed studies, stages shared across studies).
     ``seconds`` is the task's wall time (s) and ``cpu_seconds`` the CPU time (user + system,
     s) of the process that ran it, over the task; ``worker`` names that process
-    (``host:pid``). Neither enters the study's table.
+    (``host:pid``) and ``started`` is the task's start (``time.time()``, s since the epoch:
+    the study's timeline of busy workers). None of these enters the study's table.
     """
 
     stage: str
@@ -59,6 +60,7 @@ class TaskResult:
     seconds: float = 0.0
     cpu_seconds: float = 0.0
     worker: str = ""
+    started: float = 0.0
     warnings: list[str] = field(default_factory=list)
 
 
@@ -150,7 +152,8 @@ def run_stage(stage: str, key: str, inputs: dict[str, Any], upstream: dict[str, 
     Never raises for a failing stage: errors come back in :class:`TaskResult`.
     """
     t0, c0 = time.perf_counter(), time.process_time()
-    res = TaskResult(stage, key, "ok", worker=f"{socket.gethostname()}:{os.getpid()}")
+    res = TaskResult(stage, key, "ok", worker=f"{socket.gethostname()}:{os.getpid()}",
+                     started=time.time())
     log = logging.getLogger("flexgage")
     level = log.level
     log.setLevel(logging.ERROR)  # quiet workers: the driver reports

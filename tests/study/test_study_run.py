@@ -58,6 +58,15 @@ def test_sweep_of_a_synthesis_key_computes_the_shared_stages_once(effort_grid, s
     cpu = sum(v["cpu_seconds"] for v in st.values())
     assert res.counts["worker_cpu_seconds"] == pytest.approx({f"{socket.gethostname()}:{os.getpid()}": cpu})
     assert 0 < cpu
+    # the timeline (benchmarks/sweep.py's idle accounting): every task once, in the driver,
+    # one after the other, between the executor's start and the end of the tasks
+    marks, tl = res.timeline["marks"], res.timeline["tasks"]
+    assert list(marks) == sorted(marks) and len(tl) == res.counts["tasks"] == 6
+    assert sorted(t[0] for t in tl) == sorted(["mesh", "modes", "placement"] + ["synthesis"] * 3)
+    spans = sorted((t[3], t[3] + t[4]) for t in tl)
+    assert marks[1] <= spans[0][0] and spans[-1][1] <= marks[2]
+    assert all(a[1] <= b[0] for a, b in zip(spans, spans[1:]))  # serial: no overlap
+    assert all(t[2] <= t[3] for t in tl)  # submitted before started
     # the same modes and gage for all, and a costlier VCM voltage gives a larger PES
     assert len({r["f_T1_hz"] for r in res.rows}) == 1 and len({r["gage_element"] for r in res.rows}) == 1
     pes = [r["pes_sigma_nm"] for r in res.rows]
