@@ -135,14 +135,15 @@ def idle_accounting(res, workers: int) -> list[str]:
     tl = res.timeline
     if not tl or not tl["tasks"]:
         return []
-    t_start, t_ready, t_done, t_closed, t_end = tl["marks"]
+    t_start, t_ready, t_done, t_figs, t_closed, t_end = tl["marks"]
     tasks = tl["tasks"]
     waiting = [(sub, st) for _s, _w, sub, st, _d, _c in tasks]
     by_worker: dict[str, list] = {}
     for stage, w, sub, st, dur, cpu in tasks:
         by_worker.setdefault(w, []).append((st, st + dur, stage, cpu))
     lines = [f"  timeline: start-up {t_ready - t_start:.2f} s, tasks {t_done - t_ready:.2f} s, "
-             f"executor close {t_closed - t_done:.2f} s, tables + study.html {t_end - t_closed:.2f} s"]
+             f"rows + statistics {t_figs - t_done:.2f} s, figures on the executor + close "
+             f"{t_closed - t_figs:.2f} s, tables + study.html {t_end - t_closed:.2f} s"]
     idle_total = 0.0
     for w, iv in sorted(by_worker.items()):
         iv.sort()
@@ -235,7 +236,7 @@ def main(argv=None) -> int:
                   + f" s; reaped child processes {reaped_cpu:.1f} s"
                   + (f"; fork server + pool workers {pool_cpu:.1f} s (of which not in tasks "
                      f"{pool_cpu - task_cpu:.1f} s)" if name == "process" else ""))
-            cpu_runs[name] = (cpu, driver_cpu, per_worker)
+            cpu_runs[name] = (cpu, driver_cpu, per_worker, task_cpu)
             print(f"  rerun on the full cache: {warm:.1f} s, engine {again.engine_seconds:.1f} s = "
                   f"{again.engine_seconds / n:.3f} s per variant ({again.counts['reused']} tasks "
                   f"reused, {again.counts['computed']} computed)")
@@ -248,14 +249,19 @@ def main(argv=None) -> int:
                   f"of the machine as much as the executor)")
         serial_cpu = cpu_runs["serial"][0]
         print("\nfrom CPU times (load-independent: what each core would have to do):")
-        for name, (cpu, driver_cpu, per_worker) in cpu_runs.items():
+        serial_task = cpu_runs["serial"][3]
+        for name, (cpu, driver_cpu, per_worker, task_cpu) in cpu_runs.items():
             if name == "serial":
                 continue
             busiest = per_worker[0] if per_worker else 0.0
+            machinery = (cpu - task_cpu) - (serial_cpu - serial_task)
             print(f"  {name:<8} executor CPU overhead {(cpu - serial_cpu) / n:+6.3f} s per "
-                  f"variant; estimated speedup on {args.workers} free cores "
-                  f"{serial_cpu / (busiest + driver_cpu):5.2f}x = serial CPU / (busiest "
-                  f"worker's task CPU + all driver CPU)")
+                  f"variant = machinery {machinery / n:+6.3f} (CPU outside the tasks, over the "
+                  f"serial run's: driver, fork server, workers) + the tasks' own "
+                  f"{(task_cpu - serial_task) / n:+6.3f} (the same tasks, two at a time; the "
+                  f"serial run's include the import of the stage code); estimated speedup on "
+                  f"{args.workers} free cores {serial_cpu / (busiest + driver_cpu):5.2f}x = "
+                  f"serial CPU / (busiest worker's task CPU + all driver CPU)")
     tables = {k: (v[4], v[5]) for k, v in results.items()}
     same = len({t for t in tables.values()}) == 1
     print(f"tables byte-identical across {', '.join(tables)}: {same}")

@@ -128,11 +128,15 @@ class Executor:
 
 
 #: Imported once by the fork server, so that its workers start with what the stage tasks
-#: import (2.5 s of CPU per worker otherwise, on its first task). Imports only: the fork
-#: server computes nothing (no OpenMP pool). A missing optional module is skipped.
+#: import (2.5 s of CPU per worker otherwise, on its first task) -- the last line: what the
+#: first mesh, modes, placement and synthesis task and a figure of the page import on
+#: demand (measured: 0.7 s of CPU per worker at load 7). Imports only: the fork server
+#: computes nothing (no OpenMP pool). A missing optional module is skipped.
 _PRELOAD = ("flexgage.study.tasks", "flexgage.pipeline", "flexgage.stages", "meshes.read",
             "meshes.suspension_gmsh", "fem.modal_analysis", "fem.file_model", "fem.factor",
-            "placement.run", "placement.lqg", "synthesis", "synthesis.plant", "synthesis.lqg")
+            "placement.run", "placement.lqg", "synthesis", "synthesis.plant", "synthesis.lqg",
+            "gmsh", "threadpoolctl", "pypardiso", "pyarrow.parquet", "meshio", "placement.report",
+            "synthesis.hdd.drive", "synthesis.hdd.ieej", "flexgage.study.report")
 
 
 def _pool_context() -> Any:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import shutil
 import sys
 import time
+import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -48,8 +49,8 @@ class StudyResult:
     optimizer: dict[str, Any] | None = None
     best_toml: str | None = None
     #: ``tasks``: :attr:`Engine.timeline`; ``marks``: time.time() of the run's start, the
-    #: executor ready, the tasks done, the executor closed, the folder written (s since the
-    #: epoch)
+    #: executor ready, the tasks done, the figures' start, the executor closed (figures
+    #: drawn), the folder written (s since the epoch)
     timeline: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -129,24 +130,29 @@ def run_study(design: Design, study: Study, out: str | Path, *, executor: str = 
         executor_text = ex.describe()
         kept = _keep_results(study, ex, variants, outp, cache_root, prog) \
             if study.options["keep_results"] else {}
-    epoch_closed = time.time()
-    rows = [engine.row(v) for v in variants]
-    best = None
-    if study.kind == "optimize":
-        from .optimize import best_row, feasible
+        rows = [engine.row(v) for v in variants]
+        best = None
+        if study.kind == "optimize":
+            from .optimize import best_row, feasible
 
-        for r in rows:
-            r["objective"] = columns.evaluate(study.options["objective"], r)
-            r["feasible"] = feasible(study, r)
-        best = best_row(study, rows)
-    cols = columns.order_columns(study.names, _extra_columns(study), rows)
-    seconds = time.perf_counter() - t0
-    result = StudyResult(outp, rows, cols, engine.summary(), executor_text, seconds,
-                         engine.driver_seconds, startup, engine.errors, best, optimizer)
-    _write(result, study, engine, variants, kept)
+            for r in rows:
+                r["objective"] = columns.evaluate(study.options["objective"], r)
+                r["feasible"] = feasible(study, r)
+            best = best_row(study, rows)
+        cols = columns.order_columns(study.names, _extra_columns(study), rows)
+        seconds = time.perf_counter() - t0
+        result = StudyResult(outp, rows, cols, engine.summary(), executor_text, seconds,
+                             engine.driver_seconds, startup, engine.errors, best, optimizer)
+        from .report import study_analysis
+
+        stats = study_analysis(study, rows)
+        epoch_figures = time.time()
+        images = _draw_figures(ex, study, rows, stats, _mesh_arrays(engine, variants), prog)
+    epoch_closed = time.time()
+    _write(result, study, engine, variants, kept, stats, images)
     result.timeline = {"tasks": engine.timeline,
-                       "marks": (epoch0, epoch_ready, epoch_engine, epoch_closed,
-                                 time.time())}
+                       "marks": (epoch0, epoch_ready, epoch_engine, epoch_figures,
+                                 epoch_closed, time.time())}
     prog.done(f"{len(rows)} variants, {len(result.failed)} failed, "
               f"{result.counts['computed']} tasks computed, {result.counts['reused']} reused, "
               f"{seconds:.1f} s")
@@ -186,6 +192,28 @@ def _keep_results(study: Study, ex: Any, variants: list[Variant], out: Path, cac
     return failed
 
 
+def _draw_figures(ex: Any, study: Study, rows: list[dict[str, Any]], stats: dict[str, Any],
+                  mesh: tuple | None, prog: Progress) -> dict[tuple[str, int], str]:
+    """The figures of ``study.html`` drawn on the study's executor, as many at a time as it
+    has workers (matplotlib is single-threaded: on a process pool the page's figures take
+    about 1/workers of the time). Same PNG bytes whatever the executor. By slot
+    (:func:`flexgage.study.report.figure_jobs`)."""
+    from .report import draw_figure, figure_jobs
+
+    jobs = figure_jobs(study, rows, stats, mesh)
+    run = uuid.uuid4().hex[:12]  # a shared Dask scheduler deduplicates by key
+    futs = {ex.submit(draw_figure, name, args, key=f"figure-{slot[0]}-{slot[1]}-{run}"): slot
+            for slot, name, args in jobs}
+    images: dict[tuple[str, int], str] = {}
+    pending = list(futs)
+    while pending:
+        finished, pending = ex.wait_first(pending)
+        for f in finished:
+            images[futs[f]] = ex.result(f)
+        prog.update(len(images), len(jobs), f"figures {len(images)}/{len(jobs)}")
+    return images
+
+
 def _mesh_arrays(engine: Engine, variants: list[Variant]) -> tuple | None:
     """(nodes, conn) of the first successful variant's modes value, for the gage map."""
     from ..cache import Cache
@@ -204,13 +232,13 @@ def _mesh_arrays(engine: Engine, variants: list[Variant]) -> tuple | None:
 
 
 def _write(result: StudyResult, study: Study, engine: Engine, variants: list[Variant],
-           kept: dict[int, str]) -> None:
+           kept: dict[int, str], stats: dict[str, Any],
+           images: dict[tuple[str, int], str]) -> None:
     from ..serialize import json_text
-    from .report import render_study_html, study_analysis
+    from .report import render_study_html
     from .table import csv_text, write_parquet
 
     rows, cols = result.rows, result.columns
-    stats = study_analysis(study, rows)
     if result.best is not None:
         result.best_toml = best_design_toml(study, variants[result.best["variant"]])
     with ResultsFolder(result.out) as rf:
@@ -232,8 +260,7 @@ def _write(result: StudyResult, study: Study, engine: Engine, variants: list[Var
             "errors": [{"stage": e.stage, "key": e.key, "reason": e.reason, "traceback": e.detail}
                        for e in engine.errors],
         }))
-        rf.write_text("study.html", render_study_html(study, result, stats,
-                                                      _mesh_arrays(engine, variants)))
+        rf.write_text("study.html", render_study_html(study, result, stats, images))
         staging = result.out.parent / f".{result.out.name}.variants-staging"
         if study.options["keep_results"] and staging.is_dir():
             for d in sorted(staging.iterdir()):

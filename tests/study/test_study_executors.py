@@ -1,6 +1,6 @@
 """The same study on every executor gives byte-identical tables: serial, a process pool, and
 a real Dask cluster (a ``dask scheduler`` and two ``dask worker`` processes started here on
-localhost); a study killed with SIGKILL and started again recomputes only what is missing."""
+localhost), and the same figures on the page; a study killed with SIGKILL and started again recomputes only what is missing."""
 
 from __future__ import annotations
 
@@ -111,6 +111,12 @@ def test_tables_are_byte_identical_across_executors(grid, dask_cluster, tmp_path
             assert (out[name] / f).read_bytes() == ref, (name, f)
     rows = (out["serial"] / "study.csv").read_text().splitlines()
     assert len(rows) == 3 and all(",ok,," in r for r in rows[1:])
+    # the page's figures, drawn on the executor's workers, are the driver's to the byte
+    import re
+
+    imgs = {n: re.findall(r'src="(data:image/png;base64,[^"]+)"', (out[n] / "study.html").read_text())
+            for n in runs}
+    assert len(imgs["serial"]) >= 3 and imgs["process"] == imgs["serial"] == imgs["dask"]
 
 
 def test_resume_after_sigkill_recomputes_only_the_missing_tasks(grid, tmp_path):

@@ -64,7 +64,7 @@ def test_sweep_of_a_synthesis_key_computes_the_shared_stages_once(effort_grid, s
     assert list(marks) == sorted(marks) and len(tl) == res.counts["tasks"] == 6
     assert sorted(t[0] for t in tl) == sorted(["mesh", "modes", "placement"] + ["synthesis"] * 3)
     spans = sorted((t[3], t[3] + t[4]) for t in tl)
-    assert marks[1] <= spans[0][0] and spans[-1][1] <= marks[2]
+    assert len(marks) == 6 and marks[1] <= spans[0][0] and spans[-1][1] <= marks[2]
     assert all(a[1] <= b[0] for a, b in zip(spans, spans[1:]))  # serial: no overlap
     assert all(t[2] <= t[3] for t in tl)  # submitted before started
     # the same modes and gage for all, and a costlier VCM voltage gives a larger PES
