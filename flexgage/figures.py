@@ -125,9 +125,15 @@ def freq_response(A, B, C, D, w, dt: float | None = None) -> np.ndarray:
     return C[None] @ X + D[None]
 
 
+#: Fixed margins (left, right, bottom, top, gap; inches) of the two-row frequency plots:
+#: room for 5-character tick labels and an axis label on the left, the x labels below, the
+#: title above (:func:`flexgage.serialize.figure`).
+_TWO_ROWS = (0.85, 0.15, 0.55, 0.35, 0.12)
+
+
 def bode_figure(w_hz, curves: dict[str, np.ndarray], title: str):
     """Bode magnitude (dB) and phase (deg) of complex responses ``curves``."""
-    fig = figure(6.4, 4.6)
+    fig = figure(6.4, 4.6, margins=_TWO_ROWS, rows=2)
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     for name, h in curves.items():
         h = np.asarray(h)
@@ -162,7 +168,7 @@ def sensitivity_figure(w_hz, S: np.ndarray, T: np.ndarray, title: str):
 def pes_figure(w_hz, psd_open: np.ndarray | None, psd_closed: np.ndarray, sigma_nm: float,
                title: str):
     """PES power spectral density (nm²/Hz) and its cumulative σ (nm)."""
-    fig = figure(6.4, 4.2)
+    fig = figure(6.4, 4.2, margins=_TWO_ROWS, rows=2)
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     if psd_open is not None:
         ax1.loglog(w_hz, psd_open, label="open loop (windage on the head)", color="0.5")

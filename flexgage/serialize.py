@@ -66,12 +66,26 @@ def _json_default(obj: Any) -> Any:
     raise TypeError(f"not JSON serializable: {type(obj).__name__}")
 
 
-def figure(width: float = 6.4, height: float = 4.0):
-    """A new matplotlib Figure on an Agg canvas (no pyplot, no global state)."""
+def figure(width: float = 6.4, height: float = 4.0,
+           margins: tuple[float, float, float, float, float] | None = None, rows: int = 1):
+    """A new matplotlib Figure on an Agg canvas (no pyplot, no global state), ``width`` x
+    ``height`` inches, laid out by matplotlib's constrained layout; or, with ``margins``
+    ``(left, right, bottom, top, gap)`` in inches (``gap`` between the ``rows`` of a subplot
+    grid), with those fixed margins (no layout
+    engine: it was half the drawing time of a two-row figure with log axes, 0.58 -> 0.19 s
+    CPU for the Bode plot; the figures that use it are checked for clipping by
+    ``tests/app/test_app_figures_layout.py``)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(width, height), layout="constrained")
+    if margins is None:
+        fig = Figure(figsize=(width, height), layout="constrained")
+    else:
+        left, right, bottom, top, gap = margins
+        fig = Figure(figsize=(width, height))
+        axes_h = (height - bottom - top - (rows - 1) * gap) / rows  # inches per row
+        fig.subplots_adjust(left=left / width, right=1 - right / width, bottom=bottom / height,
+                            top=1 - top / height, hspace=gap / axes_h)
     FigureCanvasAgg(fig)
     return fig
 
