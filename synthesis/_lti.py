@@ -259,6 +259,22 @@ def _p2(x: float) -> float:
     return float(2.0 ** np.round(np.log2(x))) if x > 0 and np.isfinite(x) else 1.0
 
 
+def _inverse(M: np.ndarray) -> np.ndarray:
+    """Pseudo-inverse of a symmetric positive semidefinite ``M`` (k x k), cut relative to
+    each channel's own scale: ``M = S N S`` with ``S = diag(M)^1/2``, ``M^+ = S^-1 N^+ S^-1``.
+
+    Not ``pinv(M)``: its cutoff is relative to the largest singular value, and after the
+    per-channel scaling a weak measurement (a gage that sees almost no strain) gives one
+    channel a noise covariance ~1e16 times the others' -- ``pinv`` then drops the *strong*
+    channels and the scalars of :func:`scale_plant` are off by orders of magnitude."""
+    d = np.sqrt(np.clip(np.diag(M), 0.0, None))
+    s = np.where(d > 0, 1.0 / np.where(d > 0, d, 1.0), 0.0)
+    try:
+        return s[:, None] * np.linalg.pinv(s[:, None] * M * s[None, :], hermitian=True) * s[None, :]
+    except np.linalg.LinAlgError:  # pragma: no cover - SVD of a tiny matrix
+        return np.zeros_like(M)
+
+
 def scale_plant(A, B, C, D, part: Partition, balance: bool = True):
     """Rescale signals and states of a generalized plant for well-conditioned synthesis.
 
@@ -296,11 +312,8 @@ def scale_plant(A, B, C, D, part: Partition, balance: bool = True):
         As, t = A, np.ones(A.shape[0])
     B1, B2 = Bs[:, : part.nw], Bs[:, part.nw :]
     C1, C2 = Cs[: part.nz], Cs[part.nz :]
-    try:
-        G = B2 @ np.linalg.pinv(D12.T @ D12) @ B2.T
-        V = C2.T @ np.linalg.pinv(D21 @ D21.T) @ C2
-    except np.linalg.LinAlgError:  # pragma: no cover - pinv of a tiny matrix
-        G = V = np.zeros_like(As)
+    G = B2 @ _inverse(D12.T @ D12) @ B2.T
+    V = C2.T @ _inverse(D21 @ D21.T) @ C2
     q, gn = nrm(C1.T @ C1), nrm(G)
     pn, vn = nrm(B1 @ B1.T), nrm(V)
     cz = _p2((q / gn) ** 0.25) if q and gn else _p2(max(nrm(C1), nrm(D11), nrm(D12), 1e-300))

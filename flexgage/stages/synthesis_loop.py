@@ -281,9 +281,9 @@ def gage_comparison(spec: Mapping[str, Any], modal, method: str, f_hz: np.ndarra
                 K, _, _ = design(method, P, info)
                 ev = evaluate(P, info, K, f_hz)
             except SynthesisError as exc:
-                # a comparison loop the library cannot design (e.g. a gage that sees almost
-                # no strain makes the filter Riccati ill-conditioned): that row says why and
-                # its summary keys are None; the run's own design is not affected
+                # a comparison loop the library cannot design (e.g. a Riccati equation that
+                # fails its residual check): that row says why and its summary keys are
+                # None; the run's own design is not affected
                 row["error"] = str(exc).splitlines()[0]
                 summary.update({key.format(case=case): None for key in SUMMARY_KEYS})
                 continue

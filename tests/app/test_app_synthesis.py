@@ -177,19 +177,30 @@ def test_app_gage_worth(small_run):
     assert frag["pes_3sigma_poor_gage_nm"] == f["pes_3sigma_poor_gage_nm"]
 
 
-def test_app_gage_worth_poor_gage_that_cannot_be_designed(tmp_path):
-    """With criteria that give no observability measure (``lqg_exact`` alone) the poor gage is
-    the map's worst element, which sees almost no strain: its H2 filter Riccati equation is
-    ill-conditioned and the library refuses it. That comparison row then says why, its
-    summary keys are None, and the run — whose own design is the best gage's — completes
-    (it used to fail as a whole: every variant of benchmarks/sweep.py's study did)."""
-    text = SMALL.replace("[placement]\n", '[placement]\ncriteria = ["lqg_exact"]\n')
-    (tmp_path / "d.toml").write_text(text)
+def test_app_gage_worth_poor_gage_that_cannot_be_designed(tmp_path, monkeypatch):
+    """A comparison loop the library cannot design does not fail the run: that row says why
+    ("not designed: ..." in the report), its summary keys are None, and the run's own design
+    (the best gage's) completes. The refusal is injected for the poor gage's plant: the real
+    case that found this (``criteria = ["lqg_exact"]``, whose poor gage is the map's worst
+    element) is designed since the channel-scaling fix, see
+    tests/synthesis/test_syn_units.py::test_h2syn_measurement_that_sees_almost_nothing."""
+    import flexgage.stages.synthesis_loop as loop
+    from synthesis.errors import SynthesisError
+
+    real_plant = loop.plant
+
+    def plant(spec, modal, gages, **kw):
+        if any("rule" in g for g in gages):  # the poor gage's dict carries the map's rule
+            raise SynthesisError("discrete H2 filter Riccati (Chen 4.86): refused (injected)")
+        return real_plant(spec, modal, gages, **kw)
+
+    monkeypatch.setattr(loop, "plant", plant)
+    (tmp_path / "d.toml").write_text(SMALL)
     res = run_design(load_design(tmp_path / "d.toml"), tmp_path / "res", quiet=True)
     f = res.values["synthesis"].figures
     rows = {r["case"]: r for r in f["gage_comparison"]}
-    assert rows["poor_gage"]["map"]["rule"] == "worst"
     assert "Riccati" in rows["poor_gage"]["error"] and "pes_3sigma_nm" not in rows["poor_gage"]
     assert f["pes_3sigma_poor_gage_nm"] is None and f["phase_margin_poor_gage_deg"] is None
     assert isinstance(f["pes_3sigma_best_gage_nm"], float) and f["pes_3sigma_nm"] == f["pes_3sigma_best_gage_nm"]
+    assert isinstance(f["pes_3sigma_no_gage_nm"], float)
     assert "not designed: discrete H2 filter Riccati" in (tmp_path / "res" / "report.html").read_text()

@@ -93,3 +93,35 @@ def test_lmi_routes_si_equals_nm():
         b = fn(Qn, 1, 1, method="lmi")
         assert b.gamma == pytest.approx(NM * a.gamma, rel=2e-3)
         assert a.gamma == pytest.approx(fn(Q, 1, 1).gamma, rel=2e-3)
+
+
+def _plant_with_weak_gage(weak):
+    """A VCM double integrator with one lightly damped mode (SI: m, A; 40 kHz): PES and a
+    second measurement ``weak`` times the mode's displacement, each with its own noise."""
+    import control as ct
+
+    w, z = 2 * np.pi * 5e3, 0.01
+    Ac = np.array([[0, 1, 0, 0], [0, 0, 0, 0], [0, 0, 0, 1], [0, 0, -w**2, -2 * z * w]])
+    Bu = np.array([[0], [30.0], [0], [3e5]])
+    sysd = ct.c2d(ct.ss(Ac, Bu, np.eye(4), 0), 2.5e-5)
+    A, Bu = sysd.A, sysd.B
+    Cpes = np.array([[1.0, 0, 1e-3, 0]])
+    C2 = np.vstack([Cpes, weak * np.array([[0, 0, 1.0, 0]])])
+    B1 = np.hstack([Bu * 0.05, np.zeros((4, 2))])  # w = [input disturbance, PES noise, gage noise]
+    C1 = np.vstack([Cpes, np.zeros((1, 4))])  # z = [PES, effort]
+    D = np.block([[np.zeros((2, 3)), np.array([[0], [1e-6]])],
+                  [np.array([[0, 2e-9, 0], [0, 0, 1e-6]]), np.zeros((2, 1))]])
+    return ct.ss(A, np.hstack([B1, Bu]), np.vstack([C1, C2]), D, 2.5e-5)
+
+
+@pytest.mark.parametrize("weak", [1e-9, 1e-14, 1e-16])
+def test_h2syn_measurement_that_sees_almost_nothing(weak):
+    """A measurement that sees (almost) nothing is worth (almost) nothing: h2syn gives the
+    H2 norm of the loop without it. The per-channel scaling gives such a channel a noise
+    covariance ~1e16 times the PES's; a pseudo-inverse cut relative to the largest singular
+    value dropped the PES channel from the Hamiltonian balancing and the filter Riccati
+    equation failed its residual check (the default run's poor-gage loop did this: failed at
+    1e-14 and 1e-16 before the fix). Tolerance 1e-9: the norms agree to Riccati accuracy."""
+    g0 = h2syn(_plant_with_weak_gage(0.0), 2, 1).gamma
+    g = h2syn(_plant_with_weak_gage(weak), 2, 1).gamma
+    assert g <= g0 * (1 + 1e-12) and g == pytest.approx(g0, rel=1e-9)
