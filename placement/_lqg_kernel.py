@@ -32,60 +32,277 @@ def sweeps_kernel(e, u, W, h1, h2, tol, max_sweeps, out, ok):
         batched numpy path counts them.
     """
     B, n = u.shape
-    tol2 = tol * tol
     y = np.empty(2 * n)
     xr = np.empty(2 * n)
     worst = 0
     for b in range(B):
         for p in range(n):
             out[b, p] = u[b, p]
-        used = max_sweeps
-        conv = False
-        d2prev = np.inf
-        for k in range(1, max_sweeps + 1):
-            for p in range(n):
-                xr[2 * p] = out[b, p].real
-                xr[2 * p + 1] = out[b, p].imag
-            y[:] = 0.0
-            for i in range(2 * n):  # y = xr @ W, rows of W innermost (contiguous)
-                xi = xr[i]
-                for j in range(2 * n):
-                    y[j] += xi * W[i, j]
-            d2 = 0.0
-            u2 = 0.0
-            finite = True
-            for p in range(n):
-                t = 1.0 - complex(y[2 * p], y[2 * p + 1])
-                x = out[b, p]
-                G = x * t - e[b, p]
-                Gu = t - h1[p] * x
-                Gub = h2[p] * x
-                det = (Gu.real * Gu.real + Gu.imag * Gu.imag) - (Gub.real * Gub.real + Gub.imag * Gub.imag)
-                # Wirtinger Newton step of G(u, conj u) = 0, dG/du = Gu, dG/dconj(u) = -Gub
-                delta = -(Gu.conjugate() * G + Gub * G.conjugate()) / det
-                x = x + delta
-                out[b, p] = x
-                dd = delta.real * delta.real + delta.imag * delta.imag
-                uu = x.real * x.real + x.imag * x.imag
-                if not (np.isfinite(dd) and np.isfinite(uu)):
-                    finite = False
-                if dd > d2:
-                    d2 = dd
-                if uu > u2:
-                    u2 = uu
-            if not finite:
-                break  # stays non-finite: not converged, as in the numpy path
-            # the step, and for a linearly converging candidate the error left after it
-            # (step x rho / (1 - rho), rho = ratio of the last two steps), below tol
-            if d2 <= tol2 * u2:
-                rho = np.sqrt(d2 / d2prev) if d2prev > 0.0 else 0.0
-                f = rho / (1.0 - rho) if rho < 1.0 else np.inf
-                if d2 * max(1.0, f * f) <= tol2 * u2:
-                    conv = True
-                    used = k
-                    break
-            d2prev = d2
+        conv, used = _sweep_one(e[b], out[b], W, h1, h2, tol, max_sweeps, y, xr)
         ok[b] = conv
         if used > worst:
             worst = used
+    return worst
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _sweep_one(e, x, W, h1, h2, tol, max_sweeps, y, xr):
+    """The sweeps of one candidate: ``e`` (n,) complex, ``x`` (n,) complex start, overwritten
+    by the last iterate; ``y``, ``xr`` (2n,) work space. Returns (converged, sweeps used)."""
+    n = x.size
+    tol2 = tol * tol
+    used = max_sweeps
+    conv = False
+    d2prev = np.inf
+    for k in range(1, max_sweeps + 1):
+        for p in range(n):
+            xr[2 * p] = x[p].real
+            xr[2 * p + 1] = x[p].imag
+        y[:] = 0.0
+        for i in range(2 * n):  # y = xr @ W, rows of W innermost (contiguous)
+            xi = xr[i]
+            for j in range(2 * n):
+                y[j] += xi * W[i, j]
+        d2 = 0.0
+        u2 = 0.0
+        finite = True
+        for p in range(n):
+            t = 1.0 - complex(y[2 * p], y[2 * p + 1])
+            xp = x[p]
+            G = xp * t - e[p]
+            Gu = t - h1[p] * xp
+            Gub = h2[p] * xp
+            det = (Gu.real * Gu.real + Gu.imag * Gu.imag) - (Gub.real * Gub.real + Gub.imag * Gub.imag)
+            # Wirtinger Newton step of G(u, conj u) = 0, dG/du = Gu, dG/dconj(u) = -Gub
+            delta = -(Gu.conjugate() * G + Gub * G.conjugate()) / det
+            xp = xp + delta
+            x[p] = xp
+            dd = delta.real * delta.real + delta.imag * delta.imag
+            uu = xp.real * xp.real + xp.imag * xp.imag
+            if not (np.isfinite(dd) and np.isfinite(uu)):
+                finite = False
+            if dd > d2:
+                d2 = dd
+            if uu > u2:
+                u2 = uu
+        if not finite:
+            break  # stays non-finite: not converged, as in the numpy path
+        # the step, and for a linearly converging candidate the error left after it
+        # (step x rho / (1 - rho), rho = ratio of the last two steps), below tol
+        if d2 <= tol2 * u2:
+            rho = np.sqrt(d2 / d2prev) if d2prev > 0.0 else 0.0
+            f = rho / (1.0 - rho) if rho < 1.0 else np.inf
+            if d2 * max(1.0, f * f) <= tol2 * u2:
+                conv = True
+                used = k
+                break
+        d2prev = d2
+    return conv, used
+
+
+#: Candidates per group of :func:`solve_lanes` (a run-time count: LLVM vectorizes the lane loops).
+LANES = 16
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def solve_lanes(c, u0, om, Pw, W, h1, h2, dtn, Qr, P0pair, Hdiag, Hpair, v, J0, J_floor, md0,
+                tol, max_sweeps, lanes, u, J, md, ok):
+    """One batch of :func:`placement.lqg.lqg_cost`: ``pc`` and ``e``, the block-Newton sweeps
+    (those of :func:`_sweep_one`), the cost ``J``, ``m_diag`` and the sign checks, as
+    ``_Single.pc``, ``_Single.cost`` and ``placement.lqg._checks`` compute them -- on groups of
+    ``lanes`` candidates at once, the candidate index innermost in every loop (SIMD), complex
+    arithmetic written out in real and imaginary parts. A candidate stops when it has
+    converged (its iterate is frozen while the others go on); a group runs until its slowest
+    candidate has. Equal to the numpy path to rounding.
+
+    Parameters
+    ----------
+    c : (B, n) float64
+        Gage rows (V per unit modal coordinate).
+    u0 : (B, n) complex128
+        Starts of the sweeps.
+    om, dtn, P0pair, Hpair, md0 : (n,) float64; h1, Hdiag : (n,) complex128; h2 : (n,) float64
+    Pw : (n, 2n), W, Qr : (2n, 2n) float64
+        The constants of ``placement.lqg._Single`` (``dtn = D V`` of the first n eigenvectors).
+    v, J0, J_floor : float
+        Sensor noise intensity, open-loop cost J_open (m^2), resolution floor (m^2).
+    tol : float
+    max_sweeps : int
+    lanes : int
+        Candidates per group (:data:`LANES`).
+    u : (B, n) complex128
+        Out: the last iterate of every candidate.
+    J : (B,) float64, md : (B, n) float64
+        Out: the cost (m^2) and the diagonal of the Riccati solution's modal displacements
+        where ``ok`` (unspecified elsewhere).
+    ok : (B,) bool
+        Out: converged, finite, and the checks hold (else the caller's fallback solves it).
+
+    Returns
+    -------
+    int
+        Sweeps of the slowest candidate, as :func:`sweeps_kernel`.
+    """
+    B, n = c.shape
+    L = lanes
+    n2 = 2 * n
+    tol2 = tol * tol
+    xr = np.empty((n, L))
+    xi_ = np.empty((n, L))
+    er = np.empty((n, L))
+    ei = np.empty((n, L))
+    pr = np.empty((n, L))
+    pim = np.empty((n, L))
+    cw = np.empty((n, L))
+    z = np.empty((n2, L))  # interleaved real view of the iterate
+    y = np.empty((n2, L))  # z @ W
+    d2 = np.empty(L)
+    u2 = np.empty(L)
+    d2prev = np.empty(L)
+    fin = np.empty(L)
+    done = np.empty(L, dtype=np.bool_)
+    conv = np.empty(L, dtype=np.bool_)
+    used = np.empty(L, dtype=np.int64)
+    q = np.empty(L)
+    good = np.empty(L, dtype=np.bool_)
+    worst = 0
+    for b0 in range(0, B, L):
+        nb = min(L, B - b0)
+        for i in range(n):
+            for l in range(L):
+                b = b0 + min(l, nb - 1)  # lanes past the end repeat the last candidate
+                cw[i, l] = c[b, i] * om[i]
+                xr[i, l] = u0[b, i].real
+                xi_[i, l] = u0[b, i].imag
+        for p in range(n):  # pc = (c omega) @ Pw viewed complex; e = (c omega) pc
+            for l in range(L):
+                pr[p, l] = 0.0
+                pim[p, l] = 0.0
+            for i in range(n):
+                a_r = Pw[i, 2 * p]
+                a_i = Pw[i, 2 * p + 1]
+                for l in range(L):
+                    pr[p, l] += cw[i, l] * a_r
+                    pim[p, l] += cw[i, l] * a_i
+            for l in range(L):
+                er[p, l] = cw[p, l] * pr[p, l]
+                ei[p, l] = cw[p, l] * pim[p, l]
+        for l in range(L):
+            done[l] = False
+            conv[l] = False
+            used[l] = max_sweeps
+            d2prev[l] = np.inf
+        for k in range(1, max_sweeps + 1):
+            for p in range(n):
+                for l in range(L):
+                    z[2 * p, l] = xr[p, l]
+                    z[2 * p + 1, l] = xi_[p, l]
+            for j in range(n2):
+                for l in range(L):
+                    y[j, l] = 0.0
+            for i in range(n2):
+                for j in range(n2):
+                    w = W[i, j]
+                    for l in range(L):
+                        y[j, l] += z[i, l] * w
+            for l in range(L):
+                d2[l] = 0.0
+                u2[l] = 0.0
+                fin[l] = 1.0
+            for p in range(n):
+                h1r, h1i, h2p = h1[p].real, h1[p].imag, h2[p]
+                for l in range(L):
+                    x_r, x_i = xr[p, l], xi_[p, l]
+                    tr = 1.0 - y[2 * p, l]
+                    ti = -y[2 * p + 1, l]
+                    Gr = x_r * tr - x_i * ti - er[p, l]
+                    Gi = x_r * ti + x_i * tr - ei[p, l]
+                    Gur = tr - (h1r * x_r - h1i * x_i)
+                    Gui = ti - (h1r * x_i + h1i * x_r)
+                    Gbr = h2p * x_r
+                    Gbi = h2p * x_i
+                    det = (Gur * Gur + Gui * Gui) - (Gbr * Gbr + Gbi * Gbi)
+                    # Wirtinger Newton step: delta = -(conj(Gu) G + Gub conj(G)) / det
+                    dr = -((Gur * Gr + Gui * Gi) + (Gbr * Gr + Gbi * Gi)) / det
+                    di = -((Gur * Gi - Gui * Gr) + (Gbi * Gr - Gbr * Gi)) / det
+                    nr = x_r + dr
+                    ni = x_i + di
+                    frozen = done[l]
+                    xr[p, l] = x_r if frozen else nr
+                    xi_[p, l] = x_i if frozen else ni
+                    dd = dr * dr + di * di
+                    uu = nr * nr + ni * ni
+                    f = 1.0 if (np.isfinite(dd) and np.isfinite(uu)) else 0.0
+                    fin[l] = min(fin[l], f)
+                    d2[l] = max(d2[l], dd)
+                    u2[l] = max(u2[l], uu)
+            n_done = 0
+            for l in range(L):
+                if not done[l]:
+                    if fin[l] == 0.0:
+                        done[l] = True  # non-finite: not converged
+                    elif d2[l] <= tol2 * u2[l]:
+                        rho = np.sqrt(d2[l] / d2prev[l]) if d2prev[l] > 0.0 else 0.0
+                        f = rho / (1.0 - rho) if rho < 1.0 else np.inf
+                        if d2[l] * max(1.0, f * f) <= tol2 * u2[l]:
+                            done[l] = True
+                            conv[l] = True
+                            used[l] = k
+                    d2prev[l] = d2[l]
+                n_done += done[l]
+            if n_done == L:
+                break
+        for l in range(nb):
+            if used[l] > worst:
+                worst = used[l]
+        # cost: gamma~ = pc / (1 - s(u) / v), xi = dt gamma~ interleaved, J = J0 + xi Qr xi
+        for p in range(n):
+            for l in range(L):
+                z[2 * p, l] = xr[p, l]
+                z[2 * p + 1, l] = xi_[p, l]
+        for j in range(n2):
+            for l in range(L):
+                y[j, l] = 0.0
+        for i in range(n2):
+            for j in range(n2):
+                w = W[i, j]
+                for l in range(L):
+                    y[j, l] += z[i, l] * w
+        for l in range(L):
+            good[l] = conv[l]
+        for p in range(n):
+            for l in range(L):
+                dre = 1.0 - y[2 * p, l]
+                dim = -y[2 * p + 1, l]
+                den = dre * dre + dim * dim
+                gr = (pr[p, l] * dre + pim[p, l] * dim) / den
+                gi = (pim[p, l] * dre - pr[p, l] * dim) / den
+                z[2 * p, l] = dtn[p] * gr  # z now holds xi
+                z[2 * p + 1, l] = dtn[p] * gi
+                g2r = gr * gr - gi * gi
+                g2i = 2.0 * gr * gi
+                mp = om[p] * om[p] * (P0pair[p] + (2.0 * (Hdiag[p].real * g2r - Hdiag[p].imag * g2i)
+                                                  + 2.0 * Hpair[p] * (gr * gr + gi * gi)) / v)
+                y[p, l] = mp  # y[:n] now holds m_diag (y[p] was read at p/2 or before)
+                if not (np.isfinite(mp) and mp >= -1e-6 * md0[p]):
+                    good[l] = False
+        for l in range(L):
+            q[l] = 0.0
+        for i in range(n2):
+            for l in range(L):
+                cw[0, l] = 0.0  # cw[0] reused as the accumulator r_i
+            for j in range(n2):
+                qji = Qr[j, i]
+                for l in range(L):
+                    cw[0, l] += z[j, l] * qji
+            for l in range(L):
+                q[l] += cw[0, l] * z[i, l]
+        for l in range(nb):
+            b = b0 + l
+            Jb = J0 + q[l]
+            J[b] = Jb
+            for p in range(n):
+                md[b, p] = y[p, l]
+                u[b, p] = complex(xr[p, l], xi_[p, l])
+            ok[b] = good[l] and np.isfinite(Jb) and Jb >= J_floor and Jb <= J0 * (1.0 + 1e-9)
     return worst

@@ -26,7 +26,10 @@ until the error left after the step (step x rho / (1 - rho)) is -- without the G
 map's threads run it in parallel; ``FLEXGAGE_LQG_SWEEPS=numpy`` forces the batched numpy
 sweeps.  On the design run's 612,360 candidates (w scaled to the off-track target: the batch
 needs 26-40 sweeps, the median candidate ~6) 4.8 -> 2.3-2.5 us per candidate, one thread
-(2026-12-25, load 6-9); the costs agree with the numpy path to 4.3e-10.
+(2026-12-25, load 6-9); the costs agree with the numpy path to 4.3e-10.  The whole batch
+step (``pc``, sweeps, cost, checks) then runs as one kernel on groups of 16 candidates with
+the candidate index innermost (``_lqg_kernel.solve_lanes``, SIMD): bundled suspension, 1 deg,
+default w, one thread, load 10-12: 1.30-1.35 -> 0.77-0.91 us per candidate, same costs.
 
 The fallback (:mod:`placement.lqg_nk`) is built for very informative gages (signal-to-noise
 ratio :func:`snr` up to ~1e28): a continuation in the noise intensity from a stabilizing gain, acceptance at the
@@ -149,6 +152,31 @@ class _Single:
                                float(tol), int(max_sweeps), out, ok)
             return out, ok, int(sw)
         return self.sweeps_numpy(c, e, u, tol, max_sweeps)
+
+    def solve_compiled(self, c, u0, tol, max_sweeps):
+        """pc, the sweeps from ``u0``, the cost and the checks of a batch ``c`` (B, n) in one
+        compiled pass (:func:`placement._lqg_kernel.solve_lanes`; the numpy path is
+        :meth:`pc`, :meth:`sweeps`, :meth:`cost` and :func:`_checks`).
+
+        Returns (J (B,), m_diag (B, n), u (B, n), ok (B,), sweeps); J and m_diag only where ok.
+        """
+        from ._lqg_kernel import LANES, solve_lanes
+
+        eb, n = self.eb, self.n
+        if not hasattr(self, "_kc"):  # the kernel's constants, contiguous and typed once
+            f = lambda a, t=float: np.ascontiguousarray(a, dtype=t)  # noqa: E731
+            self._kc = (f(eb.plant.omega), f(self.Pw), f(self.W), f(self.h1, complex), f(self.h2),
+                        f(eb.dt[:n]), f(self.Qr), f(self.P0pair), f(self.Hdiag, complex), f(self.Hpair))
+            self._md0 = f(np.diag(eb.P0)[0::2])
+        B = c.shape[0]
+        u = np.empty((B, n), dtype=complex)
+        J = np.empty(B)
+        md = np.empty((B, n))
+        ok = np.empty(B, dtype=bool)
+        sw = solve_lanes(np.ascontiguousarray(c, dtype=float), np.ascontiguousarray(u0, dtype=complex), *self._kc,
+                         float(eb.plant.v), float(eb.J0), float(J_RESOLUTION * eb.J0), self._md0, float(tol),
+                         int(max_sweeps), LANES, u, J, md, ok)
+        return J, md, u, ok, int(sw)
 
     def sweeps_numpy(self, c, e, u, tol, max_sweeps):
         """Block-Newton sweeps from ``u`` (active set shrinks as candidates converge).
@@ -302,15 +330,20 @@ def lqg_cost(
     sg = _Single(eb)
     stats = {"sweeps": 0, "fallback": 0}
 
+    compiled = _compiled()
+
     def solve(c, u0):
-        pc = sg.pc(c)
-        e = (c * eb.plant.omega) * pc
         if u0 is None:
             u0 = _oldham_start(eb, c)
-        u, ok, sw = sg.sweeps(c, e, u0, tol, max_sweeps)
+        if compiled:  # the same steps in one compiled pass per candidate
+            Jc, mdc, u, ok, sw = sg.solve_compiled(c, u0, tol, max_sweeps)
+        else:
+            pc = sg.pc(c)
+            e = (c * eb.plant.omega) * pc
+            u, ok, sw = sg.sweeps(c, e, u0, tol, max_sweeps)
+            Jc, mdc = sg.cost(c, np.where(ok[:, None], u, 0.0), pc)
+            ok &= _checks(eb, Jc, mdc)
         stats["sweeps"] = max(stats["sweeps"], sw)
-        Jc, mdc = sg.cost(c, np.where(ok[:, None], u, 0.0), pc)
-        ok &= _checks(eb, Jc, mdc)
         if not ok.all():
             bad = np.flatnonzero(~ok)
             stats["fallback"] += bad.size

@@ -59,3 +59,34 @@ def test_place_lqg_sweeps_kernel_flags_what_it_cannot_solve(high_snr):
     zero = np.zeros((2, e.shape[1]), dtype=complex)  # a gage that sees nothing: u = 0 at once
     assert sweeps_kernel(zero, zero, sg.W, sg.h1.astype(complex), sg.h2, 1e-10, 40, out[:2], ok[:2]) == 1
     assert ok[:2].all() and not out[:2].any()
+
+
+def test_place_lqg_solve_lanes_groups_and_flags(high_snr):
+    # the lane kernel (pc, sweeps, cost and checks on groups of candidates): a group size does
+    # not change a candidate's result, a partial last group is handled, a candidate that does
+    # not converge is flagged (its neighbours in the group are not affected)
+    from placement._lqg_kernel import solve_lanes
+    from placement.lqg import _oldham_start
+
+    eb, rows = high_snr
+    sg = _Single(eb)
+    c = np.ascontiguousarray(rows[:37, 0])
+    u0 = _oldham_start(eb, c)
+    u0[5, 1] = np.nan
+    sg.solve_compiled(c[:1], u0[:1], 1e-10, 40)  # the constants
+    out = {}
+    for lanes in (1, 16, 64):
+        u, J, md = np.empty_like(u0), np.empty(37), np.empty((37, c.shape[1]))
+        ok = np.empty(37, dtype=bool)
+        sw = solve_lanes(c, u0, *sg._kc, float(eb.plant.v), float(eb.J0), 0.0, sg._md0, 1e-10, 40, lanes,
+                         u, J, md, ok)
+        out[lanes] = (J.copy(), md.copy(), ok.copy(), sw)
+    J1, md1, ok1, sw1 = out[1]
+    assert not ok1[5] and ok1[np.arange(37) != 5].all() and sw1 == 40
+    for lanes in (16, 64):
+        J, md, ok, sw = out[lanes]
+        assert np.array_equal(ok, ok1) and sw == sw1
+        np.testing.assert_array_equal(J[ok], J1[ok1])
+        np.testing.assert_array_equal(md[ok], md1[ok1])
+    ref = lqg_cost(eb, c)
+    np.testing.assert_allclose(J1[ok1], ref.J[ok1], rtol=2e-9)
