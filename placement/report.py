@@ -307,19 +307,27 @@ def figure_job(fd: dict[str, np.ndarray], summary: dict[str, Any]) -> list[tuple
 
 
 def warm_figures() -> list:
-    """Draw one small figure of the placement figures' kind (log axis, plain-text labels,
-    title glyphs, tight layout, PNG), so that matplotlib's first-use set-up (font loading,
-    ~0.6 s CPU) is done before the real figures. Returns ``[]`` (a drawing job without
-    pictures, submitted to the drawing worker while the map runs)."""
+    """Draw one small figure of the placement figures' kind (log axes, plain-text labels,
+    title glyphs, a Gouraud ``tripcolor`` with a log colour bar, a region outline, tight
+    layout, PNG), so that the first-use costs (font loading, ``scipy.spatial``'s import for
+    the outlines: ~1 s CPU) are paid before the real figures. Returns ``[]`` (a drawing job
+    without pictures, submitted to the drawing worker while the map runs)."""
+    import matplotlib.tri as mtri
     from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.colors import LogNorm
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(2, 2))
     FigureCanvasAgg(fig)
-    ax = fig.subplots()
-    ax.semilogy([0.0, 1.0], [1.0, 10.0])
-    ax.set_title("θ ★ ☆ nε")
-    ax.set_xlabel("x (mm)")
+    ax1, ax2 = fig.subplots(2, 1)
+    ax1.semilogy([0.0, 1.0], [1.0, 10.0])
+    ax1.set_title("θ ★ ☆ nε")
+    ax1.set_xlabel("x (mm)")
+    xy = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    pc = ax2.tripcolor(mtri.Triangulation(xy[:, 0], xy[:, 1]), [1.0, 2.0, 3.0, 4.0], norm=LogNorm(1.0, 4.0),
+                       shading="gouraud")
+    _outline(ax2, xy, "r")
+    fig.colorbar(pc, ax=ax2)
     plain_log_ticks(fig)
     fig.tight_layout()
     _png(fig)
