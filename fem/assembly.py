@@ -214,6 +214,10 @@ class System:
         it well below 0.1) with ``max_quad_warp_element`` (its element id);
         ``n_inconsistent_edges``: edges shared by two shells of opposite winding (their top
         surfaces disagree; should be 0).
+    full : (K, M) of (6 N, 6 N) CSR, or None
+        The unreduced matrices, kept by ``assemble(model, keep_full=True)`` for a later use
+        (the VCM gain of :class:`fem.modal_analysis.ModalAnalysis`) instead of assembling
+        the model a second time.
     """
 
     K: sp.csr_matrix
@@ -221,6 +225,7 @@ class System:
     T: sp.csr_matrix
     n_nodes: int
     info: dict[str, Any] = field(default_factory=dict)
+    full: tuple[sp.csr_matrix, sp.csr_matrix] | None = field(default=None, repr=False)
 
     @property
     def n_free(self) -> int:
@@ -431,8 +436,9 @@ def _per_element(v, n: int, where: str, what: str) -> np.ndarray | None:
     return a
 
 
-def assemble(model: Model) -> System:
-    """Assemble and reduce ``model`` (docs/architecture.md).
+def assemble(model: Model, keep_full: bool = False) -> System:
+    """Assemble and reduce ``model`` (docs/architecture.md); ``keep_full`` keeps the unreduced
+    matrices in :attr:`System.full`.
 
     Returns
     -------
@@ -472,6 +478,7 @@ def assemble(model: Model) -> System:
     else:
         Tt = T.T.tocsr()
         Kc, Mc = (Tt @ K @ T).tocsr(), (Tt @ M @ T).tocsr()
+    full = (K, M) if keep_full else None
     del K, M
     slave = dependent
     touched = np.asarray(abs(Kc).sum(axis=0)).ravel() > 0
@@ -488,4 +495,4 @@ def assemble(model: Model) -> System:
         n_untouched=int((~touched).sum()),
         mass=mass,
     )
-    return System(K=Kc, M=Mc, T=T, n_nodes=N, info=info)
+    return System(K=Kc, M=Mc, T=T, n_nodes=N, info=info, full=full)

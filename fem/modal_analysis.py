@@ -175,7 +175,9 @@ class ModalAnalysis:
         rfull[:, 0] = -(X[:, 1] - p[1])
         rfull[:, 1] = X[:, 0] - p[0]
         rfull[:, 5] = 1.0
-        Kf, Mf, _ = full_matrices(model)
+        # the unreduced matrices of the assembly (a second assembly cost 0.26 s CPU on the
+        # bundled suspension), else assembled here
+        Kf, Mf = self.system.full if self.system.full is not None else full_matrices(model)[:2]
         sup = np.zeros(6 * N, bool)
         for s in model.supports:
             nodes = np.asarray(s.nodes, dtype=np.int64)
@@ -312,7 +314,7 @@ def modal_analysis(model: Model, n: int | None = None, f_max: float | None = Non
     check_materials(model)  # rho = 1e-300: named, not a singular solve (any unit system)
     check_thickness(model)  # a thickness in mm given in m: named, not a solid block solved
     check_conditioning(model)  # a 1 nm hinge: refused with the reason, not minutes of solve
-    system = assemble(model)
+    system = assemble(model, keep_full=model.pivot is not None)  # the VCM gain needs them
     t1 = time.perf_counter()
     solver_options.setdefault("dof_groups", _dof_nodes(system.T))
     modes = solve_modes(system.K, system.M, n=n, f_max=f_max, **solver_options)

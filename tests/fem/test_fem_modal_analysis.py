@@ -56,6 +56,26 @@ def test_offtrack_and_vcm_gain_against_direct_base_rotation():
         assert y_modal == pytest.approx(y_rel, rel=1e-7)
 
 
+def test_vcm_gain_reuses_the_assembly(monkeypatch):
+    """The model is assembled once: the VCM gain uses the unreduced matrices the assembly kept
+    (System.full), with the same gains as from a fresh assembly."""
+    import fem.assembly as fa
+    import fem.modal_analysis as fma
+
+    model = _strip()
+    _tip_head(model)
+    calls = []
+    real = fa.full_matrices
+    monkeypatch.setattr(fa, "full_matrices", lambda m: calls.append(1) or real(m))
+    monkeypatch.setattr(fma, "full_matrices", fa.full_matrices)
+    ma = modal_analysis(model, n=6)
+    md = ma.to_modal_data()
+    assert len(calls) == 1 and ma.system.full is not None
+    ma.system.full = None  # the fallback: assembled again, the same gains
+    np.testing.assert_array_equal(ma.to_modal_data().vcm_gain, md.vcm_gain)
+    assert len(calls) == 2
+
+
 def test_head_point_offset_uses_the_rotation():
     model = _strip()
     tip = _tip_head(model)
