@@ -65,27 +65,48 @@ def candidate_table(res: PlacementResult, rows: tuple | None = None):
     for name in columns(res)[4:]:
         m = res.validity if name == "validity" else res.maps[name]
         data[name] = pa.array(np.ascontiguousarray(m).reshape(-1)[flat])
-    meta = {
+    return pa.table(data).replace_schema_metadata(_meta(res, list(data), rows is None))
+
+
+def _meta(res: PlacementResult, names: list[str], full: bool) -> dict[str, str]:
+    """The schema metadata of a candidate table with columns ``names`` (``full``: every
+    candidate in C order, else rows in rank order)."""
+    return {
         "flexgage": "placement candidate table 1",
         "rank_by": res.rank_by,
-        "row_order": "surface, element, theta (C order of surfaces x elements x angles)" if rows is None else "rank",
-        "units": json.dumps({k: _UNITS.get(k, "see placement.json criteria_meaning") for k in data if k not in ("element", "region", "surface")}),
+        "row_order": "surface, element, theta (C order of surfaces x elements x angles)" if full else "rank",
+        "units": json.dumps({k: _UNITS.get(k, "see placement.json criteria_meaning") for k in names if k not in ("element", "region", "surface")}),
         "criteria_meaning": json.dumps({k: CRITERIA[k][1] for k in res.maps}),
-        "surfaces": json.dumps(list(c.surfaces)),
+        "surfaces": json.dumps(list(res.candidates.surfaces)),
     }
-    return pa.table(data).replace_schema_metadata(meta)
+
+
+#: Rows per row group of ``placement.parquet``: the table is built and written one row group
+#: at a time (the whole table at once was the design run's peak memory: +~60 MB).
+ROW_GROUP = 1 << 17
 
 
 def write_table(res: PlacementResult, path: str | Path) -> Path:
-    """``placement.parquet``: every candidate, lossless float64 (byte-stream-split + zstd)."""
+    """``placement.parquet``: every candidate, lossless float64 (byte-stream-split + zstd), in
+    row groups of :data:`ROW_GROUP` rows, each built when it is written."""
     import pyarrow.parquet as pq
 
-    table = candidate_table(res)
     floats = columns(res)[3:]
+    n = int(np.prod(res.candidates.shape))
 
     def write(tmp):
-        pq.write_table(table, tmp, compression="zstd", compression_level=3, use_dictionary=["region", "surface"],
-                       use_byte_stream_split=floats, row_group_size=1 << 20)
+        writer = None
+        try:
+            for a in range(0, max(n, 1), ROW_GROUP):
+                part = candidate_table(res, np.arange(a, min(n, a + ROW_GROUP)))
+                part = part.replace_schema_metadata(_meta(res, part.column_names, True))
+                if writer is None:
+                    writer = pq.ParquetWriter(tmp, part.schema, compression="zstd", compression_level=3,
+                                              use_dictionary=["region", "surface"], use_byte_stream_split=floats)
+                writer.write_table(part, row_group_size=ROW_GROUP)
+        finally:
+            if writer is not None:
+                writer.close()
 
     return atomic_write(path, write)
 
