@@ -76,13 +76,13 @@ def enabled() -> bool:
     return os.name == "posix" and os.environ.get("FLEXGAGE_DRAW_WORKER", "1").strip() != "0"
 
 
-def _serve(r_fd: int, w_fd: int) -> None:
+def _serve(r_fd: int, w_fd: int, s_fd: int = -1) -> None:
     """The worker process's main (started by :class:`Drawer`): jobs from file descriptor
-    ``r_fd``, results to ``w_fd``."""
+    ``r_fd``, results to ``w_fd``, one byte to ``s_fd`` as each job begins."""
     import sys
     from multiprocessing.connection import Connection
 
-    _worker(Connection(r_fd, writable=False), Connection(w_fd, readable=False))
+    _worker(Connection(r_fd, writable=False), Connection(w_fd, readable=False), s_fd)
     # no interpreter shutdown (collecting matplotlib's objects takes a few hundred ms, which
     # the run would wait for): the results are sent, nothing else is to be written
     sys.stdout.flush()
@@ -90,11 +90,13 @@ def _serve(r_fd: int, w_fd: int) -> None:
     os._exit(0)
 
 
-def _worker(conn, out) -> None:
+def _worker(conn, out, started: int = -1) -> None:
     """The worker's loop: receive jobs, send back ``("ok", id, result)`` or
     ``("error", id, traceback text)``, until the pipe closes or ``None`` arrives. Results
     are sent by a thread, so that the worker keeps reading jobs while the run has not yet
-    asked for its results (a full pipe in both directions would block both processes)."""
+    asked for its results (a full pipe in both directions would block both processes).
+    Before each job one byte goes to the descriptor ``started`` (if any): the run counts
+    the jobs begun (:meth:`Drawer.take_back`); the pipe holds 64 KiB of them, never full."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the run handles Ctrl-C and terminates us
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     outbox: queue.SimpleQueue = queue.SimpleQueue()
@@ -118,6 +120,9 @@ def _worker(conn, out) -> None:
             break
         if job is None:
             break
+        if started >= 0:
+            with contextlib.suppress(OSError):
+                os.write(started, b"j")
         try:
             outbox.put(("ok", job.id, job.run()))
         except Exception:  # sent back and raised again in the run
@@ -146,18 +151,23 @@ class Drawer:
         # ``if __name__ == "__main__"`` would run twice)
         r_job, w_job = os.pipe()
         r_res, w_res = os.pipe()
+        r_st, w_st = os.pipe()  # one byte per job begun by the worker
+        os.set_blocking(r_st, False)
+        self._started_fd = r_st
+        self._n_started = 0
         self._proc: subprocess.Popen | None = None
         self._sent: list[str] = []
         self._done: dict[str, tuple[str, Any]] = {}
         self._collected: set[str] = set()
+        self._abandoned = False  # a job was taken back: the worker may still be drawing it
         self._broken = False
         self._stopping = False
         code = ("import json, sys; sys.path[:] = json.loads(sys.argv[1]); "
-                "from flexgage.drawing import _serve; _serve(int(sys.argv[2]), int(sys.argv[3]))")
+                "from flexgage.drawing import _serve; _serve(*map(int, sys.argv[2:5]))")
         try:
             self._proc = subprocess.Popen(
-                [sys.executable, "-c", code, json.dumps(sys.path), str(r_job), str(w_res)],
-                pass_fds=(r_job, w_res), stdin=subprocess.DEVNULL, close_fds=True,
+                [sys.executable, "-c", code, json.dumps(sys.path), str(r_job), str(w_res), str(w_st)],
+                pass_fds=(r_job, w_res, w_st), stdin=subprocess.DEVNULL, close_fds=True,
                 # its own process group: a Ctrl-C at the terminal reaches the run only (which
                 # stops the worker); the same session, so it shares the run's scheduling group
                 process_group=0)
@@ -167,6 +177,7 @@ class Drawer:
         finally:
             os.close(r_job)
             os.close(w_res)
+            os.close(w_st)
         self._out = Connection(w_job, readable=False)
         self._in = Connection(r_res, writable=False)
         # jobs are pickled by :meth:`submit` and written by a thread: a job larger than the
@@ -203,6 +214,33 @@ class Drawer:
         self._outbox.put(pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL))
         self._sent.append(job.id)
 
+    def _begun(self) -> int:
+        """How many jobs the worker has begun (it takes them in the order sent)."""
+        while self._started_fd >= 0:
+            try:
+                got = os.read(self._started_fd, 4096)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:
+                break
+            if not got:  # the worker is gone
+                break
+            self._n_started += len(got)
+        return self._n_started
+
+    def take_back(self, job_id: str) -> bool:
+        """Whether the run may draw the submitted job ``job_id`` itself because the worker
+        has not begun it (it is still on an earlier job). Then :meth:`result` no longer
+        waits for it (returns None), and :meth:`close` stops the worker rather than waiting
+        for it."""
+        if job_id not in self._sent or job_id in self._collected or self._broken:
+            return False
+        if self._begun() > self._sent.index(job_id):
+            return False
+        self._collected.add(job_id)
+        self._abandoned = True  # close() then stops the worker instead of waiting for it
+        return True
+
     def result(self, job_id: str) -> list[tuple[str, bytes, str]] | None:
         """The result of a submitted job (waits for it), once; None when the job was not
         submitted, was collected already, or the worker died before delivering it.
@@ -232,9 +270,10 @@ class Drawer:
 
     def close(self, terminate: bool = False) -> None:
         """Stop the worker and reap it: a clean exit when it is idle, else (or with
-        ``terminate``) SIGTERM, then SIGKILL."""
+        ``terminate``, or when a job was taken back) SIGTERM, then SIGKILL."""
         import subprocess
 
+        terminate = terminate or self._abandoned
         self._stopping = terminate or self._broken  # then the sender writes no "exit"
         self._outbox.put(None)  # the sender's end
         proc = self._proc
@@ -255,6 +294,10 @@ class Drawer:
         for c in (self._out, self._in):
             with contextlib.suppress(OSError):
                 c.close()
+        if self._started_fd >= 0:
+            with contextlib.suppress(OSError):
+                os.close(self._started_fd)
+            self._started_fd = -1
 
     def __enter__(self) -> "Drawer":
         return self
@@ -289,17 +332,27 @@ def drawing(on: bool = True) -> Iterator[Drawer | None]:
 def collect(jobs: list[Job], progress: Callable[[int, int], None] | None = None,
             ) -> list[tuple[str, bytes, str]]:
     """The results of ``jobs``, in their order: first the jobs the active drawer was not
-    given are drawn here (while the worker finishes its queue), then the worker's results
-    are collected (a job it could not deliver is drawn here too). ``progress(done, total)``
-    after each job."""
+    given are drawn here (while the worker finishes its queue), then those it was given but
+    has not begun (:meth:`Drawer.take_back`), then the worker's results are collected (a job
+    it could not deliver is drawn here too). ``progress(done, total)`` after each job."""
     d = active()
     given = set(d.submitted) if d is not None else set()
     res: dict[int, list[tuple[str, bytes, str]]] = {}
-    order = [i for i, j in enumerate(jobs) if j.id not in given] + \
-            [i for i, j in enumerate(jobs) if j.id in given]
-    for n, i in enumerate(order):
-        got = d.result(jobs[i].id) if jobs[i].id in given else None
-        res[i] = jobs[i].run() if got is None else got
+    mine = [i for i, j in enumerate(jobs) if j.id not in given]
+    theirs = [i for i, j in enumerate(jobs) if j.id in given]
+    n = 0
+    for i in mine:
+        res[i] = jobs[i].run()
+        n += 1
         if progress:
-            progress(n + 1, len(jobs))
+            progress(n, len(jobs))
+    # the worker's jobs it has not begun (it is still behind on earlier ones): drawn here
+    # rather than waited for
+    taken = [i for i in theirs if d.take_back(jobs[i].id)]
+    for i in taken + [i for i in theirs if i not in taken]:
+        got = None if i in taken else d.result(jobs[i].id)
+        res[i] = jobs[i].run() if got is None else got
+        n += 1
+        if progress:
+            progress(n, len(jobs))
     return [item for i in range(len(jobs)) for item in res[i]]

@@ -40,6 +40,28 @@ def test_drawer_delivers_raises_and_reaps():
     assert d._proc.returncode is not None  # reaped
 
 
+def test_a_job_the_worker_has_not_begun_is_drawn_here():
+    """collect draws a given job itself when the worker is still on an earlier one (it draws
+    in order), instead of waiting; the worker, busy, is then stopped, not waited for."""
+    import time
+
+    slow = Job("slow", "time:sleep", (3.0,))  # the worker is busy for 3 s
+    job = Job("mesh", "flexgage.stages.report:draw_mesh", (*_QUAD, 40))
+    with drawing.drawing() as d:
+        d.submit(slow)
+        d.submit(job)
+        deadline = time.perf_counter() + 30
+        while d._begun() < 1 and time.perf_counter() < deadline:  # its imports, then "slow"
+            time.sleep(0.01)
+        assert not d.take_back("slow")  # begun
+        t0 = time.perf_counter()
+        assert drawing.collect([job]) == job.run()  # taken back, drawn here
+        assert time.perf_counter() - t0 < 2.5
+        assert d.result("mesh") is None
+    assert time.perf_counter() - t0 < 2.8  # closed without waiting for the sleep
+    assert d._proc.returncode is not None  # reaped
+
+
 def test_drawer_is_terminated_when_the_run_fails():
     with pytest.raises(KeyboardInterrupt):
         with drawing.drawing() as d:
@@ -70,7 +92,9 @@ def test_run_with_and_without_the_worker_is_byte_identical(small_run, tmp_path, 
     (tmp_path / "small.toml").write_text(SMALL)
     with_worker = tmp_path / "a"
     run_design(load_design(tmp_path / "small.toml"), with_worker, quiet=True)
-    assert calls == ["synthesis"]  # every other figure (synthesis-2 too) came from the worker
+    # every other figure came from the worker, but synthesis-2 when the worker had not begun it
+    assert calls[0] == "synthesis" and set(calls) <= {"synthesis", "synthesis-2"}
+    calls[:] = ["synthesis"]
     monkeypatch.setenv("FLEXGAGE_DRAW_WORKER", "0")
     run_design(load_design(tmp_path / "small.toml"), tmp_path / "b", quiet=True)
     assert calls[1:] == ["mesh", "mode01", "mode02", "placement", "synthesis", "synthesis-2"]
