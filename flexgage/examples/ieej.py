@@ -18,11 +18,15 @@ evaluated by its own protocol, and flexgage's robust multi-rate design for all n
   the design grid: ``|S|`` and the disk margin by hinfnorm of the lifted loop's state space,
   the 3σ by the exact periodic-Lyapunov expectation where it is well conditioned, otherwise by
   quadrature on a 10× finer grid (see :func:`synthesis.hdd.ieej_design.evaluate`).
-- Not reached here: a *periodic* multi-rate design (controller at the fast rate) stable on
-  all nine cases — the design is LTI at the PES rate with the benchmark's fixed filters.
+- The periodic multi-rate design (:mod:`synthesis.hdd.ieej_periodic`, helper
+  :mod:`._ieej_periodic`): a controller at ``T/2`` that sets both control values of the
+  period freely (no fixed filters), by the same multi-model design over the nine cases on its
+  lifted form, from the lifted provided controller reduced to 11 states; stable on all nine
+  cases (lifted-loop eigenvalues and fast-grid monodromy), |S| and disk margin the worse of
+  hinfnorm and a refined frequency sweep.
 
-``QUICK`` re-evaluates the stored controller (``flexgage/data/ieej_controller.json``, the
-result of the full run, ~1 min CPU for the design) instead of designing it.
+``QUICK`` re-evaluates the stored controllers (``flexgage/data/ieej_controller.json`` and
+``ieej_periodic_controller.json``, the results of the full run) instead of designing them.
 """
 
 from __future__ import annotations
@@ -63,7 +67,9 @@ def controller_json(K: ct.StateSpace, history, info) -> dict:
             "iterations": int(info["iterations"])}
 
 
-def _figures(out_dir: Path, lcs, K0, K1) -> list[dict]:
+def _figures(out_dir: Path, lcs, K0, K1, periodic=None) -> list[dict]:
+    """Bode, |S| and PSD per case; ``periodic = (lifted cases, KL)`` adds the periodic
+    design (green)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -74,9 +80,11 @@ def _figures(out_dir: Path, lcs, K0, K1) -> list[dict]:
 
     f = np.logspace(1, math.log10(0.5 / data.TS), 700)
     curves = [(loop_curves(lc, K0, f), loop_curves(lc, K1, f)) for lc in lcs]
+    pcurves = [loop_curves(lc, periodic[1], f) for lc in periodic[0]] if periodic else [None] * len(lcs)
     figs = []
     specs = [("ieej_bode.png", "Open loop |L| (dB) and phase of every case at the PES sampler "
-              "(lifted multi-rate loop): benchmark controller (grey), flexgage (blue)", "bode"),
+              "(lifted multi-rate loop): benchmark controller (grey), flexgage (blue), periodic "
+             "T/2 design (green)", "bode"),
              ("ieej_sensitivity.png", "Sensitivity |S| (dB) per case; the dashed line is the 8 dB "
               "target", "S"),
              ("ieej_pes_spectrum.png", "One-sided PSD of the head position (nm²/Hz, mean over the "
@@ -85,9 +93,12 @@ def _figures(out_dir: Path, lcs, K0, K1) -> list[dict]:
         fig, axes = plt.subplots(3, 3, figsize=(12, 9), sharex=True)
         for c, ax in enumerate(axes.ravel()):
             b, m = curves[c]
+            pc = pcurves[c]
             if kind == "bode":
                 ax.semilogx(f, 20 * np.log10(np.abs(b["L"])), color="0.6", lw=1)
                 ax.semilogx(f, 20 * np.log10(np.abs(m["L"])), color="C0", lw=1)
+                if pc is not None:
+                    ax.semilogx(f, 20 * np.log10(np.abs(pc["L"])), color="C2", lw=0.8)
                 ax.axhline(0.0, color="k", lw=0.5)
                 ax2 = ax.twinx()
                 ax2.semilogx(f, np.degrees(np.angle(m["L"])), color="C1", lw=0.5)
@@ -95,11 +106,15 @@ def _figures(out_dir: Path, lcs, K0, K1) -> list[dict]:
             elif kind == "S":
                 ax.semilogx(f, 20 * np.log10(np.abs(b["S"])), color="0.6", lw=1)
                 ax.semilogx(f, 20 * np.log10(np.abs(m["S"])), color="C0", lw=1)
+                if pc is not None:
+                    ax.semilogx(f, 20 * np.log10(np.abs(pc["S"])), color="C2", lw=0.8)
                 ax.axhline(TARGETS["s_peak_db"], color="r", ls="--", lw=0.7)
                 ax.set_ylim(-60, 15)
             else:
                 ax.loglog(f, b["psd"] * 1e18, color="0.6", lw=1)
                 ax.loglog(f, m["psd"] * 1e18, color="C0", lw=1)
+                if pc is not None:
+                    ax.loglog(f, pc["psd"] * 1e18, color="C2", lw=0.8)
             ax.set_title(data.CASES[c][0], fontsize=9)
         for ax in axes[-1]:
             ax.set_xlabel("Hz")
@@ -116,6 +131,8 @@ def run(out_dir: Path, design: bool = True, max_iter: int = 8) -> dict:
     from synthesis.hdd import ieej
     from synthesis.hdd import ieej_data as data
     from synthesis.hdd.ieej_design import evaluate, lifted_case, robust_design
+
+    from ._ieej_periodic import evaluate_periodic, values_and_section
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -144,6 +161,7 @@ def run(out_dir: Path, design: bool = True, max_iter: int = 8) -> dict:
         K1 = _stored_controller()
         design_note = f"the stored controller ({_STORED}), re-evaluated"
     ours = evaluate(K1, lifted=lcs)
+    KL, plcs, prows, pnote = evaluate_periodic(out_dir, design)
     for b, m in zip(bench, ours):
         values.append(value(f"provided controller expected 3σ, {b['name']} (%)", b["three_sigma_pct"],
                             note="exact expectation on the fast grid (periodic Lyapunov + RRO "
@@ -164,6 +182,9 @@ def run(out_dir: Path, design: bool = True, max_iter: int = 8) -> dict:
     extra = {"benchmark": bench, "flexgage": ours, "worst_flexgage": worst, "worst_benchmark": wb,
              "targets": TARGETS, "targets_met": met, "controller_states": int(K1.nstates),
              "design": design_note}
+    pvals, pextra, psection = values_and_section(prows, ours, KL, pnote, TARGETS)
+    values += pvals
+    extra.update(pextra)
     res_d = write_results(out_dir, NAME, TITLE, values, extra)
     rows = [[b["name"], f"{b['three_sigma_pct']:.2f}", f"{b['s_peak_db']:.2f}", f"{b['disk_alpha']:.3f}",
              f"{m['three_sigma_pct']:.2f}", f"{m['s_peak_db']:.2f}", f"{m['disk_alpha']:.3f}", str(m["stable"])]
@@ -186,7 +207,8 @@ def run(out_dir: Path, design: bool = True, max_iter: int = 8) -> dict:
              + ", ".join(f"{k} {'met' if v else 'NOT met'}" for k, v in met.items()) + "."],
          "table": {"header": ["case", "provided 3σ %", "|S| dB", "disk α", "flexgage 3σ %", "|S| dB",
                               "disk α", "stable"], "rows": rows},
-         "figures": _figures(out_dir, lcs, K0, K1)},
+         "figures": _figures(out_dir, lcs, K0, K1, periodic=(plcs, KL))},
+        psection,
     ]
     write_report(out_dir, res_d, sections)
     return res_d

@@ -92,6 +92,11 @@ def test_flexgage_example_ieej_quick(tmp_path):
     # recomputed here: the example's worst case is the max over its nine rows
     assert worst["s_peak_db"] == max(r["s_peak_db"] for r in res["flexgage"])
     assert worst["three_sigma_pct"] < 0.6 * res["worst_benchmark"]["three_sigma_pct"]
+    # the periodic (T/2) design's rows (synthesis.hdd.ieej_periodic): nine, all stable, the
+    # issue's targets met with |S| / α the worse of hinfnorm and the refined sweep
+    assert len(res["periodic"]) == 9 and all(res["targets_met_periodic"].values())
+    assert all(r["s_peak_db"] == max(r["s_peak_db_hinfnorm"], r["s_peak_db_sweep"]) for r in res["periodic"])
+    assert res["worst_periodic"]["monodromy_radius"] == max(r["monodromy_radius"] for r in res["periodic"]) < 1.0
     for f in ("report.html", "results.json", "ieej_bode.png", "ieej_sensitivity.png", "ieej_pes_spectrum.png"):
         assert (tmp_path / f).stat().st_size > 0
 
