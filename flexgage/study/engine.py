@@ -151,10 +151,15 @@ class Engine:
                     inflight[fut] = node
             if not inflight:
                 break
-            finished, _ = self.executor.wait_first(list(inflight))
-            for fut in finished:
+            here = self._in_driver(inflight) if self.executor.warming() else None
+            if here is not None:
+                results = [here]
+            else:
+                finished, _ = self.executor.wait_first(list(inflight))
+                results = [(f, self.executor.result(f)) for f in finished]
+            for fut, result in results:
                 node = inflight.pop(fut)
-                node.result = self.executor.result(fut)
+                node.result = result
                 node.state = "done"
                 done += 1
                 self._account(node)
@@ -162,6 +167,21 @@ class Engine:
             self._tick(done, total, by_index)
         self.driver_seconds += time.perf_counter() - t0
         return variants
+
+    def _in_driver(self, inflight: dict[Any, _Node]) -> tuple[Any, TaskResult] | None:
+        """While the executor's workers are still starting (a process pool's fork server
+        importing the stage code: 2-4 s in which the driver's core idles), run one of the
+        queued first-stage tasks (no upstream: the meshes) here -- the newest the executor
+        gives back; the workers take the oldest first. The same :func:`run_stage`, so the
+        same bits as on a worker (and no solver's thread pool in the driver); None when no
+        such task could be taken back."""
+        for fut in reversed(list(inflight)):
+            if any(inflight[fut].upstream.values()):
+                continue
+            if self.executor.take_back(fut):
+                n = inflight[fut]
+                return fut, run_stage(n.stage, n.key, n.inputs, n.upstream, str(self.cache_root))
+        return None
 
     @staticmethod
     def _order(key: str) -> str:

@@ -23,6 +23,7 @@ import multiprocessing
 import os
 import signal
 import sys
+import threading
 from collections.abc import Callable
 from typing import Any
 
@@ -40,18 +41,21 @@ def one_thread():
     return threadpool_limits(limits=1)
 
 
-def _init_worker(counter: Any = None) -> None:
+def _init_worker(counter: Any = None, pin: bool = True) -> None:
     """Process-pool initializer: end this worker when the driver dies (Linux
     ``PR_SET_PDEATHSIG``), so that a killed study leaves no orphan computing; ignore
     Ctrl-C (the driver handles it and shuts the pool down); bind the worker to one CPU of
     those the driver may use (worker i to the i-th, round robin), so that libraries sizing
     their thread pools by the CPUs they may use (the placement map) run one thread per
-    worker instead of oversubscribing the cores."""
+    worker instead of oversubscribing the cores (``pin``; ``counter`` numbers the
+    workers)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if counter is not None and hasattr(os, "sched_setaffinity"):
+    i = 0
+    if counter is not None:
         with counter.get_lock():
             i = counter.value
             counter.value += 1
+    if pin and counter is not None and hasattr(os, "sched_setaffinity"):
         cpus = sorted(os.sched_getaffinity(0))
         try:
             os.sched_setaffinity(0, {cpus[i % len(cpus)]})
@@ -106,6 +110,15 @@ class Executor:
     def result(fut: Any) -> Any:
         return fut.result()
 
+    def warming(self) -> bool:
+        """True while no worker has started yet (the driver may run queued tasks itself:
+        :meth:`take_back`)."""
+        return False
+
+    def take_back(self, fut: Any) -> bool:
+        """Withdraw a submitted call that no worker has taken (True: the caller runs it)."""
+        return False
+
     def describe(self) -> str:
         return "serial (in the driver)"
 
@@ -128,15 +141,18 @@ class Executor:
 
 
 #: Imported once by the fork server, so that its workers start with what the stage tasks
-#: import (2.5 s of CPU per worker otherwise, on its first task) -- the last line: what the
-#: first mesh, modes, placement and synthesis task and a figure of the page import on
-#: demand (measured: 0.7 s of CPU per worker at load 7). Imports only: the fork server
-#: computes nothing (no OpenMP pool). A missing optional module is skipped.
+#: import (2.5 s of CPU per worker otherwise, on its first task) -- the last two lines: what
+#: the first mesh, modes, placement and synthesis task and a figure of the page import on
+#: demand (measured: 0.7 s of CPU per worker at load 7, and numba for the placement kernel,
+#: 0.9 s). Imports only: the fork server computes nothing (no OpenMP pool; numba compiles or
+#: loads its cached kernels on their first call, in the worker). A missing optional module
+#: is skipped.
 _PRELOAD = ("flexgage.study.tasks", "flexgage.pipeline", "flexgage.stages", "meshes.read",
             "meshes.suspension_gmsh", "fem.modal_analysis", "fem.file_model", "fem.factor",
             "placement.run", "placement.lqg", "synthesis", "synthesis.plant", "synthesis.lqg",
             "gmsh", "threadpoolctl", "pypardiso", "pyarrow.parquet", "meshio", "placement.report",
-            "synthesis.hdd.drive", "synthesis.hdd.ieej", "flexgage.study.report")
+            "synthesis.hdd.drive", "synthesis.hdd.ieej", "flexgage.study.report",
+            "placement._lqg_kernel")
 
 
 def _pool_context() -> Any:
@@ -180,10 +196,49 @@ class ProcessExecutor(Executor):
         pin = workers <= _cpus()  # more workers than CPUs: leave the scheduling to the OS
         self.pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
                                            initializer=_init_worker,
-                                           initargs=(ctx.Value("i", 0) if pin else None,))
+                                           initargs=(ctx.Value("i", 0), pin))
+        # The first worker is forked once the fork server has imported the stage code (2-4 s):
+        # pool.submit blocks until then. A thread waits for it; calls submitted meanwhile are
+        # held here, and the driver may take them back and run them itself (Engine).
+        self._lock = threading.Lock()
+        self._held: dict[cf.Future, tuple[Callable[..., Any], tuple]] = {}
+        self._up = threading.Event()
+        threading.Thread(target=self._start, name="flexgage-pool-start", daemon=True).start()
+
+    def _start(self) -> None:
+        try:
+            self.pool.submit(int).result()  # a worker has started and run a call
+        except BaseException:  # noqa: BLE001 - a broken pool: the held calls fail there
+            pass
+        with self._lock:
+            self._up.set()
+            held, self._held = self._held, {}
+        for f, (fn, args) in held.items():
+            self._forward(f, fn, args)
+
+    def _forward(self, f: cf.Future, fn: Callable[..., Any], args: tuple) -> None:
+        try:
+            pf = self.pool.submit(fn, *args)
+        except Exception as exc:  # noqa: BLE001 - a shut-down or broken pool, to the caller
+            f.set_exception(exc)
+            return
+        pf.add_done_callback(lambda pf: _copy_outcome(pf, f))
 
     def submit(self, fn: Callable[..., Any], *args: Any, key: str) -> Any:
+        with self._lock:
+            if not self._up.is_set():
+                f: cf.Future = cf.Future()
+                self._held[f] = (fn, args)
+                return f
         return self.pool.submit(fn, *args)
+
+    def warming(self) -> bool:
+        """No worker has started: the fork server is still importing the stage code."""
+        return not self._up.is_set()
+
+    def take_back(self, fut: Any) -> bool:
+        with self._lock:
+            return self._held.pop(fut, None) is not None
 
     def wait_first(self, futures: list[Any]) -> tuple[list[Any], list[Any]]:
         done, rest = cf.wait(futures, return_when=cf.FIRST_COMPLETED)
@@ -192,10 +247,19 @@ class ProcessExecutor(Executor):
     def describe(self) -> str:
         return f"process pool, {self.workers} worker{'s' if self.workers != 1 else ''}"
 
+    def _drop_held(self) -> None:
+        with self._lock:
+            self._up.set()
+            held, self._held = self._held, {}
+        for f in held:
+            f.cancel()
+
     def close(self) -> None:
+        self._drop_held()
         self.pool.shutdown(wait=True, cancel_futures=True)
 
     def abort(self) -> None:
+        self._drop_held()
         procs = list(getattr(self.pool, "_processes", {}).values())  # no public API for this
         self.pool.shutdown(wait=False, cancel_futures=True)
         for p in procs:
@@ -315,6 +379,16 @@ def _pin_plugin(distributed: Any) -> Any:
                 _pin_threads(index)
 
     return PinToOneCPU()
+
+
+def _copy_outcome(src: cf.Future, dst: cf.Future) -> None:
+    """The outcome of the pool's future ``src`` into the held future ``dst``."""
+    if src.cancelled():
+        dst.cancel()
+    elif src.exception() is not None:
+        dst.set_exception(src.exception())
+    else:
+        dst.set_result(src.result())
 
 
 def _cpus() -> int:

@@ -134,9 +134,14 @@ bounds = [180e9, 200e9]
 """), d)
     res = run_study(d, s, strip.parent / "lhs", executor="process", workers=2, quiet=True)
     assert res.counts["stages"]["mesh"]["tasks"] == 1 and res.counts["stages"]["modes"]["tasks"] == 5
-    # task CPU by worker process: the pool's workers, not the driver, summed per stage too
+    # task CPU by worker process, summed per stage too: the pool's workers ran the modes
+    # tasks; the driver at most the mesh, while the fork server was still importing
     by_worker = res.counts["worker_cpu_seconds"]
-    assert 1 <= len(by_worker) <= 2 and not any(w.endswith(f":{os.getpid()}") for w in by_worker)
+    here = f":{os.getpid()}"
+    where = {(stage, w.endswith(here)) for stage, w, *_t in res.timeline["tasks"]}
+    assert ("modes", True) not in where and ("modes", False) in where
+    pool = [w for w in by_worker if not w.endswith(here)]
+    assert 1 <= len(pool) <= 2 and len(by_worker) - len(pool) == (("mesh", True) in where)
     assert sum(by_worker.values()) == pytest.approx(
         sum(v["cpu_seconds"] for v in res.counts["stages"].values()))
     t = np.array([r["geometry.sections.strip.thickness"] for r in res.rows])
