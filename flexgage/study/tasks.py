@@ -151,9 +151,10 @@ def run_stage(stage: str, key: str, inputs: dict[str, Any], upstream: dict[str, 
 
     Never raises for a failing stage: errors come back in :class:`TaskResult`.
     """
+    started = time.time()
     t0, c0 = time.perf_counter(), time.process_time()
     res = TaskResult(stage, key, "ok", worker=f"{socket.gethostname()}:{os.getpid()}",
-                     started=time.time())
+                     started=started)
     log = logging.getLogger("flexgage")
     level = log.level
     log.setLevel(logging.ERROR)  # quiet workers: the driver reports

@@ -75,8 +75,9 @@ def test_sweep_of_a_synthesis_key_computes_the_shared_stages_once(effort_grid, s
     assert list(marks) == sorted(marks) and len(tl) == res.counts["tasks"] == 6
     assert sorted(t[0] for t in tl) == sorted(["mesh", "modes", "placement"] + ["synthesis"] * 3)
     spans = sorted((t[3], t[3] + t[4]) for t in tl)
-    assert len(marks) == 6 and marks[1] <= spans[0][0] and spans[-1][1] <= marks[2]
-    assert all(a[1] <= b[0] for a, b in zip(spans, spans[1:]))  # serial: no overlap
+    eps = 1e-3  # s: the wall clock (time.time) against the task timer (perf_counter)
+    assert len(marks) == 6 and marks[1] <= spans[0][0] + eps and spans[-1][1] <= marks[2] + eps
+    assert all(a[1] <= b[0] + eps for a, b in zip(spans, spans[1:]))  # serial: no overlap
     assert all(t[2] <= t[3] for t in tl)  # submitted before started
     # the same modes and gage for all, and a costlier VCM voltage gives a larger PES
     assert len({r["f_T1_hz"] for r in res.rows}) == 1 and len({r["gage_element"] for r in res.rows}) == 1
