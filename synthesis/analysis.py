@@ -29,6 +29,7 @@ import numpy as np
 
 from ._lti import balance_states, is_stable, ssdata, timebase
 from .errors import SynthesisError
+from .threads import small_dense_kernel
 from .lti_norms import _gramian_c, h2norm, hinfnorm
 
 __all__ = [
@@ -299,6 +300,7 @@ def classical_margins(L, f_min: float = 0.1, f_max: float | None = None, npts: i
     return gm, pm, wpc, wgc
 
 
+@small_dense_kernel(lambda G, K, *a, **k: G.nstates + K.nstates)
 def loop_margins(G, K, names=None) -> list[Margins]:
     """Gain, phase and disk margins loop-at-a-time at every control input.
 

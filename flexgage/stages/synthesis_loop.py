@@ -42,12 +42,13 @@ OBSERVABLE_FLOOR = 1e-3
 
 #: Loop-transfer recovery of the margin-constrained design (``margin_design = "ltr"``):
 #: RMS of the fictitious VCM input noise, V per PES sample (a third of the default 3 V
-#: limit; the recovery is saturated from about 0.3 V on the bundled suspension: 3σ within
-#: 0.5 % from 0.3 to 30 V) ...
+#: limit; the recovery is saturated there: no gage, effort weight 1e-6, 3σ 10.31-10.38 nm
+#: for 0.32-32 V) ...
 LTR_NOISE_V = 1.0
 #: ... and the gages' design noise below the H2 loop's crossover, times their own noise σ
-#: (1e3: the best gage keeps its 1.4 % over no gage; 1e2 lets the recovery turn into
-#: high-gain gage feedback, 1e4 and up ignores the gage below the crossover).
+#: (best gage, 1 V, shaping at 1 kHz: 1e3 keeps the gage's 1.4 % over no gage; 1e2 lets the
+#: recovery turn into high-gain gage feedback, 19.7 nm; 1e4 ignores the gage below the
+#: crossover, 10.31 nm = no gage); tuned together with LTR_NOISE_V (at 3.2 V, 1e3 gives 11.4 nm).
 GAGE_SHAPE_GAIN = 1e3
 
 
