@@ -104,6 +104,11 @@ def test_place_figures_drawn_by_the_worker_are_the_same_files(modal_file, tmp_pa
         raise AssertionError("drawn in the command's process, not in the worker")
 
     monkeypatch.setattr(placement.report, "figure_pngs", not_here)
+    # a small map is done before the worker has begun the job, and collect() would draw it
+    # here instead of waiting (Drawer.take_back): make it wait, so the worker's bytes are tested
+    from flexgage.drawing import Drawer
+
+    monkeypatch.setattr(Drawer, "take_back", lambda self, job_id: False)
     assert main(["place", str(path), "--config", str(cfg), "--out", str(there)]) == 0
     names = sorted(f.name for f in here.iterdir())
     assert names == sorted(f.name for f in there.iterdir()) and "placement_map.png" in names
