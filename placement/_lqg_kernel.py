@@ -111,9 +111,11 @@ def solve_lanes(c, u0, om, Pw, W, h1, h2, dtn, Qr, P0pair, Hdiag, Hpair, v, J0, 
     (those of :func:`_sweep_one`), the cost ``J``, ``m_diag`` and the sign checks, as
     ``_Single.pc``, ``_Single.cost`` and ``placement.lqg._checks`` compute them -- on groups of
     ``lanes`` candidates at once, the candidate index innermost in every loop (SIMD), complex
-    arithmetic written out in real and imaginary parts. A candidate stops when it has
-    converged (its iterate is frozen while the others go on); a group runs until its slowest
-    candidate has. Equal to the numpy path to rounding.
+    arithmetic written out in real and imaginary parts. The sweeps keep ``lanes`` candidates
+    in flight: a lane whose candidate has converged (or failed) takes the next one, so that a
+    slow candidate does not hold up the others; each candidate gets exactly the operations
+    of :func:`_sweep_one`, whatever its lane and neighbours. The cost and the checks then run
+    on groups of ``lanes`` converged candidates. Equal to the numpy path to rounding.
 
     Parameters
     ----------
@@ -160,102 +162,49 @@ def solve_lanes(c, u0, om, Pw, W, h1, h2, dtn, Qr, P0pair, Hdiag, Hpair, v, J0, 
     u2 = np.empty(L)
     d2prev = np.empty(L)
     fin = np.empty(L)
-    done = np.empty(L, dtype=np.bool_)
-    conv = np.empty(L, dtype=np.bool_)
-    used = np.empty(L, dtype=np.int64)
+    done = np.empty(L, dtype=np.bool_)  # lane idle (no candidate) or its candidate finished
+    cand = np.empty(L, dtype=np.int64)  # the lane's candidate
+    k_l = np.empty(L, dtype=np.int64)  # sweeps of the lane's candidate so far
+    conv = np.zeros(B, dtype=np.bool_)
     q = np.empty(L)
     good = np.empty(L, dtype=np.bool_)
     worst = 0
-    for b0 in range(0, B, L):
-        nb = min(L, B - b0)
-        for i in range(n):
-            for l in range(L):
-                b = b0 + min(l, nb - 1)  # lanes past the end repeat the last candidate
-                cw[i, l] = c[b, i] * om[i]
-                xr[i, l] = u0[b, i].real
-                xi_[i, l] = u0[b, i].imag
-        for p in range(n):  # pc = (c omega) @ Pw viewed complex; e = (c omega) pc
-            for l in range(L):
-                pr[p, l] = 0.0
-                pim[p, l] = 0.0
-            for i in range(n):
-                a_r = Pw[i, 2 * p]
-                a_i = Pw[i, 2 * p + 1]
-                for l in range(L):
-                    pr[p, l] += cw[i, l] * a_r
-                    pim[p, l] += cw[i, l] * a_i
-            for l in range(L):
-                er[p, l] = cw[p, l] * pr[p, l]
-                ei[p, l] = cw[p, l] * pim[p, l]
+    nxt = 0
+    for l in range(L):
+        done[l] = True
+        cand[l] = 0
+        for p in range(n):
+            xr[p, l] = 0.0
+            xi_[p, l] = 0.0
+            er[p, l] = 0.0
+            ei[p, l] = 0.0
+    active = 0
+    while True:
+        # lanes without a candidate take the next one: its start and e = (c omega) pc
         for l in range(L):
-            done[l] = False
-            conv[l] = False
-            used[l] = max_sweeps
-            d2prev[l] = np.inf
-        for k in range(1, max_sweeps + 1):
-            for p in range(n):
-                for l in range(L):
-                    z[2 * p, l] = xr[p, l]
-                    z[2 * p + 1, l] = xi_[p, l]
-            for j in range(n2):
-                for l in range(L):
-                    y[j, l] = 0.0
-            for i in range(n2):
-                for j in range(n2):
-                    w = W[i, j]
-                    for l in range(L):
-                        y[j, l] += z[i, l] * w
-            for l in range(L):
-                d2[l] = 0.0
-                u2[l] = 0.0
-                fin[l] = 1.0
-            for p in range(n):
-                h1r, h1i, h2p = h1[p].real, h1[p].imag, h2[p]
-                for l in range(L):
-                    x_r, x_i = xr[p, l], xi_[p, l]
-                    tr = 1.0 - y[2 * p, l]
-                    ti = -y[2 * p + 1, l]
-                    Gr = x_r * tr - x_i * ti - er[p, l]
-                    Gi = x_r * ti + x_i * tr - ei[p, l]
-                    Gur = tr - (h1r * x_r - h1i * x_i)
-                    Gui = ti - (h1r * x_i + h1i * x_r)
-                    Gbr = h2p * x_r
-                    Gbi = h2p * x_i
-                    det = (Gur * Gur + Gui * Gui) - (Gbr * Gbr + Gbi * Gbi)
-                    # Wirtinger Newton step: delta = -(conj(Gu) G + Gub conj(G)) / det
-                    dr = -((Gur * Gr + Gui * Gi) + (Gbr * Gr + Gbi * Gi)) / det
-                    di = -((Gur * Gi - Gui * Gr) + (Gbi * Gr - Gbr * Gi)) / det
-                    nr = x_r + dr
-                    ni = x_i + di
-                    frozen = done[l]
-                    xr[p, l] = x_r if frozen else nr
-                    xi_[p, l] = x_i if frozen else ni
-                    dd = dr * dr + di * di
-                    uu = nr * nr + ni * ni
-                    f = 1.0 if (np.isfinite(dd) and np.isfinite(uu)) else 0.0
-                    fin[l] = min(fin[l], f)
-                    d2[l] = max(d2[l], dd)
-                    u2[l] = max(u2[l], uu)
-            n_done = 0
-            for l in range(L):
-                if not done[l]:
-                    if fin[l] == 0.0:
-                        done[l] = True  # non-finite: not converged
-                    elif d2[l] <= tol2 * u2[l]:
-                        rho = np.sqrt(d2[l] / d2prev[l]) if d2prev[l] > 0.0 else 0.0
-                        f = rho / (1.0 - rho) if rho < 1.0 else np.inf
-                        if d2[l] * max(1.0, f * f) <= tol2 * u2[l]:
-                            done[l] = True
-                            conv[l] = True
-                            used[l] = k
-                    d2prev[l] = d2[l]
-                n_done += done[l]
-            if n_done == L:
-                break
-        for l in range(nb):
-            if used[l] > worst:
-                worst = used[l]
-        # cost: gamma~ = pc / (1 - s(u) / v), xi = dt gamma~ interleaved, J = J0 + xi Qr xi
+            if done[l] and nxt < B:
+                b = nxt
+                nxt += 1
+                cand[l] = b
+                done[l] = False
+                k_l[l] = 0
+                d2prev[l] = np.inf
+                active += 1
+                for p in range(n):
+                    re = 0.0
+                    im = 0.0
+                    for i in range(n):
+                        cwi = c[b, i] * om[i]
+                        re += cwi * Pw[i, 2 * p]
+                        im += cwi * Pw[i, 2 * p + 1]
+                    cwp = c[b, p] * om[p]
+                    er[p, l] = cwp * re
+                    ei[p, l] = cwp * im
+                    xr[p, l] = u0[b, p].real
+                    xi_[p, l] = u0[b, p].imag
+        if active == 0:
+            break
+        # one sweep on every lane (idle lanes are frozen)
         for p in range(n):
             for l in range(L):
                 z[2 * p, l] = xr[p, l]
@@ -269,7 +218,99 @@ def solve_lanes(c, u0, om, Pw, W, h1, h2, dtn, Qr, P0pair, Hdiag, Hpair, v, J0, 
                 for l in range(L):
                     y[j, l] += z[i, l] * w
         for l in range(L):
-            good[l] = conv[l]
+            d2[l] = 0.0
+            u2[l] = 0.0
+            fin[l] = 1.0
+        for p in range(n):
+            h1r, h1i, h2p = h1[p].real, h1[p].imag, h2[p]
+            for l in range(L):
+                x_r, x_i = xr[p, l], xi_[p, l]
+                tr = 1.0 - y[2 * p, l]
+                ti = -y[2 * p + 1, l]
+                Gr = x_r * tr - x_i * ti - er[p, l]
+                Gi = x_r * ti + x_i * tr - ei[p, l]
+                Gur = tr - (h1r * x_r - h1i * x_i)
+                Gui = ti - (h1r * x_i + h1i * x_r)
+                Gbr = h2p * x_r
+                Gbi = h2p * x_i
+                det = (Gur * Gur + Gui * Gui) - (Gbr * Gbr + Gbi * Gbi)
+                # Wirtinger Newton step: delta = -(conj(Gu) G + Gub conj(G)) / det
+                dr = -((Gur * Gr + Gui * Gi) + (Gbr * Gr + Gbi * Gi)) / det
+                di = -((Gur * Gi - Gui * Gr) + (Gbi * Gr - Gbr * Gi)) / det
+                nr = x_r + dr
+                ni = x_i + di
+                frozen = done[l]
+                xr[p, l] = x_r if frozen else nr
+                xi_[p, l] = x_i if frozen else ni
+                dd = dr * dr + di * di
+                uu = nr * nr + ni * ni
+                f = 1.0 if (np.isfinite(dd) and np.isfinite(uu)) else 0.0
+                fin[l] = min(fin[l], f)
+                d2[l] = max(d2[l], dd)
+                u2[l] = max(u2[l], uu)
+        # finished candidates (converged, non-finite, or out of sweeps) leave their lane
+        for l in range(L):
+            if done[l]:
+                continue
+            k_l[l] += 1
+            finished = False
+            ok_l = False
+            if fin[l] == 0.0:
+                finished = True  # non-finite: not converged
+            else:
+                if d2[l] <= tol2 * u2[l]:
+                    rho = np.sqrt(d2[l] / d2prev[l]) if d2prev[l] > 0.0 else 0.0
+                    f = rho / (1.0 - rho) if rho < 1.0 else np.inf
+                    if d2[l] * max(1.0, f * f) <= tol2 * u2[l]:
+                        finished = True
+                        ok_l = True
+                d2prev[l] = d2[l]
+            if not finished and k_l[l] >= max_sweeps:
+                finished = True
+            if finished:
+                b = cand[l]
+                for p in range(n):
+                    u[b, p] = complex(xr[p, l], xi_[p, l])
+                conv[b] = ok_l
+                used = k_l[l] if ok_l else max_sweeps
+                if used > worst:
+                    worst = used
+                done[l] = True
+                active -= 1
+    # cost of the converged candidates in groups of L: gamma~ = pc / (1 - s(u) / v),
+    # xi = dt gamma~ interleaved, J = J0 + xi Qr xi; m_diag; the sign checks
+    for b0 in range(0, B, L):
+        nb = min(L, B - b0)
+        for i in range(n):
+            for l in range(L):
+                b = b0 + min(l, nb - 1)  # lanes past the end repeat the last candidate
+                cw[i, l] = c[b, i] * om[i]
+                xr[i, l] = u[b, i].real
+                xi_[i, l] = u[b, i].imag
+        for p in range(n):  # pc = (c omega) @ Pw viewed complex
+            for l in range(L):
+                pr[p, l] = 0.0
+                pim[p, l] = 0.0
+            for i in range(n):
+                a_r = Pw[i, 2 * p]
+                a_i = Pw[i, 2 * p + 1]
+                for l in range(L):
+                    pr[p, l] += cw[i, l] * a_r
+                    pim[p, l] += cw[i, l] * a_i
+        for p in range(n):
+            for l in range(L):
+                z[2 * p, l] = xr[p, l]
+                z[2 * p + 1, l] = xi_[p, l]
+        for j in range(n2):
+            for l in range(L):
+                y[j, l] = 0.0
+        for i in range(n2):
+            for j in range(n2):
+                w = W[i, j]
+                for l in range(L):
+                    y[j, l] += z[i, l] * w
+        for l in range(L):
+            good[l] = conv[b0 + min(l, nb - 1)]
         for p in range(n):
             for l in range(L):
                 dre = 1.0 - y[2 * p, l]
@@ -303,6 +344,5 @@ def solve_lanes(c, u0, om, Pw, W, h1, h2, dtn, Qr, P0pair, Hdiag, Hpair, v, J0, 
             J[b] = Jb
             for p in range(n):
                 md[b, p] = y[p, l]
-                u[b, p] = complex(xr[p, l], xi_[p, l])
             ok[b] = good[l] and np.isfinite(Jb) and Jb >= J_floor and Jb <= J0 * (1.0 + 1e-9)
     return worst
