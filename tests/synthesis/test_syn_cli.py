@@ -89,3 +89,24 @@ def test_synth_periodic_end_to_end(modal_file, tmp_path, capsys):
     assert main(["synth", modal_file, "--method", "periodic", "--gage", "3:top:30",
                  "--gage", "4:top:0", "--out", str(tmp_path / "y")]) == 2
     assert "at most one --gage" in capsys.readouterr().err
+
+
+def test_synth_margin_targets_options(modal_file, tmp_path):
+    """The margin targets are options of ``flexgage synth`` (the design keys): targets no
+    design of the recipe can meet are reported as missed in synthesis.json — the command
+    still writes its controller, never a silent pass — and ``--margin-design none`` is the
+    plain H2 optimum, whose 3σ the recipe records."""
+    out = tmp_path / "hard"
+    assert main(["-q", "synth", modal_file, "--gage", "3:top:30", "--min-phase-margin", "89",
+                 "--min-gain-margin", "40", "--out", str(out)]) == 0
+    rep = json.loads((out / "synthesis.json").read_text())
+    mt = rep["margin_targets"]
+    assert mt["phase_margin_deg"] == 89 and mt["gain_margin_db"] == 40 and mt["met"] is False
+    assert any(v.startswith("phase margin") for v in mt["violations"])
+    assert rep["margin_design"]["recipe"] == "ltr" and rep["margin_design"]["met_by_sweep"] is False
+    opt = tmp_path / "none"
+    assert main(["-q", "synth", modal_file, "--gage", "3:top:30", "--margin-design", "none",
+                 "--out", str(opt)]) == 0
+    rep0 = json.loads((opt / "synthesis.json").read_text())
+    assert "margin_design" not in rep0 and "margin_targets" in rep0
+    assert rep["margin_design"]["optimum_pes_3sigma_nm"] == pytest.approx(rep0["pes_3sigma_nm"], rel=1e-9)
