@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import os
 import resource
+import socket
 import subprocess
 import sys
 import tempfile
@@ -145,6 +146,13 @@ def idle_accounting(res, workers: int) -> list[str]:
              f"rows + statistics {t_figs - t_done:.2f} s, figures on the executor + close "
              f"{t_closed - t_figs:.2f} s, tables + study.html {t_end - t_closed:.2f} s"]
     idle_total = 0.0
+    me = f"{socket.gethostname()}:{os.getpid()}"
+    if me in by_worker and len(by_worker) > 1:  # tasks the driver ran while the pool started
+        iv = by_worker.pop(me)
+        lines.append(f"  driver {me}: {len(iv)} tasks ({', '.join(sorted({x[2] for x in iv}))}) "
+                     f"while the pool started, busy {sum(e - s for s, e, *_x in iv):.2f} s "
+                     f"(CPU {sum(x[3] for x in iv):.2f} s), the last done after "
+                     f"{max(e for _s, e, *_x in iv) - t_ready:.2f} s")
     for w, iv in sorted(by_worker.items()):
         iv.sort()
         busy = sum(e - s for s, e, _st, _c in iv)
