@@ -28,8 +28,10 @@ def sturm(a, e2, x):
 #: index innermost, so that every scalar operation of the algorithm is a SIMD loop. The kernel
 #: gets the count at run time (argument ``lanes``): with a compile-time count LLVM unrolls the
 #: lane loops into scalar code (measured 2.6 us per 16x16 matrix); with a run-time count it
-#: vectorizes them (AVX2: 1.3-1.5 us at 32-64 lanes, 2026-12-25, load 7).
-LANES = 64
+#: vectorizes them (AVX2: 1.3-1.5 us at 32-64 lanes, 2026-12-25, load 7). On the bundled
+#: suspension's candidates (criterion, one thread, load 4.3): 32 lanes 1.16-1.19 us, 64 lanes
+#: 1.01-1.03, 128 lanes 0.95-0.97 (the work arrays, 262 kB, still in the L2 cache), 256 1.04.
+LANES = 128
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})

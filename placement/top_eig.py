@@ -13,11 +13,11 @@ eigensolver is a relative one):
   1. scale ``P`` by its largest diagonal entry (no overflow in what follows);
   2. Householder tridiagonalization ``T = Q^T P Q`` (backward stable: ``T`` is exactly similar
      to ``P + E``, ``||E|| <= c m eps ||P||``; Golub & Van Loan, *Matrix Computations*,
-     sec. 8.3), on groups of 64 matrices at once (SIMD across the group);
+     sec. 8.3), on groups of 128 matrices at once (SIMD across the group);
   3. Laguerre's iteration on ``p(x) = det(T - x I)`` from the Gershgorin upper bound: for a
      polynomial with real roots it decreases monotonically to the largest root, cubically
      near it (Wilkinson, *The Algebraic Eigenvalue Problem*, ch. 7); ``p``, ``p'``, ``p''`` by
-     the three-term recurrence of the leading minors (steps 3 and 4 also on the 64 lanes at
+     the three-term recurrence of the leading minors (steps 3 and 4 also on the 128 lanes at
      once, each lane frozen when it has converged: the same operations as one matrix alone);
   4. a certificate: the Sturm counts (negative pivots of ``T - x I = L D L^T``) at
      ``x (1 - tau)`` and ``x (1 + tau)``, ``tau = 1e-13``, must be below ``m`` and equal to
@@ -30,7 +30,7 @@ load 15 on 2 cores): the two paths agree to 2.4e-15 relative (max over all candi
 scalar code; with the lane count given at run time (vectorized, 64 lanes) the whole
 ``obs_min_eig`` criterion went from 3.0-3.4 to 1.7-1.8 us per candidate, and with Laguerre and
 the certificate on the lanes too (``_largest_lanes``) to 1.15-1.2 us (same values to the last
-bit; one thread, load 8, 2026-12-25).  The first call of a process
+bit; one thread, load 8, 2026-12-25); with 128 lanes 0.95-0.97 us (load 4.3).  The first call of a process
 imports numba and loads the cached machine code (0.75 s CPU); the very first call after an
 install compiles it (~3 s CPU) into ``__pycache__`` (numba's ``cache=True``).
 
