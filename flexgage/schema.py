@@ -169,6 +169,9 @@ SYNTHESIS = {
     "min_disk_margin": Key("float", 0.5, "margin target: symmetric disk margin alpha at every "
                            "control input (0.5: gain -4.4/+4.4 dB with 28 deg phase at once; "
                            "the IEEJ benchmark's target)", check=_nonneg),
+    "robust_resonance_scales": Key("bool", False, "margin_design = `ltr`: the design must also "
+                                   "be stable with every resonance at each of resonance_scales "
+                                   "(Chen's check), at a large PES price"),
     "pes_noise_nm": Key("float", 1.0, "RMS PES measurement noise at the PES sample rate, nm "
                         "(1 nm: Conway & Horowitz's; the IEEJ benchmark has none)",
                         check=_positive),

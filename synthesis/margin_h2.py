@@ -258,7 +258,7 @@ class _Step:
 def margin_h2(P, nmeas: int, ncon: int, solve: Callable, score: Callable, f_hz: np.ndarray, *,
               y_index: int, targets: MarginTargets = MarginTargets(), ltr_variance: float = 1.0,
               shaped: list[int] = (), shape_gain: float = 1e3, max_up: int = 6, max_down: int = 2,
-              bisections: int = 2) -> tuple[object, dict]:
+              bisections: int = 2, extra: Callable | None = None) -> tuple[object, dict]:
     """``(K, record)``: the controller of the recipe in the module docstring.
 
     Parameters
@@ -284,6 +284,10 @@ def margin_h2(P, nmeas: int, ncon: int, solve: Callable, score: Callable, f_hz: 
         Its level, times the measurement's own noise σ.
     max_up, max_down, bisections : int
         Search limits (doublings, halvings, log-bisections).
+    extra : callable ``(K) -> list of str``, optional
+        Further requirements of a stabilizing design, as violations (e.g. closed-loop
+        stability on plants with shifted resonances); a design meets the targets only with
+        none.
 
     Returns
     -------
@@ -313,7 +317,7 @@ def margin_h2(P, nmeas: int, ncon: int, solve: Callable, score: Callable, f_hz: 
             for g in figs[1:]:  # every loop must meet the margins: keep the worst
                 for k in ("phase_margin_deg", "gain_margin_db", "disk_alpha"):
                     fig[k] = min(fig[k], g[k])
-            viol = targets.violations(fig)
+            viol = targets.violations(fig) + (list(extra(K)) if extra is not None else [])
             sc = float(score(K))
         else:
             fig, viol, sc = {}, ["closed loop unstable"], math.inf

@@ -46,7 +46,7 @@ _COMMON = ("method", "sample_rate_hz", "use_gages", "vcm", "microactuator", "eff
 #: or of the periodic design.
 _LTI = ("pes_noise_nm", "resonance_scales", "disturbance_model", "compare_gages",
         "margin_design", "min_phase_margin_deg", "min_gain_margin_db", "max_sensitivity_db",
-        "min_disk_margin")
+        "min_disk_margin", "robust_resonance_scales")
 _WHITE = ("windage", "vcm_disturbance")
 _PERIODIC = ("fast_rate_hz", "uncertain_modes", "freq_uncertainty", "max_iterations",
              "monte_carlo_samples", "vcm_disturbance")
@@ -120,7 +120,7 @@ def _compute_lti(spec: dict, modal, gages, prog, placement=None) -> "SynthesisVa
 
     from .synthesis_loop import (design, design_figures, drive_windage, evaluate,
                                  frequency_grid, gage_comparison, pes_figures, plant, poor_gage,
-                                 targets)
+                                 shifted_plants, targets)
 
     method = spec["method"]
     drive = spec["disturbance_model"] == "drive"
@@ -133,7 +133,8 @@ def _compute_lti(spec: dict, modal, gages, prog, placement=None) -> "SynthesisVa
     ltr = spec.get("margin_design") == "ltr" and method != "hinf"
     with prog.ticker(f"{method} synthesis ({P.nstates} plant states)"
                      + (", margin-constrained" if ltr else "")):
-        K, CL, gamma, record = design(method, P, info, spec, f_hz)
+        K, CL, gamma, record = design(method, P, info, spec, f_hz,
+                                      shifted_plants(spec, modal, gages, windage))
     s1 = pes_sigma(CL, "pes")[0]  # the stochastic part (CL has no runout input)
     nw = P.ninputs - ncon
     nz = P.noutputs - nmeas
@@ -187,7 +188,8 @@ def _compute_lti(spec: dict, modal, gages, prog, placement=None) -> "SynthesisVa
     elif gages:
         with prog.ticker("reference design without gage feedback"):
             P0, info0, _ = plant(spec, modal, [], runout=drive, windage=windage)
-            K0 = design(method, P0, info0, spec, f_hz)[0]
+            K0 = design(method, P0, info0, spec, f_hz,
+                        shifted_plants(spec, modal, [], windage))[0]
             figures["pes_sigma_without_gages_nm"] = pes_figures(P0, info0, K0)["pes_sigma_nm"]
     if spec["resonance_scales"]:
         with prog.ticker("the controller on plants with shifted resonances"):

@@ -138,7 +138,8 @@ def _lqg(P, info):
 
 
 def design(method: str, P, info, spec: Mapping[str, Any] | None = None,
-           f_hz: np.ndarray | None = None) -> tuple[Any, Any, float, dict | None]:
+           f_hz: np.ndarray | None = None, shifted: list | None = None
+           ) -> tuple[Any, Any, float, dict | None]:
     """``(K, CL, gamma, record)``: the controller of ``method`` (``h2``, ``hinf``, ``lqg``)
     for the plant ``P`` without its deterministic ``runout`` input, and that closed loop
     (w -> z).
@@ -148,8 +149,10 @@ def design(method: str, P, info, spec: Mapping[str, Any] | None = None,
     meets the ``[synthesis]`` margin targets (:func:`targets`), else loop-transfer recovery at
     the VCM input with the gages' low-frequency design noise and a search on the effort
     weight, scored by the PES 3σ of :func:`pes_figures` (with the RRO when ``P`` has it) on
-    the grid ``f_hz`` (Hz). ``record`` is the search's (None without it); ``gamma`` is the
-    closed-loop H2 norm of the returned controller on the real plant.
+    the grid ``f_hz`` (Hz). ``shifted`` (:func:`shifted_plants`): plants with shifted
+    resonances on which the design must also be stable. ``record`` is the search's (None
+    without it); ``gamma`` is the closed-loop H2 norm of the returned controller on the real
+    plant.
     """
     from synthesis import h2norm, h2syn, hinfsyn
     from synthesis.h2 import closed_loop
@@ -174,13 +177,42 @@ def design(method: str, P, info, spec: Mapping[str, Any] | None = None,
             f_hz, y_index=meas.index("pes_meas"), targets=targets(spec),
             ltr_variance=LTR_NOISE_V**2 if dt else LTR_NOISE_V**2 / pes_rate,
             shaped=[i for i, n in enumerate(meas) if n.startswith("gage_")],
-            shape_gain=GAGE_SHAPE_GAIN)
+            shape_gain=GAGE_SHAPE_GAIN, extra=_shift_check(shifted, info) if shifted else None)
     elif method == "h2":
         K = h2syn(Ps, info.nmeas, info.ncon)[0]
     else:
         K = _lqg(Ps, info)
     CL = closed_loop(Ps, K, info.nmeas, info.ncon)
     return K, CL, float(h2norm(CL)), record
+
+
+def shifted_plants(spec: Mapping[str, Any], modal, gages, windage: float | None = None) -> list:
+    """``[(scale, synthesis plant)]`` with every resonance at each of ``resonance_scales``
+    (:func:`plant`) when ``robust_resonance_scales`` asks the design to be stable on them;
+    else ``[]``."""
+    if not (spec.get("robust_resonance_scales") and spec.get("resonance_scales")):
+        return []
+    out = []
+    for b in spec["resonance_scales"]:
+        Pb, ib, _ = plant(spec, modal, gages, resonance_scale=b, windage=windage)
+        out.append((float(b), ib.synthesis_plant(Pb)))
+    return out
+
+
+def _shift_check(shifted: list, info):
+    """``K -> violations``: closed-loop instability on each shifted plant."""
+    from synthesis.h2 import closed_loop
+
+    def check(K) -> list[str]:
+        bad = []
+        for b, Pb in shifted:
+            A = np.asarray(closed_loop(Pb, K, info.nmeas, info.ncon).A, float)
+            ev = np.linalg.eigvals(A)
+            if (np.max(np.abs(ev)) >= 1.0) if Pb.dt else (np.max(ev.real) >= 0.0):
+                bad.append(f"unstable with every resonance at {100 * b:g} %")
+        return bad
+
+    return check
 
 
 def design_figures(record: dict | None, effort_weight: float) -> dict[str, Any]:
@@ -387,7 +419,8 @@ def gage_comparison(spec: Mapping[str, Any], modal, method: str, f_hz: np.ndarra
             try:
                 P, info, _ = plant(spec, modal, gages, windage=windage,
                                    runout=spec.get("disturbance_model") == "drive")
-                K, _, _, rec = design(method, P, info, spec, f_hz)
+                K, _, _, rec = design(method, P, info, spec, f_hz,
+                                      shifted_plants(spec, modal, gages, windage))
                 ev = dict(evaluate(P, info, K, f_hz, targets(spec)), **design_figures(
                     rec, spec["effort_weight"]))
             except SynthesisError as exc:

@@ -103,3 +103,25 @@ def test_ltr_plant_only_adds_inputs(chen):
     B, Bd = np.asarray(P.B), np.asarray(Pd.B)
     assert np.allclose(Bd[:, 2], 2.0 * B[:, 2]) and np.allclose(Bd[:, [0, 1, 3]], B)
     assert np.allclose(np.asarray(Pd.A), np.asarray(P.A))
+
+
+def test_extra_requirements_join_the_targets(chen):
+    """``extra`` (here: closed-loop stability with the VCM gain × 4, which the H2 optimum
+    and the first recovered designs lack) is a target like the margins: the design returned
+    meets it, verified on the perturbed closed loop."""
+    P, info = chen
+    import control as ct
+
+    B = np.array(P.B, float)
+    B[:, -1] *= 4.0
+    P4 = ct.ss(P.A, B, P.C, P.D, P.dt)
+
+    def stable_x4(K):
+        A = np.asarray(closed_loop(P4, K, 1, 1).A)
+        return [] if np.max(np.abs(np.linalg.eigvals(A))) < 1 else ["unstable at VCM gain x 4"]
+
+    K0 = _solve(P)
+    assert stable_x4(K0)  # the optimum fails it
+    K, rec = margin_h2(P, 1, 1, _solve, _score(P), F_HZ, y_index=0, extra=stable_x4)
+    assert rec["met"] and not stable_x4(K)
+    assert any("VCM gain x 4" in v for st in rec["steps"] for v in st["violations"])
