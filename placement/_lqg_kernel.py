@@ -101,7 +101,9 @@ def _sweep_one(e, x, W, h1, h2, tol, max_sweeps, y, xr):
 
 
 #: Candidates per group of :func:`solve_lanes` (a run-time count: LLVM vectorizes the lane loops).
-LANES = 16
+#: Bundled suspension, lqg_exact one thread (load 5.3-5.5, interleaved): 16 lanes 0.79-0.82 us/cand
+#: at the default w and 1.13-1.38 at the design run's, 32 lanes 0.70-0.82 and 1.08-1.18.
+LANES = 32
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
