@@ -22,9 +22,10 @@ loop is conditionally stable). A scalar effort weight buys margin only at a larg
    crossover of the step-1 optimum: the gage is trusted where the suspension modes are;
 4. a **1-D search on the effort weight** (all ``zu_*`` rows of ``z`` scaled by ``s``): ``s = 1``
    first, then halving while the targets hold (at most ``max_down`` times) or doubling until
-   they hold (at most ``max_up`` times), then ``bisections`` log-bisections of the bracket.
-   Of the designs that meet the targets the one with the smallest ``score`` (the caller's PES
-   3σ) is returned. If none meets them, the design with the fewest violated targets (then
+   they hold (at most ``max_up`` times), then ``bisections`` log-bisections of the bracket;
+   with shaped sensors, one more design at the best ``s`` with ``100 × shape_gain`` (a guard
+   against a shaping too weak for the plant at hand). Of the designs that meet the targets
+   the one with the smallest ``score`` (the caller's PES 3σ) is returned. If none meets them, the design with the fewest violated targets (then
    the smallest score) is returned with ``met = False`` — the caller reports it.
 
 Each step costs one Riccati pair and a frequency sweep of the loop (``f_hz``) and the
@@ -248,10 +249,12 @@ class _Step:
     figures: dict
     violations: list
     K: object = None
+    shape_gain: float | None = None
 
     def record(self) -> dict:
-        d = {k: v for k, v in asdict(self).items() if k != "K"}
-        return d
+        return {"effort_scale": self.effort_scale, "ltr": self.ltr, "score": self.score,
+                "stable": self.stable, "figures": dict(self.figures),
+                "violations": list(self.violations), "shape_gain": self.shape_gain}
 
 
 @small_dense_kernel(lambda P, *a, **k: P.nstates)
@@ -306,7 +309,7 @@ def margin_h2(P, nmeas: int, ncon: int, solve: Callable, score: Callable, f_hz: 
     Gf = _fr(Pyu, w)  # the plant's response, once for every design of the search
     steps: list[_Step] = []
 
-    def judge(K, s: float, ltr: bool) -> _Step:
+    def judge(K, s: float, ltr: bool, gain: float | None = None) -> _Step:
         K = ct.ss(K.A, K.B, K.C, K.D, P.dt, inputs=list(P.output_labels[nz:]),
                   outputs=list(P.input_labels[nw:]))
         stable = _stable(closed_loop(P, K, nmeas, ncon))
@@ -321,7 +324,7 @@ def margin_h2(P, nmeas: int, ncon: int, solve: Callable, score: Callable, f_hz: 
             sc = float(score(K))
         else:
             fig, viol, sc = {}, ["closed loop unstable"], math.inf
-        st = _Step(s, ltr, sc, stable, fig, viol, K)
+        st = _Step(s, ltr, sc, stable, fig, viol, K, gain)
         steps.append(st)
         return st
 
@@ -335,9 +338,9 @@ def margin_h2(P, nmeas: int, ncon: int, solve: Callable, score: Callable, f_hz: 
     if not (isinstance(fc, float) and fc > 0 and math.isfinite(fc)):
         fc = 0.05 * (0.5 / float(P.dt) if P.dt else 1e5)
 
-    def design(s: float) -> _Step:
-        Pd = ltr_plant(_scale_effort(P, s), nmeas, ncon, ltr_variance, shaped, fc, shape_gain)
-        return judge(solve(Pd), s, True)
+    def design(s: float, gain: float = shape_gain) -> _Step:
+        Pd = ltr_plant(_scale_effort(P, s), nmeas, ncon, ltr_variance, shaped, fc, gain)
+        return judge(solve(Pd), s, True, gain if shaped else None)
 
     ok = lambda st: st.stable and not st.violations  # noqa: E731
     first = design(1.0)
@@ -367,10 +370,17 @@ def margin_h2(P, nmeas: int, ncon: int, solve: Callable, score: Callable, f_hz: 
             else:
                 lo = mid
     good = [st for st in steps if ok(st)]
+    if good and shaped:
+        # guard: the shaped sensors trusted less (x 100 design noise below the crossover)
+        # at the chosen effort scale — a shaping too weak for this plant shows up here
+        s0 = min(good, key=lambda st: st.score).effort_scale
+        if ok(design(s0, 100.0 * shape_gain)):
+            good.append(steps[-1])
     if good:
         best = min(good, key=lambda st: st.score)
     else:
         best = min(steps, key=lambda st: (len(st.violations), st.score))
     return best.K, {**base, "recipe": "ltr", "met": bool(good), "violations": best.violations,
                     "effort_scale": best.effort_scale, "shape_hz": float(fc),
+                    "chosen_shape_gain": best.shape_gain,
                     "steps": [st.record() for st in steps]}

@@ -246,7 +246,9 @@ def _record_summary(record: dict, effort_weight: float) -> dict[str, Any]:
         "shape_hz": record["shape_hz"],
         "ltr_noise_v": LTR_NOISE_V if record["recipe"] == "ltr" else None,
         "gage_shape_gain": record["shape_gain"],
+        "chosen_gage_shape_gain": record.get("chosen_shape_gain"),
         "steps": [{"effort_weight": effort_weight * st["effort_scale"], "ltr": st["ltr"],
+                   "gage_shape_gain": st.get("shape_gain"),
                    "pes_3sigma_nm": st["score"] if math.isfinite(st["score"]) else None,
                    "stable": st["stable"], **{k: st["figures"].get(k) for k in (
                        "phase_margin_deg", "gain_margin_db", "max_sensitivity_db",

@@ -258,7 +258,12 @@ def test_app_margin_targets_verified_independently(small_run):
     sv = res.values["synthesis"]
     f = sv.figures
     assert f["margin_targets"]["met"] and not f["margin_targets"]["violations"]
-    assert f["margin_design"]["recipe"] == "ltr" and f["margin_design"]["met_by_sweep"]
+    md = f["margin_design"]
+    assert md["recipe"] == "ltr" and md["met_by_sweep"]
+    # the gage's shaping: the default and the guard's 100 x stronger one were both tried
+    gains = {st["gage_shape_gain"] for st in md["steps"] if st["ltr"]}
+    assert gains == {md["gage_shape_gain"], 100 * md["gage_shape_gain"]}
+    assert md["chosen_gage_shape_gain"] in gains
     rows = {r["case"]: r for r in f["gage_comparison"]}
     assert all(r["targets_met"] for r in rows.values()), rows
     spec = sv.info["inputs"]
