@@ -75,8 +75,9 @@ def test_sweep_of_a_synthesis_key_computes_the_shared_stages_once(effort_grid, s
     assert list(marks) == sorted(marks) and len(tl) == res.counts["tasks"] == 6
     assert sorted(t[0] for t in tl) == sorted(["mesh", "modes", "placement"] + ["synthesis"] * 3)
     spans = sorted((t[3], t[3] + t[4]) for t in tl)
-    assert len(marks) == 6 and marks[1] <= spans[0][0] and spans[-1][1] <= marks[2]
-    assert all(a[1] <= b[0] for a, b in zip(spans, spans[1:]))  # serial: no overlap
+    eps = 1e-3  # s: the wall clock (time.time) against the task timer (perf_counter)
+    assert len(marks) == 6 and marks[1] <= spans[0][0] + eps and spans[-1][1] <= marks[2] + eps
+    assert all(a[1] <= b[0] + eps for a, b in zip(spans, spans[1:]))  # serial: no overlap
     assert all(t[2] <= t[3] for t in tl)  # submitted before started
     # the same modes and gage for all, and a costlier VCM voltage gives a larger PES
     assert len({r["f_T1_hz"] for r in res.rows}) == 1 and len({r["gage_element"] for r in res.rows}) == 1
@@ -146,9 +147,14 @@ bounds = [180e9, 200e9]
 """), d)
     res = run_study(d, s, strip.parent / "lhs", executor="process", workers=2, quiet=True)
     assert res.counts["stages"]["mesh"]["tasks"] == 1 and res.counts["stages"]["modes"]["tasks"] == 5
-    # task CPU by worker process: the pool's workers, not the driver, summed per stage too
+    # task CPU by worker process, summed per stage too: the pool's workers ran the modes
+    # tasks; the driver at most the mesh, while the fork server was still importing
     by_worker = res.counts["worker_cpu_seconds"]
-    assert 1 <= len(by_worker) <= 2 and not any(w.endswith(f":{os.getpid()}") for w in by_worker)
+    here = f":{os.getpid()}"
+    where = {(stage, w.endswith(here)) for stage, w, *_t in res.timeline["tasks"]}
+    assert ("modes", True) not in where and ("modes", False) in where
+    pool = [w for w in by_worker if not w.endswith(here)]
+    assert 1 <= len(pool) <= 2 and len(by_worker) - len(pool) == (("mesh", True) in where)
     assert sum(by_worker.values()) == pytest.approx(
         sum(v["cpu_seconds"] for v in res.counts["stages"].values()))
     t = np.array([r["geometry.sections.strip.thickness"] for r in res.rows])
