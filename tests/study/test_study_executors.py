@@ -80,13 +80,10 @@ def dask_cluster(tmp_path_factory):
             c.wait_for_workers(2, timeout=120)
         yield address
     finally:
-        for p in reversed(procs):
-            p.terminate()
+        for p in reversed(procs):  # killed: a graceful Dask shutdown took 8.7 s of the module
+            p.kill()
         for p in procs:
-            try:
-                p.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                p.kill()
+            p.wait(timeout=30)
 
 
 def test_tables_are_byte_identical_across_executors(grid, dask_cluster, tmp_path):
