@@ -127,6 +127,12 @@ def _union_within(intervals: list[tuple[float, float]], a: float, b: float) -> f
     return total
 
 
+def _driver_task_cpu(res) -> float:
+    """CPU seconds (s) of the tasks this process (the driver) ran itself."""
+    me = f"{socket.gethostname()}:{os.getpid()}"
+    return sum(t[5] for t in (res.timeline or {}).get("tasks", ()) if t[1] == me)
+
+
 def idle_accounting(res, workers: int) -> list[str]:
     """Where the workers' time went between the executor being ready and the last task
     done: per worker process, busy (task wall time), waiting for its first task (start-up of
@@ -243,7 +249,8 @@ def main(argv=None) -> int:
                   + ", ".join(f"{k} {c['cpu_seconds']:.1f}" for k, c in res.counts["stages"].items())
                   + f" s; reaped child processes {reaped_cpu:.1f} s"
                   + (f"; fork server + pool workers {pool_cpu:.1f} s (of which not in tasks "
-                     f"{pool_cpu - task_cpu:.1f} s)" if name == "process" else ""))
+                     f"{pool_cpu - task_cpu + _driver_task_cpu(res):.1f} s: the import of the "
+                     f"stage code, the page's figures)" if name == "process" else ""))
             cpu_runs[name] = (cpu, driver_cpu, per_worker, task_cpu)
             print(f"  rerun on the full cache: {warm:.1f} s, engine {again.engine_seconds:.1f} s = "
                   f"{again.engine_seconds / n:.3f} s per variant ({again.counts['reused']} tasks "
