@@ -7,15 +7,18 @@ are the imaginary eigenvalues of the Hamiltonian (continuous) or the unit-circle
 of the symplectic pencil (discrete) — made safe against the two ways it can under-estimate a
 sharp peak:
 
-1. the realization is balanced first (diagonal scaling, then the square-root
-   Lyapunov-balanced coordinates when they are well conditioned), so that the eigenvalues of
-   the Hamiltonian are computed to full accuracy;
+1. the realization is balanced first (diagonal scaling with a common factor that makes
+   ``||B|| = ||C||``, then the square-root Lyapunov-balanced coordinates when they are well
+   conditioned), so that the eigenvalues of the Hamiltonian / pencil are computed to full
+   accuracy (a non-minimal lifted loop with ``||B|| ~ 1e-7``, ``||C|| ~ 2e9`` had lost every
+   unit-circle eigenvalue and its 1.6 % higher peak);
 2. crossings are accepted with a loose test (``|Re λ| ≤ 1e-4 |λ|``, resp. ``||λ| − 1| ≤
    1e-4``) and every candidate is *confirmed* by evaluating ``σ_max`` there: the returned norm
    is always a measured ``σ_max(G(jω_peak))`` (a lower bound that is attained), and the loose
-   test can only add evaluations, never raise the result; the initial lower bound and the
-   final check evaluate ``σ_max`` on a grid adapted to the poles (each resonance ``ω_d ± k σ``),
-   so that a resonance whose crossings are lost to rounding is still found.
+   test can only add evaluations, never raise the result; the initial lower bound evaluates
+   ``σ_max`` on a grid adapted to the poles (each resonance ``ω_d ± k σ``), so that a lightly
+   damped resonance whose crossings are lost to rounding is still found (a peak between
+   poles is not: that rests on 1.).
 
 The iteration stops when no confirmed crossing exceeds the current lower bound by more than
 ``tol``: then ``σ_max ≤ (1 + 2 tol) γ_lb`` on the whole axis (Bruinsma & Steinbuch, Thm 1).
@@ -131,6 +134,15 @@ def _balanced(A, B, C, dt: float):
     """Diagonally scaled and, when well conditioned, Lyapunov-balanced realization (same
     transfer function; the Hamiltonian's eigenvalues are then computed accurately)."""
     A, B, C, _ = balance_states(A, B, C)
+    # balance_states fixes the states' scales only relative to each other; their common factor
+    # c (B/c, C c: same G) is set here so that ||B|| = ||C|| (to a power of two). Without it a
+    # lifted loop came out with ||B|| ~ 1e-7, ||C|| ~ 2e9 and, when the Lyapunov balancing below
+    # is skipped (non-minimal), the pencil's C' C gam / (gam^2 - D D') block (~1e18) left no
+    # finite unit-circle eigenvalue: hinfnorm returned the pole-grid bound, 1.6 % low.
+    nb, nc = float(np.linalg.norm(B)), float(np.linalg.norm(C))
+    if nb > 0 and nc > 0:
+        c = 2.0 ** np.round(0.5 * np.log2(nb / nc))
+        B, C = B / c, C * c
     n = A.shape[0]
     try:
         if dt:

@@ -222,3 +222,57 @@ def test_h2_singular_problem_is_regularized():
     assert res.gamma <= lmi.gamma * (1 + 1e-3)
     with pytest.raises(SynthesisError, match="D12"):
         h2syn(P, ny, nu, regularize=False)
+
+
+def test_hinfnorm_discrete_non_minimal_with_lopsided_b_c():
+    """Regression (eng-16, 2026-12-25): a discrete loop with non-minimal states (so the
+    Lyapunov balancing is skipped) and ``||B|| << ||C||``. The states' common scale was left
+    arbitrary and the symplectic pencil had no finite unit-circle eigenvalue: hinfnorm returned
+    its pole-grid bound (here 5e-5 low; 1.6 % on the IEEJ loop below). Before the fix both fail."""
+    G = ct.c2d(ct.ss(ct.tf([1.0], [1.0, 1.2, 4.0])), 0.1)
+    A, B, C = (np.asarray(M, float) for M in (G.A, G.B, G.C))
+    n, k = A.shape[0], 4
+    for sc in (1e6, 1e10):
+        Ab = np.block([[A, np.zeros((n, k))], [np.zeros((k, n)), 0.5 * np.eye(k)]])
+        Gb = ct.ss(Ab, np.vstack([B, np.zeros((k, 1))]) / sc, np.hstack([C, np.zeros((1, k))]) * sc,
+                   [[1.0]], 0.1)
+        assert hinfnorm(Gb)[0] >= _dense_unit_circle(Gb) * (1 - 3e-8)
+
+
+def test_hinfnorm_ieej_lifted_loop_peak_at_11955_hz():
+    """The case eng-16 found: ‖S‖∞ of the reduced lifted provided IEEJ controller on case LT
+    PZT +5 % (94 states, dt = T/2) was 1.7766 (pole-grid bound at 12478 Hz); the peak is
+    1.8047 at 11955 Hz (dense unit-circle sweep), and the disk margin follows."""
+    from synthesis.hdd import ieej
+    from synthesis.hdd import ieej_design as d
+    from synthesis.hdd import ieej_periodic as ip
+    from synthesis.multimodel import check_multimodel
+
+    K, F = ieej.benchmark_controller()
+    KL = ip.reduce_controller(ip.lift_controller(K, F), 10)[0]
+    G0 = d.lifted_case(3, lifted_outputs=True).G0
+    L = ct.series(KL, G0)
+    S = ct.feedback(ct.ss([], [], [], [[1.0]], L.dt), L)
+    g, w = hinfnorm(S)
+    ref, f_ref = _loop_sweep(G0, KL, 0.0, L.dt)
+    assert ref == pytest.approx(1.8047, abs=1e-4) and abs(f_ref - 11955.2) < 1.0
+    assert ref * (1 - 3e-8) <= g <= ref * (1 + 1e-6)
+    assert abs(w / (2 * math.pi) - f_ref) < 0.5
+    chk = check_multimodel([G0], KL)[0]
+    assert chk.s_peak == pytest.approx(g, rel=1e-12)
+    assert chk.disk_alpha <= 1.0 / _loop_sweep(G0, KL, 0.5, L.dt)[0] * (1 + 3e-8)
+
+
+def _loop_sweep(G0, K, shift, dt):
+    """``max |1/(1 + G0 K) - shift|`` over 2 Hz steps to Nyquist, refined by a bounded scalar
+    search (direct evaluation of the two transfer matrices: independent of hinfnorm)."""
+    def val(f_hz):
+        z = np.exp(2j * math.pi * f_hz * dt)
+        return abs(1.0 / (1.0 + (G0(z) @ K(z))[0, 0]) - shift)
+
+    f = np.arange(1.0, 0.5 / dt, 2.0)  # 0 Hz is a pole of the plant
+    v = np.array([val(x) for x in f])
+    k = int(np.argmax(v))
+    r = minimize_scalar(lambda x: -val(x), bounds=(f[max(k - 1, 0)], f[min(k + 1, f.size - 1)]),
+                        method="bounded", options={"xatol": 1e-6})
+    return max(float(v[k]), -float(r.fun)), float(r.x)

@@ -92,10 +92,9 @@ def test_reduced_lifted_controller_within_glover_bound():
 def test_peak_sweep_against_hinfnorm():
     """peak_sweep (2 Hz sweep refined to 0.05 Hz) on the reduced lifted provided controller,
     case LT PZT +5 %: its values are |S| and |S − 1/2| recomputed at its frequencies by direct
-    evaluation of G(e^{jωT}) K(e^{jωT}); the disk margin agrees with hinfnorm's (check_multimodel)
-    to 1 % (0.7445 vs 0.7479: hinfnorm misses that peak too), and the |S| peak it finds
-    (11955 Hz) is above hinfnorm's ‖S‖∞, which missed it — so the checks use the larger;
-    design_grid keeps frequencies added there."""
+    evaluation of G(e^{jωT}) K(e^{jωT}); neither its |S| peak (11955 Hz) nor its |S − 1/2| peak
+    is above hinfnorm's (check_multimodel; hinfnorm missed both, 1.7766 and 0.7479, before
+    eng-14's fix of its state scaling, 2026-12-25); design_grid keeps frequencies added there."""
     from synthesis.multimodel import check_multimodel
 
     K, F = ieej.benchmark_controller()
@@ -107,8 +106,8 @@ def test_peak_sweep_against_hinfnorm():
         z = np.exp(2j * np.pi * f_hz * data.TS)
         S = 1.0 / (1.0 + (G0(z) @ KL(z))[0, 0])
         assert abs(S - shift) == pytest.approx(val, rel=1e-9)
-    assert pk["disk_alpha"] == pytest.approx(chk.disk_alpha, rel=1e-2)
-    assert pk["s_peak"] > 1.01 * chk.s_peak and abs(pk["s_hz"] - 11955.2) < 1.0
+    assert pk["disk_alpha"] >= chk.disk_alpha * (1 - 1e-6)  # hinfnorm's peak is never lower
+    assert pk["s_peak"] <= chk.s_peak * (1 + 1e-6) and abs(pk["s_hz"] - 11955.2) < 1.0
     om = d.design_grid(100.0, 8.0, extra_hz=[pk["s_hz"], pk["d_hz"]])[0]
     for f_hz in (pk["s_hz"], pk["d_hz"]):
         assert np.min(np.abs(om - 2 * np.pi * f_hz)) < 1e-9 * f_hz
