@@ -3,9 +3,11 @@
 
 All three have the same two operations -- :meth:`Executor.submit` a picklable function call
 under a key, and :meth:`Executor.wait_first` -- so the study engine does not know which one
-it drives. Every task runs with one BLAS/OpenMP thread (threadpoolctl, in the task itself,
-so that the serial executor computes bit-for-bit what a worker computes) and with its
-progress output silenced; the driver draws the one progress bar of the study.
+it drives (a process pool also lets the driver run held first-stage tasks while its workers
+start: :meth:`Executor.warming`, :meth:`Executor.take_back`). Every task runs with one
+BLAS/OpenMP thread (threadpoolctl, in the task itself, so that the serial executor computes
+bit-for-bit what a worker computes) and with its progress output silenced; the driver draws
+the one progress bar of the study.
 
 ``dask`` needs the optional extra ``flexgage[dask]`` (``dask.distributed``); it is imported
 here only, when a Dask executor is made. Without ``scheduler`` a ``LocalCluster`` of
