@@ -16,6 +16,7 @@ Pipeline (all element work batched over elements with numpy, one block-sparse bu
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -324,33 +325,35 @@ def full_matrices(model: Model) -> tuple[sp.csr_matrix, sp.csr_matrix, dict[str,
     lumped = model.mass == "lumped"
     tab = shell_properties(model)
     info["n_shell"] = int(len(tab.conn))
-    for nn in (3, 4):
-        sel = np.flatnonzero(tab.kind == nn)
-        if sel.size == 0:
-            continue
-        for c0 in range(0, sel.size, CHUNK):
-            cs = sel[c0:c0 + CHUNK]
-            conn = tab.conn[cs, :nn]
-            Xe = mesh.nodes[conn]
-            Ke, Me, Re = shell_matrices(Xe, tab.t[cs], tab.E[cs], tab.nu[cs], tab.rho[cs],
-                                        nsm=tab.nsm[cs], bending_ratio=tab.bending_ratio[cs],
-                                        lumped=lumped)
-            zo = tab.offset[cs]
-            if np.any(zo != 0):  # the mid-surface at node + offset e3, on rigid arms
-                T = offset_transform(np.broadcast_to((zo[:, None] * Re[:, 2])[:, None, :], (len(cs), nn, 3)))
-                Ke = np.einsum("eji,ejk,ekl->eil", T, Ke, T, optimize=True)
-                Me = np.einsum("eji,ejk,ekl->eil", T, Me, T, optimize=True)
-            Ke = 0.5 * (Ke + Ke.transpose(0, 2, 1))
-            Me = 0.5 * (Me + Me.transpose(0, 2, 1))
-            parts.append(_element_blocks(conn, Ke, Me))
-            del Ke, Me
-            if nn == 4:  # flat-facet approximation: report the worst out-of-plane corner offset
-                off = np.abs(np.einsum("enc,ec->en", Xe - Xe.mean(axis=1)[:, None], Re[:, 2]))
-                warp = off.max(axis=1) / np.sqrt(_facet_areas(mesh.nodes, tab.conn[cs], tab.kind[cs]))
-                k = int(np.argmax(warp))
-                if warp[k] >= info.get("max_quad_warp", -1.0):
-                    info["max_quad_warp"] = float(warp[k])
-                    info["max_quad_warp_element"] = int(tab.ids[cs][k])
+    jobs = [(nn, sel[c0:c0 + CHUNK]) for nn in (3, 4) for sel in [np.flatnonzero(tab.kind == nn)]
+            for c0 in range(0, sel.size, CHUNK)]
+
+    def chunk(job):  # one chunk's element blocks and worst quad warp (numpy: releases the GIL)
+        nn, cs = job
+        conn = tab.conn[cs, :nn]
+        Xe = mesh.nodes[conn]
+        Ke, Me, Re = shell_matrices(Xe, tab.t[cs], tab.E[cs], tab.nu[cs], tab.rho[cs],
+                                    nsm=tab.nsm[cs], bending_ratio=tab.bending_ratio[cs], lumped=lumped)
+        zo = tab.offset[cs]
+        if np.any(zo != 0):  # the mid-surface at node + offset e3, on rigid arms
+            T = offset_transform(np.broadcast_to((zo[:, None] * Re[:, 2])[:, None, :], (len(cs), nn, 3)))
+            Ke = np.einsum("eji,ejk,ekl->eil", T, Ke, T, optimize=True)
+            Me = np.einsum("eji,ejk,ekl->eil", T, Me, T, optimize=True)
+        blocks = _element_blocks(conn, 0.5 * (Ke + Ke.transpose(0, 2, 1)), 0.5 * (Me + Me.transpose(0, 2, 1)))
+        if nn == 3:
+            return blocks, None
+        # flat-facet approximation: the worst out-of-plane corner offset
+        off = np.abs(np.einsum("enc,ec->en", Xe - Xe.mean(axis=1)[:, None], Re[:, 2]))
+        warp = off.max(axis=1) / np.sqrt(_facet_areas(mesh.nodes, tab.conn[cs], tab.kind[cs]))
+        k = int(np.argmax(warp))
+        return blocks, (float(warp[k]), int(tab.ids[cs][k]))
+
+    # chunks on two threads (the second core; results taken in chunk order: deterministic)
+    with ThreadPoolExecutor(max_workers=min(2, max(len(jobs), 1))) as pool:
+        for blocks, warp in pool.map(chunk, jobs):
+            parts.append(blocks)
+            if warp is not None and warp[0] >= info.get("max_quad_warp", -1.0):
+                info["max_quad_warp"], info["max_quad_warp_element"] = warp
 
     info["n_inconsistent_edges"] = _inconsistent_edges(tab.conn, tab.kind, N)
 

@@ -285,8 +285,11 @@ class _Cholmod(Factor):
         return self.f(b)
 
     def order(self) -> np.ndarray:
-        """The fill-reducing permutation CHOLMOD chose, (n,) int."""
-        return self.f.P()
+        """The fill-reducing permutation CHOLMOD chose, (n,) int (read once: later calls,
+        e.g. from the Sturm count's thread, do not touch the CHOLMOD factor)."""
+        if getattr(self, "_perm", None) is None:
+            self._perm = self.f.P()
+        return self._perm
 
 
 class _Pardiso(Factor):

@@ -139,6 +139,8 @@ def block_lanczos(
     max_dim: int | None = None,
     check_every: int = 2,
     seed: int = 0,
+    on_values: Callable[[np.ndarray], None] | None = None,
+    values_tol: float = 1e-5,
 ) -> BlockLanczosResult:
     """The ``k`` lowest eigenpairs of ``K phi = lambda M phi`` by block shift-invert Lanczos.
 
@@ -162,6 +164,11 @@ def block_lanczos(
         Blocks between Ritz checks once the basis holds ``k + b`` vectors.
     seed : int
         Seed of the random start block (the result is reproducible).
+    on_values : callable, optional
+        Called once, ``on_values(lam)`` with the ``k`` Ritz values (ascending, rad^2/s^2), at
+        the first check where every residual is ``<= values_tol`` (the Ritz values are then
+        accurate to ``~ values_tol^2`` relative while the vectors still converge): the modal
+        solver starts its Sturm count there, on another thread.
 
     Returns
     -------
@@ -203,6 +210,9 @@ def block_lanczos(
             theta, S = theta[::-1], S[:, ::-1]
             # residual of Ritz pair i: ||R S_last,i|| (coefficient on the next block)
             res_rel = np.linalg.norm(R @ S[-b:, :k], axis=0) / np.abs(theta[:k])
+            if on_values is not None and np.all(res_rel <= values_tol):
+                on_values(np.sort(sigma + 1.0 / theta[:k]))
+                on_values = None
             if np.all(res_rel <= tol):
                 converged = True
                 break

@@ -67,3 +67,52 @@ def test_block_lanczos_reports_non_convergence_and_solve_modes_falls_back(monkey
     ref = sla.eigh(K.toarray(), M.toarray(), eigvals_only=True, subset_by_index=[0, 7])
     np.testing.assert_allclose(full.eigenvalues, ref, rtol=1e-6)  # dense eigh's own error ~3e-7
     assert full.timings["solves"] > 0 and full.sturm.passed and full.method == "lanczos"
+
+
+def test_sturm_count_on_a_second_thread_gives_the_same_modes(monkeypatch):
+    # fem.modal.OVERLAP_STURM: the count starts from the Ritz values (fem.lanczos on_values)
+    # while the vectors converge; the modes are those of the serial check, bit for bit
+    import fem.modal
+
+    K, M = beam(300)
+    seen = []
+
+    def spy(*args, **kw):
+        if kw.get("on_values") is not None:
+            cb = kw["on_values"]
+            kw["on_values"] = lambda lam: (seen.append(lam.copy()), cb(lam))
+        return block_lanczos(*args, **kw)
+
+    monkeypatch.setattr(fem.modal, "block_lanczos", spy)
+    on = solve_modes(K, M, n=12, dense_below=0)
+    monkeypatch.setattr(fem.modal, "OVERLAP_STURM", False)
+    off = solve_modes(K, M, n=12, dense_below=0)
+    assert len(seen) == 1 and on.method == off.method == "lanczos"
+    np.testing.assert_array_equal(on.eigenvalues, off.eigenvalues)
+    np.testing.assert_array_equal(on.shapes, off.shapes)
+    assert on.sturm.passed and off.sturm.passed and on.sturm.count == off.sturm.count == 12
+    assert "sturm_thread" in on.timings and "sturm_thread" not in off.timings
+    # the early point: from Ritz values with residuals <= 1e-5, in the same gap
+    assert abs(on.sturm.point / off.sturm.point - 1) < 1e-6
+    np.testing.assert_allclose(seen[0][:12], on.eigenvalues, rtol=1e-5)
+
+
+def test_an_early_sturm_point_outside_the_final_gap_is_counted_again(monkeypatch):
+    import fem.modal
+
+    K, M = beam(300)
+    monkeypatch.setattr(fem.modal, "OVERLAP_STURM", False)
+    ref = solve_modes(K, M, n=12, dense_below=0)
+    monkeypatch.setattr(fem.modal, "OVERLAP_STURM", True)
+
+    def early_wrong(*args, **kw):  # the early point lands just below mode 12 of the final values
+        cb = kw["on_values"]
+        lam = ref.eigenvalues.copy()
+        kw["on_values"] = lambda est: cb(np.concatenate([lam[:11], lam[11] * np.array([1 - 1e-3, 1.0]), est[13:]]))
+        return block_lanczos(*args, **kw)
+
+    monkeypatch.setattr(fem.modal, "block_lanczos", early_wrong)
+    r = solve_modes(K, M, n=12, dense_below=0)
+    assert r.timings["sturm_thread"] > 0  # the early count ran, and was not used
+    assert r.sturm.passed and r.sturm.point == ref.sturm.point and r.sturm.count == 12
+    np.testing.assert_array_equal(r.eigenvalues, ref.eigenvalues)
