@@ -87,7 +87,8 @@ class ModalResult:
     residual : float
         max_i ||K phi_i - lambda_i M phi_i|| / (||K phi_i|| + |lambda_i| ||M phi_i||).
     timings : dict
-        Wall-clock seconds per phase (``factor``, ``eigen``, ``sturm``, ``total``).
+        Wall-clock seconds per phase (``factor``, ``eigen``, ``sturm``, ``total``); ``sturm``
+        is the wait for the count, ``sturm_thread`` its own time when it ran on a second thread.
     backend : str
         Sparse factorizations used (:mod:`fem.factor`: ``"superlu"``, ``"cholmod"``,
         ``"cholmod+pardiso"``, ... - shift-invert, then count; ``"dense"`` for the dense
