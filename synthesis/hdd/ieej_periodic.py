@@ -186,9 +186,10 @@ def peak_sweep(G0s, K: ct.StateSpace, step_hz: float = 2.0) -> list[dict]:
     "disk_alpha"}`` (``s_peak`` absolute, ``disk_alpha = 1 / max |S − 1/2|``).
 
     A lower bound on the norms, independent of :func:`synthesis.multimodel.check_multimodel`:
-    on the reduced provided controller (LT, PZT +5 %) the sweep finds ``|S|`` = 1.8047 at
-    11955 Hz where hinfnorm reports ``‖S‖∞`` = 1.7766 (at 12478 Hz) — the state-space figure
-    can miss a sharp peak, so the design and the checks use the larger of the two."""
+    on the reduced provided controller (LT, PZT +5 %) the sweep found ``|S|`` = 1.8047 at
+    11955 Hz where hinfnorm reported ``‖S‖∞`` = 1.7766 (at 12478 Hz) until its state scaling
+    was fixed (2026-12-25; it now reports 1.8047 there); the design and the checks still use
+    the larger of the two."""
     from ..multimodel import frequency_response
 
     f_nyq = 0.5 / data.TS
