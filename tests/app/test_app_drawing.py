@@ -42,11 +42,16 @@ def test_drawer_delivers_raises_and_reaps():
 
 def test_a_job_the_worker_has_not_begun_is_drawn_here():
     """collect draws a given job itself when the worker is still on an earlier one (it draws
-    in order), instead of waiting; the worker, busy, is then stopped, not waited for."""
+    in order), instead of waiting; the worker, busy, is then stopped, not waited for.
+
+    The worker sleeps 20 s; drawing the job here takes well under a second on an idle machine
+    (the bounds leave room for a loaded one: this test failed at load 4 with a 3 s sleep and a
+    2.5 s bound, the first drawing in the process importing matplotlib inside the timing)."""
     import time
 
-    slow = Job("slow", "time:sleep", (3.0,))  # the worker is busy for 3 s
     job = Job("mesh", "flexgage.stages.report:draw_mesh", (*_QUAD, 40))
+    expected = job.run()  # matplotlib imported here, outside the timing
+    slow = Job("slow", "time:sleep", (20.0,))  # the worker is busy for 20 s
     with drawing.drawing() as d:
         d.submit(slow)
         d.submit(job)
@@ -55,10 +60,10 @@ def test_a_job_the_worker_has_not_begun_is_drawn_here():
             time.sleep(0.01)
         assert not d.take_back("slow")  # begun
         t0 = time.perf_counter()
-        assert drawing.collect([job]) == job.run()  # taken back, drawn here
-        assert time.perf_counter() - t0 < 2.5
+        assert drawing.collect([job]) == expected  # taken back, drawn here
+        assert time.perf_counter() - t0 < 12.0
         assert d.result("mesh") is None
-    assert time.perf_counter() - t0 < 2.8  # closed without waiting for the sleep
+    assert time.perf_counter() - t0 < 15.0  # closed without waiting for the sleep
     assert d._proc.returncode is not None  # reaped
 
 
