@@ -106,6 +106,26 @@ def _sweep_one(e, x, W, h1, h2, tol, max_sweeps, y, xr):
 LANES = 32
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _times_w(xr, xi_, W, z, y):
+    """``y[:, l] = W' z[:, l]`` on every lane ``l``, ``z`` the lanes' ``u`` (n, L) interleaved
+    as (re, im) pairs into (2n, L): the sweep's one coupling product, lane index innermost."""
+    n, L = xr.shape
+    n2 = 2 * n
+    for p in range(n):
+        for l in range(L):
+            z[2 * p, l] = xr[p, l]
+            z[2 * p + 1, l] = xi_[p, l]
+    for j in range(n2):
+        for l in range(L):
+            y[j, l] = 0.0
+    for i in range(n2):
+        for j in range(n2):
+            w = W[i, j]
+            for l in range(L):
+                y[j, l] += z[i, l] * w
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def solve_lanes(c, u0, om, Pw, W, h1, h2, dtn, Qr, P0pair, Hdiag, Hpair, v, J0, J_floor, md0,
                 tol, max_sweeps, lanes, u, J, md, ok):
@@ -207,18 +227,7 @@ def solve_lanes(c, u0, om, Pw, W, h1, h2, dtn, Qr, P0pair, Hdiag, Hpair, v, J0, 
         if active == 0:
             break
         # one sweep on every lane (idle lanes are frozen)
-        for p in range(n):
-            for l in range(L):
-                z[2 * p, l] = xr[p, l]
-                z[2 * p + 1, l] = xi_[p, l]
-        for j in range(n2):
-            for l in range(L):
-                y[j, l] = 0.0
-        for i in range(n2):
-            for j in range(n2):
-                w = W[i, j]
-                for l in range(L):
-                    y[j, l] += z[i, l] * w
+        _times_w(xr, xi_, W, z, y)
         for l in range(L):
             d2[l] = 0.0
             u2[l] = 0.0
@@ -299,18 +308,7 @@ def solve_lanes(c, u0, om, Pw, W, h1, h2, dtn, Qr, P0pair, Hdiag, Hpair, v, J0, 
                 for l in range(L):
                     pr[p, l] += cw[i, l] * a_r
                     pim[p, l] += cw[i, l] * a_i
-        for p in range(n):
-            for l in range(L):
-                z[2 * p, l] = xr[p, l]
-                z[2 * p + 1, l] = xi_[p, l]
-        for j in range(n2):
-            for l in range(L):
-                y[j, l] = 0.0
-        for i in range(n2):
-            for j in range(n2):
-                w = W[i, j]
-                for l in range(L):
-                    y[j, l] += z[i, l] * w
+        _times_w(xr, xi_, W, z, y)
         for l in range(L):
             good[l] = conv[b0 + min(l, nb - 1)]
         for p in range(n):
