@@ -92,7 +92,24 @@ def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
+    """Run the command of ``argv`` (default ``sys.argv[1:]``); returns the exit status.
+
+    Called as the program (``argv`` None: the ``flexgage`` script, ``python -m flexgage``),
+    the objects alive when the command ends are frozen (``gc.freeze``): the interpreter's
+    shutdown then does not scan them again (~0.15-0.2 s with numba's compiler objects loaded,
+    measured on ``flexgage place``); the atexit handlers run as usual.
+    """
+    if argv is None:
+        try:
+            return _main(sys.argv[1:])
+        finally:
+            import gc
+
+            gc.freeze()
+    return _main(list(argv))
+
+
+def _main(argv: list[str]) -> int:
     parser = build_parser(argv)
     args = parser.parse_args(argv)
     if args.quiet and args.verbose:

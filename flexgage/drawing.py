@@ -76,13 +76,14 @@ def enabled() -> bool:
     return os.name == "posix" and os.environ.get("FLEXGAGE_DRAW_WORKER", "1").strip() != "0"
 
 
-def _serve(r_fd: int, w_fd: int, s_fd: int = -1) -> None:
+def _serve(r_fd: int, w_fd: int, s_fd: int = -1, warm: tuple[str, ...] = WARM) -> None:
     """The worker process's main (started by :class:`Drawer`): jobs from file descriptor
-    ``r_fd``, results to ``w_fd``, one byte to ``s_fd`` as each job begins."""
+    ``r_fd``, results to ``w_fd``, one byte to ``s_fd`` as each job begins; the modules
+    ``warm`` imported first."""
     import sys
     from multiprocessing.connection import Connection
 
-    _worker(Connection(r_fd, writable=False), Connection(w_fd, readable=False), s_fd)
+    _worker(Connection(r_fd, writable=False), Connection(w_fd, readable=False), s_fd, warm)
     # no interpreter shutdown (collecting matplotlib's objects takes a few hundred ms, which
     # the run would wait for): the results are sent, nothing else is to be written
     sys.stdout.flush()
@@ -90,7 +91,7 @@ def _serve(r_fd: int, w_fd: int, s_fd: int = -1) -> None:
     os._exit(0)
 
 
-def _worker(conn, out, started: int = -1) -> None:
+def _worker(conn, out, started: int = -1, warm: tuple[str, ...] = WARM) -> None:
     """The worker's loop: receive jobs, send back ``("ok", id, result)`` or
     ``("error", id, traceback text)``, until the pipe closes or ``None`` arrives. Results
     are sent by a thread, so that the worker keeps reading jobs while the run has not yet
@@ -110,7 +111,7 @@ def _worker(conn, out, started: int = -1) -> None:
 
     sender = threading.Thread(target=send, daemon=True)
     sender.start()
-    for mod in WARM:
+    for mod in warm:
         with contextlib.suppress(Exception):  # a failing import fails again in the job itself
             importlib.import_module(mod)
     while True:
@@ -137,10 +138,11 @@ class Drawer:
 
     Use as a context manager; :meth:`close` (also on exceptions) terminates and reaps the
     worker. A drawer whose worker cannot be started or has died reports every job as not
-    available (:meth:`result` returns None), and the caller draws it itself.
+    available (:meth:`result` returns None), and the caller draws it itself. ``warm``: the
+    modules the worker imports before its first job (default :data:`WARM`, the design run's).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, warm: tuple[str, ...] = WARM) -> None:
         import json
         import subprocess
         import sys
@@ -163,10 +165,10 @@ class Drawer:
         self._broken = False
         self._stopping = False
         code = ("import json, sys; sys.path[:] = json.loads(sys.argv[1]); "
-                "from flexgage.drawing import _serve; _serve(*map(int, sys.argv[2:5]))")
+                "from flexgage.drawing import _serve; _serve(*map(int, sys.argv[2:5]), tuple(json.loads(sys.argv[5])))")
         try:
             self._proc = subprocess.Popen(
-                [sys.executable, "-c", code, json.dumps(sys.path), str(r_job), str(w_res), str(w_st)],
+                [sys.executable, "-c", code, json.dumps(sys.path), str(r_job), str(w_res), str(w_st), json.dumps(list(warm))],
                 pass_fds=(r_job, w_res, w_st), stdin=subprocess.DEVNULL, close_fds=True,
                 # its own process group: a Ctrl-C at the terminal reaches the run only (which
                 # stops the worker); the same session, so it shares the run's scheduling group
@@ -315,13 +317,13 @@ def active() -> Drawer | None:
 
 
 @contextlib.contextmanager
-def drawing(on: bool = True) -> Iterator[Drawer | None]:
-    """A :class:`Drawer` for the body, :func:`active` inside it; ``on=False`` (or
-    ``FLEXGAGE_DRAW_WORKER=0``) gives None and draws nothing in a worker."""
+def drawing(on: bool = True, warm: tuple[str, ...] = WARM) -> Iterator[Drawer | None]:
+    """A :class:`Drawer` (importing ``warm`` first) for the body, :func:`active` inside it;
+    ``on=False`` (or ``FLEXGAGE_DRAW_WORKER=0``) gives None and draws nothing in a worker."""
     if not (on and enabled()) or _current[0] is not None:
         yield None
         return
-    with Drawer() as d:
+    with Drawer(warm) as d:
         _current[0] = d
         try:
             yield d

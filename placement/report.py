@@ -23,7 +23,7 @@ from .config import CRITERIA
 from .run import PlacementResult
 
 __all__ = ["write_json", "write_figures", "figure_data", "figure_pngs", "FIGURE_NAMES", "write_vtu",
-           "write_all", "plain_log_label", "plain_log_ticks", "figure_job", "warm_figures"]
+           "write_all", "plain_log_label", "plain_log_ticks", "figure_job", "warm_figures", "convex_hull"]
 
 
 def _jsonable(obj: Any) -> Any:
@@ -80,17 +80,60 @@ def write_json(res: PlacementResult, path: Path) -> None:
     atomic_write(path, lambda tmp: Path(tmp).write_text(text))
 
 
-def _outline(ax, xy: np.ndarray, label: str) -> None:
-    from scipy.spatial import ConvexHull, QhullError
+def convex_hull(xy: np.ndarray) -> np.ndarray:
+    """Vertices (k, 2) of the convex hull of the points ``xy`` (N, 2), counter-clockwise from
+    the lowest (x, then y) point; points on a straight edge (cross product below 1e-12 of the
+    edge lengths' product) are left out.  Fewer than 3 rows when the points are collinear or
+    fewer than 3 distinct.
 
-    if xy.shape[0] < 3:
+    Andrew's monotone chain (A. M. Andrew, Inf. Process. Lett. 9, 216-219, 1979), O(N log N),
+    after the Akl-Toussaint filter (points strictly inside the hull of the extreme points in
+    x, y, x + y and x - y cannot be vertices).  Replaces ``scipy.spatial.ConvexHull`` for the
+    region outlines (same vertices in the same cyclic order on the bundled suspension's
+    regions; tested), whose import (~0.5 s CPU) was half of the drawing worker's warm-up."""
+    import math
+
+    def chain(points: list) -> list:
+        h: list = []
+        for x, y in points:
+            # pop the last point while it does not turn counter-clockwise towards (x, y):
+            # cross product <= 1e-12 of |a| |b| (points on a straight edge, up to rounding)
+            while len(h) >= 2:
+                ax_, ay_ = h[-1][0] - h[-2][0], h[-1][1] - h[-2][1]
+                bx_, by_ = x - h[-2][0], y - h[-2][1]
+                if ax_ * by_ - ay_ * bx_ > 1e-12 * math.hypot(ax_, ay_) * math.hypot(bx_, by_):
+                    break
+                h.pop()
+            h.append((x, y))
+        return h
+
+    def hull(a: np.ndarray) -> list:
+        a = a[np.lexsort((a[:, 1], a[:, 0]))]  # by x, then y; duplicates dropped
+        a = a[np.r_[True, np.any(a[1:] != a[:-1], axis=1)][: a.shape[0]]].tolist()
+        if len(a) < 3:
+            return a
+        lower, upper = chain(a), chain(a[::-1])
+        return lower[:-1] + upper[:-1]
+
+    a = np.asarray(xy, dtype=float).reshape(-1, 2)
+    if a.shape[0] > 64:  # Akl-Toussaint: drop the points strictly inside the extreme points' hull
+        s, d = a.sum(axis=1), a[:, 0] - a[:, 1]
+        q = np.asarray(hull(a[[f(v) for v in (a[:, 0], a[:, 1], s, d) for f in (np.argmin, np.argmax)]]))
+        if q.shape[0] >= 3:
+            e = np.roll(q, -1, axis=0) - q  # (k, 2) edges, counter-clockwise
+            cross = e[:, 0] * (a[:, None, 1] - q[:, 1]) - e[:, 1] * (a[:, None, 0] - q[:, 0])  # (N, k)
+            a = a[~np.all(cross > 1e-9 * np.ptp(a, axis=0).max() ** 2, axis=1)]
+    return np.asarray(hull(a), dtype=float).reshape(-1, 2)
+
+
+def _outline(ax, xy: np.ndarray, label: str) -> None:
+    """The convex hull of a region's element centroids ``xy`` (N, 2) (mm) drawn on ``ax``, and
+    the region's name at their mean; nothing for fewer than 3 non-collinear points."""
+    h = convex_hull(xy)
+    if h.shape[0] < 3:
         return
-    try:
-        h = ConvexHull(xy)
-    except QhullError:
-        return
-    v = np.append(h.vertices, h.vertices[0])
-    ax.plot(xy[v, 0], xy[v, 1], "-", lw=0.8, color="0.3")
+    v = np.vstack([h, h[:1]])
+    ax.plot(v[:, 0], v[:, 1], "-", lw=0.8, color="0.3")
     c = xy.mean(axis=0)
     ax.annotate(label, c, fontsize=7, color="0.2", ha="center", va="center")
 
@@ -309,8 +352,8 @@ def figure_job(fd: dict[str, np.ndarray], summary: dict[str, Any]) -> list[tuple
 def warm_figures() -> list:
     """Draw one small figure of the placement figures' kind (log axes, plain-text labels,
     title glyphs, a Gouraud ``tripcolor`` with a log colour bar, a region outline, tight
-    layout, PNG), so that the first-use costs (font loading, ``scipy.spatial``'s import for
-    the outlines: ~1 s CPU) are paid before the real figures. Returns ``[]`` (a drawing job
+    layout, PNG), so that the first-use costs (font loading, ``matplotlib.figure``'s and
+    ``matplotlib.tri``'s imports: ~0.5 s CPU) are paid before the real figures. Returns ``[]`` (a drawing job
     without pictures, submitted to the drawing worker while the map runs)."""
     import matplotlib.tri as mtri
     from matplotlib.backends.backend_agg import FigureCanvasAgg

@@ -32,28 +32,36 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also write every candidate as text (placement_full.csv; the full table is always in placement.parquet)")
 
 
+#: What the drawing worker of ``flexgage place`` imports before its first job (not the design
+#: run's 3-D mode pictures).
+WARM = ("matplotlib.backends.backend_agg", "placement.report")
+
+
 def run(args: argparse.Namespace) -> int:
-    from fem.modal_data import load_modal
     from flexgage.drawing import Job, collect, drawing
-    from flexgage.outputs import ResultsFolder, check_output_dir
-    from flexgage.progress import Progress
+    from flexgage.outputs import check_output_dir
     from placement.config import load_config
-    from placement.report import figure_data, write_all
-    from placement.run import run_placement
 
     inputs = [args.modal, Path(args.modal).with_suffix(".json")] + ([args.config] if args.config else [])
     check_output_dir(args.out, args.overwrite, "--overwrite")  # refused before any work
     cfg = load_config(args.config)
-    data = load_modal(args.modal)
     t0 = time.perf_counter()
-    prog = Progress("placement", quiet=bool(getattr(args, "quiet", False)))
-    # The figures are drawn by a second process (flexgage.drawing): it imports matplotlib and
-    # sets up its fonts while the map runs (whose threads leave part of the second core
-    # idle), then draws while this process writes the table, CSV, JSON and VTU. The same
-    # function draws them here when there is no worker (FLEXGAGE_DRAW_WORKER=0, not POSIX).
-    with drawing(cfg.figures) as drawer:
+    # The figures are drawn by a second process (flexgage.drawing), started first: it starts
+    # its interpreter, imports matplotlib and sets up its fonts on the second core while this
+    # process imports, reads and loads the compiled kernels (one core), then draws while
+    # this process writes the table, CSV, JSON and VTU. The same function draws them here
+    # when there is no worker (FLEXGAGE_DRAW_WORKER=0, not POSIX).
+    with drawing(cfg.figures, warm=WARM) as drawer:
         if drawer is not None:
             drawer.submit(Job("warm", "placement.report:warm_figures", ()))
+        from fem.modal_data import load_modal
+        from flexgage.outputs import ResultsFolder
+        from flexgage.progress import Progress
+        from placement.report import figure_data, write_all
+        from placement.run import run_placement
+
+        data = load_modal(args.modal)
+        prog = Progress("placement", quiet=bool(getattr(args, "quiet", False)))
         res = run_placement(data, cfg, lambda done, total: prog.update(done, total, "elements"))
         pngs = None
         if cfg.figures:
