@@ -283,7 +283,8 @@ def _block_csr(parts, N: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
 
     Duplicates are summed on the node-block level (36x fewer keys than a DOF-level COO):
     one stable argsort of the block keys, a sparse indicator product summing the 6x6
-    blocks of K and M together, then a BSR (block 6) -> CSR conversion.
+    blocks of K and M together, then a BSR (block 6) -> CSR conversion without the entries
+    that are exactly 0.0.
     """
     parts = [p for p in parts if len(p[0])]
     n6 = 6 * N
@@ -309,7 +310,13 @@ def _block_csr(parts, N: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     out = []
     for j in (0, 36):
         blocks = np.ascontiguousarray(summed[:, j:j + 36]).reshape(nu, 6, 6)
-        out.append(sp.bsr_matrix((blocks, ucol, indptr), shape=(n6, n6)).tocsr())
+        A = sp.bsr_matrix((blocks, ucol, indptr), shape=(n6, n6)).tocsr()
+        # entries that are exactly zero are not stored: flat and axis-aligned facets leave most
+        # of a node block's entries 0.0 (membrane and bending uncoupled, no mass between
+        # different translations) - 52 % of K's and 73 % of M's on the folded 99k-DOF channel;
+        # every later product, reduction and factorization reads only the rest
+        A.eliminate_zeros()
+        out.append(A)
     return out[0], out[1]
 
 
