@@ -5,8 +5,8 @@ continuous and discrete time, no slycot): the HDD generalized plant builder
 (:mod:`synthesis.plant`), :func:`h2syn` and :func:`hinfsyn` (Riccati or LMI; both return the
 named tuple ``(K, CL, gamma, info)``, :mod:`synthesis.result`), LQR/Kalman/LQG
 (:mod:`synthesis.lqg`), checked Riccati solvers (:mod:`synthesis.riccati`), closed-loop
-analysis (:mod:`synthesis.analysis`), bilinear transforms (:mod:`synthesis.bilinear`) and
-export (:mod:`synthesis.export`).
+analysis (:mod:`synthesis.analysis`), stability margins (:mod:`synthesis.margins`), bilinear
+transforms (:mod:`synthesis.bilinear`) and export (:mod:`synthesis.export`).
 
 Sub-packages (imported on demand):
 
@@ -30,12 +30,10 @@ from .analysis import (
     pes_sigma,
     output_rms,
     sensitivity,
-    loop_margins,
-    disk_margin,
     simulate,
     step_metrics,
-    classical_margins,
 )
+from .margins import loop_margins, disk_margin, classical_margins
 from .lqg import lqr, dlqr, lqe, dlqe, lqg, lqg_cost, cheap_control_cost
 from .plant import Gage, VCM, Microactuator, PlantInfo, hdd_plant, vcm_plant, discretize
 from .export import save_mat, load_mat, save_json, load_json

@@ -31,7 +31,7 @@ loop is conditionally stable). A scalar effort weight buys margin only at a larg
 Each step costs one Riccati pair and a frequency sweep of the loop (``f_hz``) and the
 caller's score. The margins used in the search are those of the sweep (crossings
 interpolated linearly in log frequency); the caller verifies the returned loop by
-:func:`synthesis.analysis.loop_margins` and reports that verification.
+:func:`synthesis.margins.loop_margins` and reports that verification.
 
 Units: as the plant's (SI inside flexgage); ``ltr_variance`` is the per-sample variance of the
 fictitious input (discrete plants, u² units) or its intensity (continuous, u² s).

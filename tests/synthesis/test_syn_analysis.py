@@ -65,7 +65,7 @@ def test_loop_margins_one_grid_for_both_margins(monkeypatch):
     synthesis stage spent half its time on the two margins' grids) and gives the margins of
     classical_margins and disk_margin called on their own: the disk margin's grid then ends
     1e-4 below the Nyquist frequency, where the sampled response is flat."""
-    import synthesis.analysis as an
+    import synthesis.margins as an
 
     Lc = ct.ss(ct.tf([4e7, 4e10], [1.0, 600.0, 4e6, 0.0]))  # an integrator, a resonance
     L = ct.c2d(Lc, 4e-5, "zoh")
@@ -125,7 +125,7 @@ def test_perturb_modes_moves_resonance():
 def test_loop_eval_defective_modal_form_in_frequency_blocks():
     # a Jordan block (modal form ill-conditioned): the resolvent path, evaluated in blocks of
     # frequencies, equals C (sI - A)^-1 B + D at every one of 1000 frequencies
-    from synthesis.analysis import _L_eval
+    from synthesis.margins import _L_eval
 
     A = np.array([[-2.0, 1.0, 0.0], [0.0, -2.0, 1.0], [0.0, 0.0, -2.0]])
     B, C, D = np.array([[0.0], [0.0], [1.0]]), np.array([[1.0, 0.5, 0.2]]), np.array([[0.1]])
@@ -140,7 +140,7 @@ def test_loop_eval_badly_scaled_defective_loop():
     in SI plants with nm-level modes): the evaluator still equals per-frequency LU solves
     of the unscaled system to 1e-9, on the grid and point by point (a Schur-form evaluation
     was off by 1 % on the default design's 46-state best-gage loop)."""
-    from synthesis.analysis import _L_evaluator
+    from synthesis.margins import _L_evaluator
 
     A = np.array([[-2.0, 1.0, 0.0], [0.0, -2.0, 1.0], [0.0, 0.0, -2.0]])
     B, C, D = np.array([[0.0], [0.0], [1.0]]), np.array([[1.0, 0.5, 0.2]]), np.array([[0.1]])
