@@ -22,7 +22,7 @@ from fem.files import atomic_write
 from .config import CRITERIA
 from .run import PlacementResult
 
-__all__ = ["write_json", "write_figures", "figure_data", "figure_pngs", "FIGURE_NAMES", "write_vtu",
+__all__ = ["write_json", "write_figures", "figure_data", "figure_summary", "figure_pngs", "FIGURE_NAMES", "write_vtu",
            "write_all", "plain_log_label", "plain_log_ticks", "figure_job", "warm_figures", "convex_hull"]
 
 
@@ -206,6 +206,22 @@ def figure_data(res: PlacementResult, data) -> dict[str, np.ndarray]:
         "theta_deg": np.asarray(c.theta_deg, float),
         "curve_names": np.asarray(names, dtype=str),
         "curves": np.stack([res.maps[k][s0, e0] for k in names]),
+    }
+
+
+def figure_summary(summary: dict[str, Any]) -> dict[str, Any]:
+    """The part of a placement summary that :func:`figure_pngs` reads: ``rank_by``, the first
+    10 ``best`` candidates (``element``, ``element_index``, ``region``, ``surface``,
+    ``theta_deg``), the requirement's ``frequency_hz`` and ``strain_per_nm``, and each
+    material's ``resolution``. The same for the ranking of ``run_placement(ranked=)`` as for
+    the final summary (``flexgage place`` checks it before using figures drawn early)."""
+    keys = ("element", "element_index", "region", "surface", "theta_deg")
+    req = summary["requirement"]
+    return {
+        "rank_by": summary["rank_by"],
+        "best": [{k: b[k] for k in keys} for b in summary["best"][:10]],
+        "requirement": {k: req[k] for k in ("frequency_hz", "strain_per_nm")},
+        "materials": {name: {"resolution": m["resolution"]} for name, m in summary["materials"].items()},
     }
 
 

@@ -30,6 +30,10 @@ __all__ = ["PlacementResult", "run_placement", "default_workers"]
 ELEMENT_CHUNK = 1024
 #: Criteria of the LQG iteration (one task per chunk, apart from the other criteria).
 _LQG = ("lqg_exact", "lqg_discrete")
+#: Criteria the placement figures read besides the ranking one (:func:`placement.report.figure_data`):
+#: computed with the LQG task of each chunk, so that the figures can be drawn before the
+#: other criteria are done (``run_placement(ranked=)``).
+FIGURE_CRITERIA = ("lqg_exact", "lqg_approx")
 
 log = logging.getLogger(__name__)
 
@@ -114,7 +118,8 @@ def _blas_threads(n: int):
 
 
 def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[int, int], None] | None = None,
-                  workers: int | None = None) -> PlacementResult:
+                  workers: int | None = None,
+                  ranked: Callable[[PlacementResult], None] | None = None) -> PlacementResult:
     """Evaluate every configured criterion on every candidate of ``data`` (a ModalData).
 
     Parameters
@@ -127,6 +132,14 @@ def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[
     workers : int, optional
         Threads evaluating element chunks (default :func:`default_workers`); the result does
         not depend on it.
+    ranked : callable, optional
+        ``ranked(partial)``, from the calling thread, as soon as the maps of the ranking
+        criterion and of :data:`FIGURE_CRITERIA` are complete (their tasks are queued
+        first): ``partial`` holds only those maps, the validity NaN, and as summary the
+        ranking (``rank_by``, ``best``, ``J_open``, ``requirement``, ``materials``; the
+        values of the ``best`` candidates only for those maps). Enough for the figures
+        (``flexgage place`` draws them while the other criteria are computed). A ranking
+        by a Gawronski index (combined at the end) calls it with the full result instead.
     """
     cfg = cfg or PlacementConfig()
     data = _select(data, cfg)
@@ -150,8 +163,9 @@ def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[
     continuation = T >= 4
     lqg_runs: list[tuple[int, int]] = []  # (sweeps of the slowest candidate, fallbacks) per chunk
 
-    lqg = [c for c in maps if c in _LQG]
-    parts = [p for p in (lqg, [c for c in maps if c not in _LQG] + ["validity"]) if p]
+    rank = cfg.criteria[0]
+    lqg = [c for c in maps if c in _LQG or c in FIGURE_CRITERIA or c == rank]
+    parts = [p for p in (lqg, [c for c in maps if c not in lqg] + ["validity"]) if p]
 
     def evaluate(si: int, sl: slice, part: list[str]) -> int:
         rows = cands.rows(data, cands.surfaces[si], sl)  # (e, T, n)
@@ -185,26 +199,41 @@ def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[
     # the rest, queued alternately: the LQG iteration's batched 8x8 products do not run in
     # parallel with themselves (2 threads on lqg_exact alone took 1.25x the time of one), so
     # one thread iterates LQG while the other computes the observability and the validity.
+    # With ``ranked``, every chunk's first task (the LQG, ranking and figure criteria) is queued
+    # before the others, so that those maps are complete early.
     chunks = [(si, slice(a, min(E, a + ELEMENT_CHUNK))) for si in range(S) for a in range(0, E, ELEMENT_CHUNK)]
-    tasks = [(si, sl, part) for si, sl in chunks for part in parts]
+    early = ranked is not None and rank not in gaw and rank in parts[0]
+    if early:
+        tasks = [(si, sl, part) for part in parts for si, sl in chunks]
+    else:
+        tasks = [(si, sl, part) for si, sl in chunks for part in parts]
+    n_first = len(chunks)  # tasks of parts[0]
     workers = max(1, min(default_workers() if workers is None else int(workers), len(tasks)))
     done = 0
+    first_done = 0
+
+    def finished(t, n: int) -> None:
+        nonlocal done, first_done
+        done += n
+        if progress:
+            progress(done // len(parts), S * E)
+        if early and t[2] is parts[0]:
+            first_done += 1
+            if first_done == n_first:
+                ranked(_ranked_result(cfg, plant, cands, {c: maps[c] for c in parts[0] if c in maps}, eb, data))
+
     with _blas_threads(1):
         if workers == 1:
             for t in tasks:
-                done += evaluate(*t)
-                if progress:
-                    progress(done // len(parts), S * E)
+                finished(t, evaluate(*t))
         else:
             from concurrent.futures import ThreadPoolExecutor, as_completed
 
             with ThreadPoolExecutor(workers) as pool:
-                futures = [pool.submit(evaluate, *t) for t in tasks]
+                futures = {pool.submit(evaluate, *t): t for t in tasks}
                 try:
                     for f in as_completed(futures):
-                        done += f.result()
-                        if progress:
-                            progress(done // len(parts), S * E)
+                        finished(futures[f], f.result())
                 except BaseException:
                     for f in futures:
                         f.cancel()
@@ -212,8 +241,7 @@ def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[
     for c in gaw:
         maps[c] = combine(placement_indices(norms[c], kind=c, normalization=cfg.gawronski_normalization), kind=c)
     maps = {c: maps[c] for c in cfg.criteria}
-    J_open = float(eb.J0) if eb is not None else float(Eigenbasis.of(plant).J0) if np.all(plant.zeta > 0) else float("nan")
-    res = PlacementResult(cfg, plant, cands, maps, val, J_open)
+    res = PlacementResult(cfg, plant, cands, maps, val, _j_open(plant, eb))
     res.summary = _summary(res, data, eb, norms)
     if lqg_runs:
         # iteration counts of the exact LQG map (placement.json "lqg_solver")
@@ -221,6 +249,22 @@ def run_placement(data, cfg: PlacementConfig | None = None, progress: Callable[[
                                      "max_sweeps": max(r[0] for r in lqg_runs),
                                      "fallbacks": sum(r[1] for r in lqg_runs),
                                      "fallback_share": sum(r[1] for r in lqg_runs) / (S * E * T)}
+    if ranked is not None and not early:
+        ranked(res)
+    return res
+
+
+def _j_open(plant: ModalPlant, eb) -> float:
+    """The open-loop cost J_open (NaN when a mode is undamped)."""
+    return float(eb.J0) if eb is not None else float(Eigenbasis.of(plant).J0) if np.all(plant.zeta > 0) else float("nan")
+
+
+def _ranked_result(cfg: PlacementConfig, plant: ModalPlant, cands: Candidates, maps: dict[str, np.ndarray],
+                   eb, data) -> PlacementResult:
+    """The result of ``run_placement(ranked=)``: the complete ``maps`` (S, E, T) only, the
+    validity NaN, and the ranking part of the summary (:func:`_ranking`)."""
+    res = PlacementResult(cfg, plant, cands, maps, np.full(cands.shape, np.nan), _j_open(plant, eb))
+    res.summary = _ranking(res, data)
     return res
 
 
@@ -244,7 +288,10 @@ def _rows_at(res: PlacementResult, data, s: int, e: int, t: int) -> np.ndarray:
     return c.rows(data, c.surfaces[s], slice(e, e + 1))[0, t]
 
 
-def _summary(res: PlacementResult, data, eb, norms) -> dict[str, Any]:
+def _ranking(res: PlacementResult, data) -> dict[str, Any]:
+    """The summary's parts that need only the ranking criterion's map: ``rank_by``, ``best``
+    (the ``n_best`` elements' best candidates, best first), ``J_open``, ``requirement`` (the
+    strain per nm of off-track at the best gage) and ``materials`` (Tables 3 and 4 against it)."""
     cfg = res.config
     rank = res.rank_by
     best, surf, th = res.per_element_best(rank)
@@ -260,6 +307,32 @@ def _summary(res: PlacementResult, data, eb, norms) -> dict[str, Any]:
     t0 = int(th[e0])
     row0 = _rows_at(res, data, s0, e0, t0)
     out: dict[str, Any] = {"rank_by": rank, "best": top, "J_open": res.J_open}
+    # sensor requirement at the best gage
+    eps = row0 / cfg.k_sense
+    spn = strain_per_nm(eps, res.plant.offtrack)
+    req = float(np.nanmin(spn))
+    out["requirement"] = {
+        "gage": {k: g0[k] for k in ("element", "region", "surface", "theta_deg")},
+        "frequency_hz": (res.plant.omega / (2 * np.pi)).tolist(),
+        "strain_per_nm": spn.tolist(),
+        "hardest_mode": int(np.nanargmin(spn)) + 1,
+        "required_resolution": req,
+    }
+    mats = {}
+    for name, ((K, rho, t), (_, R, _, _)) in TABLE3.items():
+        g = piezoresistive(K, resistance=R)
+        mats[name] = {"kind": "piezoresistive", "resolution": g.resolution, "meets": bool(g.resolution <= req)}
+    for name, (args, _) in TABLE4.items():
+        g = piezoelectric(*args)
+        mats[name] = {"kind": "piezoelectric", "resolution": g.resolution, "meets": bool(g.resolution <= req)}
+    out["materials"] = mats
+    return out
+
+
+def _summary(res: PlacementResult, data, eb, norms) -> dict[str, Any]:
+    cfg = res.config
+    ranking = _ranking(res, data)
+    out: dict[str, Any] = {k: ranking[k] for k in ("rank_by", "best", "J_open")}
     # exact vs approximate (Oldham Fig. 5/7 and Table 2 analogues)
     if "lqg_exact" in res.maps and "lqg_approx" in res.maps:
         be, se, te = res.per_element_best("lqg_exact")
@@ -287,25 +360,8 @@ def _summary(res: PlacementResult, data, eb, norms) -> dict[str, Any]:
             "m_diag_exact": ex.m_diag[0].tolist(),
             "m_diag_approx": ap.tolist(),
         }
-    # sensor requirement at the best gage
-    eps = row0 / cfg.k_sense
-    spn = strain_per_nm(eps, res.plant.offtrack)
-    req = float(np.nanmin(spn))
-    out["requirement"] = {
-        "gage": {k: g0[k] for k in ("element", "region", "surface", "theta_deg")},
-        "frequency_hz": (res.plant.omega / (2 * np.pi)).tolist(),
-        "strain_per_nm": spn.tolist(),
-        "hardest_mode": int(np.nanargmin(spn)) + 1,
-        "required_resolution": req,
-    }
-    mats = {}
-    for name, ((K, rho, t), (_, R, _, _)) in TABLE3.items():
-        g = piezoresistive(K, resistance=R)
-        mats[name] = {"kind": "piezoresistive", "resolution": g.resolution, "meets": bool(g.resolution <= req)}
-    for name, (args, _) in TABLE4.items():
-        g = piezoelectric(*args)
-        mats[name] = {"kind": "piezoelectric", "resolution": g.resolution, "meets": bool(g.resolution <= req)}
-    out["materials"] = mats
+    out["requirement"] = ranking["requirement"]
+    out["materials"] = ranking["materials"]
     # several gages
     if cfg.n_gages > 1:
         m = res.maps["lqg_exact"]

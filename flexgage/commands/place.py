@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import pickle
 import time
 from pathlib import Path
 
@@ -48,26 +49,39 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     # The figures are drawn by a second process (flexgage.drawing), started first: it starts
     # its interpreter, imports matplotlib and sets up its fonts on the second core while this
-    # process imports, reads and loads the compiled kernels (one core), then draws while
-    # this process writes the table, CSV, JSON and VTU. The same function draws them here
-    # when there is no worker (FLEXGAGE_DRAW_WORKER=0, not POSIX).
+    # process imports, reads and loads the compiled kernels (one core); it draws as soon as
+    # the map's ranking criterion and the figures' curves are complete (run_placement's
+    # ``ranked``), while the map's other criteria are computed and this process writes the
+    # table, CSV, JSON and VTU. The same function draws them here when there is no worker
+    # (FLEXGAGE_DRAW_WORKER=0, not POSIX).
     with drawing(cfg.figures, warm=WARM) as drawer:
         if drawer is not None:
             drawer.submit(Job("warm", "placement.report:warm_figures", ()))
         from fem.modal_data import load_modal
         from flexgage.outputs import ResultsFolder
         from flexgage.progress import Progress
-        from placement.report import figure_data, write_all
+        from placement.report import figure_data, figure_summary, write_all
         from placement.run import run_placement
 
         data = load_modal(args.modal)
         prog = Progress("placement", quiet=bool(getattr(args, "quiet", False)))
-        res = run_placement(data, cfg, lambda done, total: prog.update(done, total, "elements"))
+        drawn: list[Job] = []  # the figures' job, submitted as soon as the ranking is known
+
+        def ranked(r) -> None:  # the ranking and figure criteria are done, the others not yet
+            drawn.append(Job("placement", "placement.report:figure_job", (figure_data(r, data), figure_summary(r.summary))))
+            drawer.submit(drawn[0])
+
+        res = run_placement(data, cfg, lambda done, total: prog.update(done, total, "elements"),
+                            ranked=ranked if drawer is not None and cfg.figures else None)
         pngs = None
         if cfg.figures:
-            job = Job("placement", "placement.report:figure_job", (figure_data(res, data), res.summary))
+            job = Job("placement", "placement.report:figure_job", (figure_data(res, data), figure_summary(res.summary)))
+            if drawn and pickle.dumps(drawn[0].args) != pickle.dumps(job.args):  # never expected
+                log.debug("placement: the figures drawn from the ranking differ from the result's; drawn again")
+                drawer.result(drawn[0].id)
+                job = Job("placement-final", job.func, job.args)
             if drawer is not None:
-                drawer.submit(job)
+                drawer.submit(job)  # ignored when submitted already
 
             def pngs() -> dict[str, bytes]:
                 return {name: png for name, png, _ in collect([job])}
