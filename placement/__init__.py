@@ -10,7 +10,7 @@ Modules (all numpy-batched over candidates):
 * :mod:`placement.gawronski` -- H2 / H-infinity / Hankel placement indices
 * :mod:`placement.greedy` -- several gages, greedy on the joint exact cost
 * :mod:`placement.sensor` -- strain per nm of off-track, gage resolution (39-44)
-* :mod:`placement.config`, :mod:`placement.run`, :mod:`placement.report` -- the
+* :mod:`placement.config`, :mod:`placement.run`, :mod:`placement.report`, :mod:`placement.figures` -- the
   ``flexgage place`` workflow
 """
 

@@ -35,7 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 #: What the drawing worker of ``flexgage place`` imports before its first job (not the design
 #: run's 3-D mode pictures).
-WARM = ("matplotlib.backends.backend_agg", "placement.report")
+WARM = ("matplotlib.backends.backend_agg", "placement.figures")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     # (FLEXGAGE_DRAW_WORKER=0, not POSIX).
     with drawing(cfg.figures, warm=WARM) as drawer:
         if drawer is not None:
-            drawer.submit(Job("warm", "placement.report:warm_figures", ()))
+            drawer.submit(Job("warm", "placement.figures:warm_figures", ()))
         from fem.modal_data import load_modal
         from flexgage.outputs import ResultsFolder
         from flexgage.progress import Progress
@@ -68,14 +68,14 @@ def run(args: argparse.Namespace) -> int:
         drawn: list[Job] = []  # the figures' job, submitted as soon as the ranking is known
 
         def ranked(r) -> None:  # the ranking and figure criteria are done, the others not yet
-            drawn.append(Job("placement", "placement.report:figure_job", (figure_data(r, data), figure_summary(r.summary))))
+            drawn.append(Job("placement", "placement.figures:figure_job", (figure_data(r, data), figure_summary(r.summary))))
             drawer.submit(drawn[0])
 
         res = run_placement(data, cfg, lambda done, total: prog.update(done, total, "elements"),
                             ranked=ranked if drawer is not None and cfg.figures else None)
         pngs = None
         if cfg.figures:
-            job = Job("placement", "placement.report:figure_job", (figure_data(res, data), figure_summary(res.summary)))
+            job = Job("placement", "placement.figures:figure_job", (figure_data(res, data), figure_summary(res.summary)))
             if drawn and pickle.dumps(drawn[0].args) != pickle.dumps(job.args):  # never expected
                 log.debug("placement: the figures drawn from the ranking differ from the result's; drawn again")
                 drawer.result(drawn[0].id)

@@ -90,6 +90,7 @@ def test_place_cli_defaults_and_determinism(modal_file, tmp_path):
 def test_place_figures_drawn_by_the_worker_are_the_same_files(modal_file, tmp_path, monkeypatch):
     # flexgage place draws its figures in flexgage.drawing's worker process while it writes
     # the tables: the same bytes as drawing in its own process (FLEXGAGE_DRAW_WORKER=0)
+    import placement.figures
     import placement.report
 
     path, _ = modal_file
@@ -104,6 +105,7 @@ def test_place_figures_drawn_by_the_worker_are_the_same_files(modal_file, tmp_pa
         raise AssertionError("drawn in the command's process, not in the worker")
 
     monkeypatch.setattr(placement.report, "figure_pngs", not_here)
+    monkeypatch.setattr(placement.figures, "figure_pngs", not_here)  # the job's own module
     # a small map is done before the worker has begun the job, and collect() would draw it
     # here instead of waiting (Drawer.take_back): make it wait, so the worker's bytes are tested
     from flexgage.drawing import Drawer

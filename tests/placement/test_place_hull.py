@@ -1,10 +1,10 @@
-"""The region outlines' convex hull (placement.report.convex_hull) against scipy's Qhull."""
+"""The region outlines' convex hull (placement.figures.convex_hull) against scipy's Qhull."""
 
 import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
 
-from placement.report import convex_hull
+from placement.figures import convex_hull
 from placement.synthetic import synthetic_modal_data
 
 
