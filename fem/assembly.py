@@ -24,6 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .beam import beam_matrices, offset_transform, principal_orientation
+from .blocks import ShellBlocks, block_csr, element_blocks, triplet_blocks
 from .constraints import reduction_map
 from .discrete import dof_spring_triplets, mass_matrix_triplets, point_mass_triplets, spring_triplets
 from .errors import FemError
@@ -251,73 +252,11 @@ class System:
         return self.T.T @ F
 
 
-#: elements per batch in the element-matrix computation (bounds the temporaries, keeps the
-#: batched small matrix products cache-friendly)
-CHUNK = 4096
-
-
-def _element_blocks(conn: np.ndarray, Ke: np.ndarray, Me: np.ndarray):
-    """Node-pair 6x6 blocks of element matrices.
-
-    conn (E, nn), Ke/Me (E, 6 nn, 6 nn) -> block rows, block cols (E nn^2,) and the block
-    data (E nn^2, 72): the 36 entries of the K block, then the 36 of the M block.
-    """
-    ne, nn = conn.shape
-    br = np.broadcast_to(conn[:, :, None], (ne, nn, nn)).ravel()
-    bc = np.broadcast_to(conn[:, None, :], (ne, nn, nn)).ravel()
-    data = np.empty((ne, nn, nn, 2, 6, 6))
-    data[:, :, :, 0] = Ke.reshape(ne, nn, 6, nn, 6).transpose(0, 1, 3, 2, 4)
-    data[:, :, :, 1] = Me.reshape(ne, nn, 6, nn, 6).transpose(0, 1, 3, 2, 4)
-    return br, bc, data.reshape(-1, 72)
-
-
-def _triplet_blocks(r: np.ndarray, c: np.ndarray, v: np.ndarray, mass: bool):
-    """DOF-level triplets (few: springs, point masses) as one 6x6 block each."""
-    B = np.zeros((len(r), 2, 6, 6))
-    B[np.arange(len(r)), int(mass), r % 6, c % 6] = v
-    return r // 6, c // 6, B.reshape(-1, 72)
-
-
-def _block_csr(parts, N: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
-    """Sum node-pair blocks into K and M (6N, 6N) CSR.
-
-    Duplicates are summed on the node-block level (36x fewer keys than a DOF-level COO):
-    one stable argsort of the block keys, a sparse indicator product summing the 6x6
-    blocks of K and M together, then a BSR (block 6) -> CSR conversion without the entries
-    that are exactly 0.0.
-    """
-    parts = [p for p in parts if len(p[0])]
-    n6 = 6 * N
-    if not parts:
-        return sp.csr_matrix((n6, n6)), sp.csr_matrix((n6, n6))
-    br = np.concatenate([np.asarray(p[0], np.int64) for p in parts])
-    bc = np.concatenate([np.asarray(p[1], np.int64) for p in parts])
-    key = br * N + bc
-    order = np.argsort(key, kind="stable")
-    ks = key[order]
-    first = np.concatenate([[True], ks[1:] != ks[:-1]])
-    uk = ks[first]
-    nu, nb = uk.size, key.size
-    inv = np.empty(nb, np.int64)
-    inv[order] = np.cumsum(first) - 1
-    # summation of duplicate blocks as one sparse (nu x nb) indicator times dense (nb x 72)
-    S = sp.csr_matrix((np.ones(nb), (inv, np.arange(nb))), shape=(nu, nb))
-    data = np.concatenate([p[2] for p in parts]) if len(parts) > 1 else parts[0][2]
-    summed = S @ data  # (nu, 72)
-    del data
-    urow, ucol = uk // N, uk % N
-    indptr = np.concatenate([[0], np.cumsum(np.bincount(urow, minlength=N))])
-    out = []
-    for j in (0, 36):
-        blocks = np.ascontiguousarray(summed[:, j:j + 36]).reshape(nu, 6, 6)
-        A = sp.bsr_matrix((blocks, ucol, indptr), shape=(n6, n6)).tocsr()
-        # entries that are exactly zero are not stored: flat and axis-aligned facets leave most
-        # of a node block's entries 0.0 (membrane and bending uncoupled, no mass between
-        # different translations) - 52 % of K's and 73 % of M's on the folded 99k-DOF channel;
-        # every later product, reduction and factorization reads only the rest
-        A.eliminate_zeros()
-        out.append(A)
-    return out[0], out[1]
+#: elements per batch in the element-matrix computation: bounds the temporaries (at 2048 the
+#: largest is ~10 MB, reused from the heap instead of fresh pages: 4096 spent 0.4-0.8 s of
+#: kernel time in page faults on the 99k-DOF channel) and keeps the batched small matrix
+#: products cache-friendly
+CHUNK = 2048
 
 
 def full_matrices(model: Model) -> tuple[sp.csr_matrix, sp.csr_matrix, dict[str, Any]]:
@@ -332,11 +271,11 @@ def full_matrices(model: Model) -> tuple[sp.csr_matrix, sp.csr_matrix, dict[str,
     lumped = model.mass == "lumped"
     tab = shell_properties(model)
     info["n_shell"] = int(len(tab.conn))
-    jobs = [(nn, sel[c0:c0 + CHUNK]) for nn in (3, 4) for sel in [np.flatnonzero(tab.kind == nn)]
-            for c0 in range(0, sel.size, CHUNK)]
+    shells = ShellBlocks(tab.conn, tab.kind, N)
+    jobs = shells.chunks(CHUNK)
 
-    def chunk(job):  # one chunk's element blocks and worst quad warp (numpy: releases the GIL)
-        nn, cs = job
+    def chunk(job):  # one chunk's summed blocks and worst quad warp (numpy: releases the GIL)
+        nn, cs, blk = job
         conn = tab.conn[cs, :nn]
         Xe = mesh.nodes[conn]
         Ke, Me, Re = shell_matrices(Xe, tab.t[cs], tab.E[cs], tab.nu[cs], tab.rho[cs],
@@ -346,7 +285,7 @@ def full_matrices(model: Model) -> tuple[sp.csr_matrix, sp.csr_matrix, dict[str,
             T = offset_transform(np.broadcast_to((zo[:, None] * Re[:, 2])[:, None, :], (len(cs), nn, 3)))
             Ke = np.einsum("eji,ejk,ekl->eil", T, Ke, T, optimize=True)
             Me = np.einsum("eji,ejk,ekl->eil", T, Me, T, optimize=True)
-        blocks = _element_blocks(conn, 0.5 * (Ke + Ke.transpose(0, 2, 1)), 0.5 * (Me + Me.transpose(0, 2, 1)))
+        blocks = shells.reduce(blk, 0.5 * (Ke + Ke.transpose(0, 2, 1)), 0.5 * (Me + Me.transpose(0, 2, 1)))
         if nn == 3:
             return blocks, None
         # flat-facet approximation: the worst out-of-plane corner offset
@@ -355,10 +294,10 @@ def full_matrices(model: Model) -> tuple[sp.csr_matrix, sp.csr_matrix, dict[str,
         k = int(np.argmax(warp))
         return blocks, (float(warp[k]), int(tab.ids[cs][k]))
 
-    # chunks on two threads (the second core; results taken in chunk order: deterministic)
+    # chunks on two threads (the second core); their sums added in chunk order: deterministic
     with ThreadPoolExecutor(max_workers=min(2, max(len(jobs), 1))) as pool:
         for blocks, warp in pool.map(chunk, jobs):
-            parts.append(blocks)
+            shells.add(blocks)
             if warp is not None and warp[0] >= info.get("max_quad_warp", -1.0):
                 info["max_quad_warp"], info["max_quad_warp_element"] = warp
 
@@ -422,15 +361,18 @@ def full_matrices(model: Model) -> tuple[sp.csr_matrix, sp.csr_matrix, dict[str,
                 f"{where}: orientation {tuple(np.atleast_2d(sec.orientation)[0])} is parallel to beam "
                 f"element {eids[bad][:5].tolist()}"
             ) from None
-        parts.append(_element_blocks(conn, Ke, Me))
+        parts.append(element_blocks(conn, Ke, Me))
         nb += ne
     info["n_beam"] = nb
 
-    parts.append(_triplet_blocks(*spring_triplets(model.springs, N), mass=False))
-    parts.append(_triplet_blocks(*dof_spring_triplets(model.dof_springs, N), mass=False))
-    parts.append(_triplet_blocks(*point_mass_triplets(model.point_masses, N), mass=True))
-    parts.append(_triplet_blocks(*mass_matrix_triplets(model.mass_matrices, N), mass=True))
-    K, M = _block_csr(parts, N)
+    parts.append(triplet_blocks(*spring_triplets(model.springs, N), mass=False))
+    parts.append(triplet_blocks(*dof_spring_triplets(model.dof_springs, N), mass=False))
+    parts.append(triplet_blocks(*point_mass_triplets(model.point_masses, N), mass=True))
+    parts.append(triplet_blocks(*mass_matrix_triplets(model.mass_matrices, N), mass=True))
+    if any(len(p[0]) for p in parts):  # beams, springs, masses: summed with the shells' blocks
+        K, M = block_csr([shells.parts(), *parts], N)
+    else:
+        K, M = shells.matrices()
     return K, M, info
 
 
