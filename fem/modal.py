@@ -32,7 +32,6 @@ frequencies sqrt(1) and sqrt(3) rad/s.
 from __future__ import annotations
 
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,7 +42,7 @@ import scipy.sparse.linalg as spla
 from .errors import FemError
 from .factor import Backend, Factor, factor_pd, resolve_backend, supervariable_order
 from .lanczos import block_lanczos
-from .sturm import DENSE_STURM_BELOW, SturmCheck, check_sturm, sturm_count
+from .sturm import DENSE_STURM_BELOW, EarlyCount, SturmCheck, check_sturm, sturm_count
 
 __all__ = ["ModalResult", "SturmCheck", "solve_modes", "sturm_count", "check_sturm"]
 
@@ -373,13 +372,14 @@ def _solve_modes(
         if "op" not in factor_cache:  # one factorization of K - sigma M per call of solve_modes
             factor_cache["op"] = factor_pd((K - sigma * M).tocsc(), order, backend)
         fac = factor_cache["op"]
+        early.like, early.order = fac, order  # the count reuses the factor's ordering
         timings["factor"] = timings.get("factor", 0.0) + time.perf_counter() - t
         t = time.perf_counter()
         if ncv is None:
             # block shift-invert Lanczos (fem.lanczos): block solves; ARPACK below if it stalls
             b = LANCZOS_BLOCK_LARGE if k >= LANCZOS_LARGE_FROM else LANCZOS_BLOCK
             blk = block_lanczos(fac.solve, Mr, k, sigma, block=b, tol=max(tol, 1e-12),
-                                on_values=speculate if OVERLAP_STURM and check and ndof > DENSE_STURM_BELOW
+                                on_values=early.start if OVERLAP_STURM and check and ndof > DENSE_STURM_BELOW
                                 and not (band_count is not None and n is None) else None)
             timings["eigen"] = timings.get("eigen", 0.0) + time.perf_counter() - t
             timings["solves"] = timings.get("solves", 0) + blk.n_solves
@@ -412,40 +412,8 @@ def _solve_modes(
         return None
 
     # the Sturm count on a second thread (the factorizations release the GIL) while the Lanczos
-    # vectors converge, at a point from the Ritz values (fem.lanczos ``on_values``); used if
-    # the point lies in the final values' gap, else the count is redone
-    spec: dict = {}
-
-    def speculate(lam_est: np.ndarray) -> None:
-        j = cut(lam_est)
-        if j is None:
-            return
-        s = float(0.5 * (lam_est[j - 1] + lam_est[j]))
-        like = factor_cache["op"]
-        if backend.pd == "cholmod":
-            like.order()  # read here, not on the thread while the solves use the factor
-
-        def count():
-            t = time.perf_counter()
-            out = sturm_count(K, M, s, order, backend, like)
-            timings["sturm_thread"] = time.perf_counter() - t
-            return out
-
-        pool = ThreadPoolExecutor(max_workers=1)
-        spec.update(point=s, j=j, future=pool.submit(count))
-        pool.shutdown(wait=False)
-
-    def spec_check(j: int | None) -> SturmCheck | None:
-        fut, s = spec.pop("future", None), spec.get("point")
-        if fut is None:
-            return None
-        try:
-            count, method = fut.result()
-        except FemError:
-            return None
-        if j is None or j != spec["j"] or not (lam[j - 1] < s - gap_tol * abs(s) and s + gap_tol * abs(s) < lam[j]):
-            return None
-        return SturmCheck(point=s, count=count, found=int(np.count_nonzero(lam < s)), method=method)
+    # vectors converge, at a point from the Ritz values (fem.sturm.EarlyCount)
+    early = EarlyCount(K, M, order, backend, cut, gap_tol, timings)
 
     # one extra mode places the Sturm point in a gap; clusters straddling the cut (repeated
     # frequencies of symmetric structures) are extended until a gap is found
@@ -454,21 +422,21 @@ def _solve_modes(
     chk = None
     for attempt in range(6):
         k_solve = min(k_req + extra, ndof)
-        spec_check(None)  # a count started by an earlier attempt is not used
+        early.take(None, None)  # a count started by an earlier attempt is not used
         lam, V, KV, MV, method = solve(k_solve, ncv)
         j = cut(lam)
         if j is None and k_solve < ndof:
             extra = 2 * extra + 2
             continue
         if not check:
-            spec_check(None)
+            early.take(None, None)
             break
         t = time.perf_counter()
         if band_count is not None and n is None:
             found = int(np.count_nonzero(lam < lam_max))
             chk = SturmCheck(lam_max, band_count, found, "dense-ldl" if ndof <= DENSE_STURM_BELOW else backend.inertia)
-        elif (early := spec_check(j)) is not None:
-            chk = early
+        elif (counted := early.take(lam, j)) is not None:
+            chk = counted
         elif j is None:  # all modes computed
             chk = check_sturm(K, M, lam, None, order, backend, factor_cache.get("op"))
         else:

@@ -19,7 +19,7 @@ import scipy.sparse as sp
 from .errors import FemError
 from .factor import Backend, Factor, factor_inertia, resolve_backend
 
-__all__ = ["DENSE_STURM_BELOW", "SturmCheck", "check_sturm", "sturm_count"]
+__all__ = ["DENSE_STURM_BELOW", "EarlyCount", "SturmCheck", "check_sturm", "sturm_count"]
 
 #: Sturm counts of models with at most this many DOFs use a dense L D L^T.
 DENSE_STURM_BELOW = 400
@@ -146,3 +146,75 @@ def check_sturm(K, M, eigenvalues: np.ndarray, next_eigenvalue: float | None = N
     count, method = sturm_count(K, M, s, order, backend, like)
     return SturmCheck(point=float(s), count=count, found=int(np.count_nonzero(lam < s)),
                       method=method)
+
+
+class EarlyCount:
+    """The Sturm count on a second thread while the Lanczos vectors converge.
+
+    :func:`fem.modal.solve_modes` passes :meth:`start` to :func:`fem.lanczos.block_lanczos`
+    (``on_values``): with Ritz values accurate to ~1e-10 the count point (midway in the gap
+    after the requested modes) is known before the vectors have converged, and the count's
+    factorization (which releases the GIL) runs beside the last Lanczos steps.  :meth:`take`
+    then uses the count only if the point lies in the final eigenvalues' gap (with the
+    ``gap_tol`` margin) at the same cut index; otherwise the caller counts again.
+
+    Parameters
+    ----------
+    K, M : (n, n) sparse
+        The pencil.
+    order, backend : as in :func:`sturm_count`.
+    cut : callable
+        ``cut(lam)`` -> the index ``j`` of the first eigenvalue above the gap after the
+        requested modes (None: no gap).
+    gap_tol : float
+        Relative margin of the point to the final eigenvalues.
+    timings : dict
+        ``timings["sturm_thread"]`` receives the count's own time (s).
+    """
+
+    def __init__(self, K, M, order: np.ndarray | None, backend: Backend, cut, gap_tol: float,
+                 timings: dict):
+        self.K, self.M, self.order, self.backend = K, M, order, backend
+        self.cut, self.gap_tol, self.timings = cut, gap_tol, timings
+        self._spec: dict = {}
+        self.like: Factor | None = None  # the shift-invert factor whose ordering is reused
+
+    def start(self, lam_est: np.ndarray) -> None:
+        """Start the count at the gap of the Ritz values ``lam_est`` (k,), rad^2/s^2."""
+        import time
+        from concurrent.futures import ThreadPoolExecutor
+
+        j = self.cut(lam_est)
+        if j is None:
+            return
+        s = float(0.5 * (lam_est[j - 1] + lam_est[j]))
+        like = self.like
+        if self.backend.pd == "cholmod" and like is not None:
+            like.order()  # read here, not on the thread while the solves use the factor
+
+        def count():
+            t = time.perf_counter()
+            out = sturm_count(self.K, self.M, s, self.order, self.backend, like)
+            self.timings["sturm_thread"] = time.perf_counter() - t
+            return out
+
+        pool = ThreadPoolExecutor(max_workers=1)
+        self._spec.update(point=s, j=j, future=pool.submit(count))
+        pool.shutdown(wait=False)
+
+    def take(self, lam: np.ndarray | None, j: int | None) -> SturmCheck | None:
+        """The started count as a :class:`SturmCheck` for the final eigenvalues ``lam``
+        (ascending) cut at ``j``, or None (none started, failed, or its point not in the
+        final gap).  Waits for a running count; a second call returns None."""
+        spec = self._spec
+        fut, s = spec.pop("future", None), spec.get("point")
+        if fut is None:
+            return None
+        try:
+            count, method = fut.result()
+        except FemError:
+            return None
+        tol = self.gap_tol * abs(s)
+        if j is None or lam is None or j != spec["j"] or not (lam[j - 1] < s - tol and s + tol < lam[j]):
+            return None
+        return SturmCheck(point=s, count=count, found=int(np.count_nonzero(lam < s)), method=method)
