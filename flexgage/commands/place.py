@@ -40,25 +40,29 @@ WARM = ("matplotlib.backends.backend_agg", "placement.figures")
 
 def run(args: argparse.Namespace) -> int:
     from flexgage.drawing import Job, collect, drawing
-    from flexgage.outputs import check_output_dir
     from placement.config import load_config
 
     inputs = [args.modal, Path(args.modal).with_suffix(".json")] + ([args.config] if args.config else [])
-    check_output_dir(args.out, args.overwrite, "--overwrite")  # refused before any work
-    cfg = load_config(args.config)
     t0 = time.perf_counter()
-    # The figures are drawn by a second process (flexgage.drawing), started first: it starts
-    # its interpreter, imports matplotlib and sets up its fonts on the second core while this
-    # process imports, reads and loads the compiled kernels (one core); it draws as soon as
-    # the map's ranking criterion and the figures' curves are complete (run_placement's
-    # ``ranked``), while the map's other criteria are computed and this process writes the
-    # table, CSV, JSON and VTU. The same function draws them here when there is no worker
-    # (FLEXGAGE_DRAW_WORKER=0, not POSIX).
-    with drawing(cfg.figures, warm=WARM) as drawer:
+    # The figures are drawn by a second process (flexgage.drawing), started first (before the
+    # configuration is read, which imports numpy; stopped at once if it turns figures off):
+    # it starts its interpreter, imports matplotlib and sets up its fonts on the second core
+    # while this process imports, reads and loads the compiled kernels (one core); it draws
+    # as soon as the map's ranking criterion and the figures' curves are complete
+    # (run_placement's ``ranked``), while the map's other criteria are computed and this
+    # process writes the table, CSV, JSON and VTU. The same function draws them here when
+    # there is no worker (FLEXGAGE_DRAW_WORKER=0, not POSIX).
+    with drawing(warm=WARM) as drawer:
+        cfg = load_config(args.config)
+        if drawer is not None and not cfg.figures:
+            drawer.close()
+            drawer = None
         if drawer is not None:
             drawer.submit(Job("warm", "placement.figures:warm_figures", ()))
+        from flexgage.outputs import ResultsFolder, check_output_dir
+
+        check_output_dir(args.out, args.overwrite, "--overwrite")  # refused before any work is done
         from fem.modal_data import load_modal
-        from flexgage.outputs import ResultsFolder
         from flexgage.progress import Progress
         from placement.report import figure_data, figure_summary, write_all
         from placement.run import run_placement
