@@ -13,7 +13,9 @@ the one progress bar of the study.
 here only, when a Dask executor is made. Without ``scheduler`` a ``LocalCluster`` of
 ``workers`` single-threaded worker processes is started; with it (``tcp://host:8786``) the
 study runs on that cluster, whose workers must import the same flexgage (the task checks
-the code fingerprint) and see the same cache folder (a shared file system on a cluster).
+the code fingerprint) and see the same cache folder (a shared file system on a cluster);
+started with ``--preload flexgage.study.dask_preload`` they import the stage code before
+their first task, as the ``LocalCluster``'s do.
 """
 
 from __future__ import annotations
@@ -335,7 +337,9 @@ def _local_cluster(distributed: Any, workers: int) -> Any:
     environment is restored once the workers run, so that what the driver starts later (a
     process pool, ``ccx``) does not inherit ``OMP_NUM_THREADS=1`` and the rest.
     No dashboard; the scheduler's HTTP server (health routes) on a free port, not on 8787,
-    which another cluster on the machine may hold (a warning otherwise).
+    which another cluster on the machine may hold (a warning otherwise). Each worker imports
+    the stage code when it starts (:mod:`flexgage.study.dask_preload`), as the pool's fork
+    server does, instead of in its first task of each stage.
     """
     import dask
 
@@ -344,7 +348,8 @@ def _local_cluster(distributed: Any, workers: int) -> Any:
         with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
             return distributed.LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR)
+                scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR,
+                preload=["flexgage.study.dask_preload"])
     finally:
         for k in set(os.environ) - set(saved):
             del os.environ[k]
