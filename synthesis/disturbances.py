@@ -29,6 +29,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .errors import SynthesisError
+from .freqresp import FEW_POINTS, Response
 from .lti_norms import h2norm
 
 __all__ = ["resonance", "first_order", "discretize_noise", "sampled_white_variance", "rro_harmonics",
@@ -102,18 +103,27 @@ def rro_harmonics(rro: np.ndarray, rev_hz: float, n_max: int | None = None):
 
 def harmonic_sigma(H: ct.StateSpace, f_hz, amplitude) -> float:
     """RMS of the steady-state response of a SISO system ``H`` to ``Σ a_k cos(2π f_k t + φ)``:
-    ``sqrt(Σ |H(j2πf_k)|² a_k² / 2)`` (continuous or discrete ``H``)."""
-    f = np.asarray(f_hz, float)
-    s = 2j * np.pi * f
-    z = np.exp(s * H.dt) if H.dt else s
-    A, B, C, D = (np.atleast_2d(np.asarray(M, float)) for M in (H.A, H.B, H.C, H.D))
-    if A.shape[0]:  # all harmonics in one batched LU solve of (zI - A) x = B
-        X = np.linalg.solve(z[:, None, None] * np.eye(A.shape[0])[None] - A[None],
-                            np.broadcast_to(B, (z.size,) + B.shape))
-        g = (C[None] @ X)[:, 0, 0] + D[0, 0]
-    else:
-        g = np.full(z.size, D[0, 0], complex)
-    return float(np.sqrt(np.sum(np.abs(g) ** 2 * np.asarray(amplitude, float) ** 2) / 2.0))
+    ``sqrt(Σ |H(j2πf_k)|² a_k² / 2)`` (continuous or discrete ``H``).
+
+    ``H`` at the harmonics through one Schur form (:class:`synthesis.freqresp.Response`,
+    ``O(n²)`` a harmonic), confirmed by LU solves at the :data:`HARMONIC_CHECKS` harmonics of
+    largest ``|H| a``: a disagreement beyond ``1e-9`` of the largest ``|H|`` there (measured
+    on the default design's closed loops: ``<= 5e-13``) recomputes every harmonic by LU."""
+    f = np.asarray(f_hz, float).reshape(-1)
+    a = np.broadcast_to(np.asarray(amplitude, float), f.shape)
+    r = Response.of(H)
+    w = 2 * np.pi * f
+    g = r.at(w)[:, 0, 0]
+    if r.n and f.size >= FEW_POINTS:
+        k = np.argsort(np.abs(g) * a)[-HARMONIC_CHECKS:]
+        e = r.exact(w[k])[:, 0, 0]
+        if np.any(np.abs(g[k] - e) > 1e-9 * np.max(np.abs(e))):
+            g = r.exact(w)[:, 0, 0]
+    return float(np.sqrt(np.sum(np.abs(g) ** 2 * a ** 2) / 2.0))
+
+
+#: Harmonics of :func:`harmonic_sigma` confirmed by an LU solve.
+HARMONIC_CHECKS = 3
 
 
 def pes_budget(CL: ct.StateSpace, output: str, stochastic: Mapping[str, object] | None = None,

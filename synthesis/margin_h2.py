@@ -48,6 +48,8 @@ import numpy as np
 
 from ._lti import closed_loop
 from .errors import SynthesisError
+from .freqresp import Response
+from .margins import broken_loop
 from .threads import small_dense_kernel
 
 __all__ = ["MarginTargets", "loop_response", "grid_margins", "ltr_plant", "margin_h2"]
@@ -91,14 +93,9 @@ def _fmt(v) -> str:
 
 
 def _fr(sys, w: np.ndarray) -> np.ndarray:
-    """(F, p, m) frequency response at ``w`` rad/s (``z = e^{jωT}`` for a discrete ``sys``)."""
-    A, B, C, D = (np.atleast_2d(np.asarray(x, float)) for x in (sys.A, sys.B, sys.C, sys.D))
-    dt = float(sys.dt or 0.0)
-    s = np.exp(1j * w * dt) if dt else 1j * w
-    if A.shape[0] == 0:
-        return np.broadcast_to(D, (w.size,) + D.shape).astype(complex)
-    M = s[:, None, None] * np.eye(A.shape[0])[None] - A[None]
-    return C[None] @ np.linalg.solve(M, np.broadcast_to(B, (w.size,) + B.shape)) + D[None]
+    """(F, p, m) frequency response at ``w`` rad/s (``z = e^{jωT}`` for a discrete ``sys``),
+    one Schur form per system (:class:`synthesis.freqresp.Response`)."""
+    return Response.of(sys).at(w)
 
 
 def loop_response(Gf: np.ndarray, Kf: np.ndarray, y_index: int) -> tuple[list[np.ndarray], np.ndarray]:
@@ -117,16 +114,7 @@ def loop_response(Gf: np.ndarray, Kf: np.ndarray, y_index: int) -> tuple[list[np
     S : (F,) complex — ``[(I - G K)^{-1}]_{yy}``
     """
     M = Kf @ Gf  # (F, nu, nu): u -> u through plant and controller (positive feedback)
-    nu = M.shape[1]
-    Ls = []
-    for i in range(nu):
-        o = [j for j in range(nu) if j != i]
-        Mi = M[:, i, i]
-        if o:
-            Moo = M[:, o][:, :, o]
-            X = np.linalg.solve(np.eye(len(o))[None] - Moo, M[:, o][:, :, [i]])
-            Mi = Mi + (M[:, [i]][:, :, o] @ X)[:, 0, 0]
-        Ls.append(-Mi)
+    Ls = [broken_loop(M, i) for i in range(M.shape[1])]
     So = np.linalg.inv(np.eye(Gf.shape[1])[None] - Gf @ Kf)
     return Ls, So[:, y_index, y_index]
 

@@ -23,9 +23,10 @@ import control as ct
 import numpy as np
 
 from ._lti import ssdata, timebase
+from .freqresp import Response
 from .threads import small_dense_kernel
 
-__all__ = ["Margins", "loop_margins", "disk_margin", "classical_margins"]
+__all__ = ["Margins", "loop_margins", "disk_margin", "classical_margins", "broken_loop"]
 
 
 def _loop_at_input(G, K, i: int):
@@ -75,6 +76,20 @@ def disk_margin(L, f_min: float = 0.1, f_max: float | None = None, npts: int = 4
     ``w -> L(jw)`` of ``L`` to use (default :func:`_L_evaluator`; :func:`loop_margins` shares
     one with :func:`classical_margins`).
     """
+    peak, _ = _disk_peak(L, f_min, f_max, npts, evaluator)
+    if not math.isfinite(peak) or peak <= 0:
+        return 0.0, 0.0, 0.0
+    a = 1.0 / peak
+    gm = math.inf if a >= 2 * (1 - 1e-9) else 20 * math.log10((2 + a) / (2 - a))
+    pm = math.degrees(2 * math.atan(a / 2))
+    return a, gm, pm
+
+
+def _disk_peak(L, f_min: float, f_max: float | None, npts: int, evaluator=None
+               ) -> tuple[float, float]:
+    """``(max |S - 1/2|, frequency of the max in rad/s)`` of :func:`disk_margin`: the grid's
+    largest value refined by a bounded search between its neighbours (NaN frequency when the
+    peak is not finite)."""
     from scipy.optimize import minimize_scalar
 
     dt = timebase(L)
@@ -89,15 +104,10 @@ def disk_margin(L, f_min: float = 0.1, f_max: float | None = None, npts: int = 4
     if math.isfinite(val[k]) and 0 < k < w.size - 1:
         res = minimize_scalar(lambda x: -abs(1.0 / (1.0 + ev(np.array([x]))[0]) - 0.5),
                               bounds=(w[k - 1], w[k + 1]), method="bounded")
-        peak = max(val[k], -res.fun)
-    else:
-        peak = val[k]
-    if not math.isfinite(peak) or peak <= 0:
-        return 0.0, 0.0, 0.0
-    a = 1.0 / peak
-    gm = math.inf if a >= 2 * (1 - 1e-9) else 20 * math.log10((2 + a) / (2 - a))
-    pm = math.degrees(2 * math.atan(a / 2))
-    return a, gm, pm
+        if -res.fun > val[k]:
+            return float(-res.fun), float(res.x)
+        return float(val[k]), float(w[k])
+    return float(val[k]), float(w[k]) if math.isfinite(val[k]) else math.nan
 
 
 def _L_eval(L, w):
@@ -163,6 +173,7 @@ def _grid_memo(ev):
             last[0], last[1] = w.copy(), out
         return out
 
+    f.grid = lambda: None if last[0] is None else (last[0], last[1])
     return f
 
 
@@ -216,6 +227,43 @@ def classical_margins(L, f_min: float = 0.1, f_max: float | None = None, npts: i
     return gm, pm, wpc, wgc
 
 
+def broken_loop(M: np.ndarray, i: int) -> np.ndarray:
+    """(F,) complex: the loop broken at control input ``i`` (negative-feedback form, the
+    other loops closed) from ``M = K G`` ((F, nu, nu), the positive-feedback ``u -> u``
+    response on a grid): ``L_i = -(M_ii + M_io (I - M_oo)^-1 M_oi)`` (push-through form of
+    ``-K_i (I - G_o K_o)^-1 G_i``, :func:`_loop_at_input`)."""
+    nu = M.shape[1]
+    o = [j for j in range(nu) if j != i]
+    Mi = M[:, i, i]
+    if o:
+        X = np.linalg.solve(np.eye(len(o))[None] - M[:, o][:, :, o], M[:, o][:, :, [i]])
+        Mi = Mi + (M[:, [i]][:, :, o] @ X)[:, 0, 0]
+    return -Mi
+
+
+def _parts_evaluator(gr: Response, kr: Response, i: int):
+    """``w -> L_i`` (:func:`broken_loop`) from the responses of the plant and the controller."""
+    return lambda w: broken_loop(kr.at(w) @ gr.at(w), i)
+
+
+#: The margins located on the grid of :func:`_parts_evaluator` are kept when the broken
+#: loop's own state space (per-point LU) agrees at the grid points next to every reported
+#: frequency within this, relative to ``max(1, |L|)`` (measured: <= 1e-11 on the default
+#: design's loops); else they are recomputed on the broken loop.
+PARTS_RTOL = 1e-8
+
+
+def _margins_on(L, ev) -> tuple:
+    """``(gm, pm, w_pc, w_gc, peak, w_peak)`` of the loop ``L`` evaluated by ``ev``: one grid
+    for both margins, the disk margin's ending where the classical one does, 1e-4 below the
+    Nyquist frequency of a sampled loop (whose response is flat there: the peak of
+    ``|S - 1/2|`` moves by ~1e-8 at most)."""
+    dt = timebase(L)
+    gm, pm, wpc, wgc = classical_margins(L, evaluator=ev)
+    peak, wpk = _disk_peak(L, 0.1, 0.5 / dt * 0.9999 if dt else None, 4000, ev)
+    return gm, pm, wpc, wgc, peak, wpk
+
+
 @small_dense_kernel(lambda G, K, *a, **k: G.nstates + K.nstates)
 def loop_margins(G, K, names=None) -> list[Margins]:
     """Gain, phase and disk margins loop-at-a-time at every control input.
@@ -229,21 +277,43 @@ def loop_margins(G, K, names=None) -> list[Margins]:
     names : list[str], optional
         Loop names (default ``G.input_labels``).
 
-    Classical margins from :func:`classical_margins` on the broken loop.
+    Returns
+    -------
+    list of Margins, one per control input. ``extra["route"]``: ``"parts"`` or ``"loop"``.
+
+    The classical margins (:func:`classical_margins`) and the disk margin
+    (:func:`disk_margin`) of each broken loop are located on one 4000-point grid evaluated
+    from the frequency responses of ``G`` and ``K`` (:class:`synthesis.freqresp.Response`:
+    one Schur form each, ``O(n^2)`` a point; the loop itself, with both sets of states, is
+    evaluated less accurately that way: :mod:`synthesis.freqresp`) and refined by Brent's
+    method. Then the broken loop's state space (:func:`_loop_at_input`) is solved by LU at
+    the grid points next to each reported frequency; if it disagrees by more than
+    :data:`PARTS_RTOL`, every figure is recomputed on that state space (``route = "loop"``).
     """
     names = list(G.input_labels) if names is None else list(names)
+    gr, kr = Response.of(G), Response.of(K)
     out = []
     for i in range(G.ninputs):
         L = _loop_at_input(G, K, i)
-        # one evaluator and one grid for both margins (the grid's 4000 resolvent solves were
-        # half of the design run's synthesis stage): the disk margin's grid ends where the
-        # classical one does, 1e-4 below the Nyquist frequency of a sampled loop (whose
-        # response is flat there: the peak of |S - 1/2| moves by ~1e-8 at most)
-        ev = _grid_memo(_L_evaluator(L))
-        dt = timebase(L)
-        gm, pm, wpc, wgc = classical_margins(L, evaluator=ev)
-        a, dgm, dpm = disk_margin(L, f_max=0.5 / dt * 0.9999 if dt else None, evaluator=ev)
-        fac = 1.0 / (2 * math.pi) if not L.dt else 1.0 / (2 * math.pi)
+        fast = _grid_memo(_parts_evaluator(gr, kr, i))
+        gm, pm, wpc, wgc, peak, wpk = _margins_on(L, fast)
+        route = "parts"
+        wg = fast.grid()
+        ws = [w for w in (wpc, wgc, wpk) if w is not None and np.isfinite(w)]
+        if wg is not None and ws:
+            k = np.unique(np.clip(np.searchsorted(wg[0], ws), 1, wg[0].size - 1)[:, None]
+                          - np.array([[1, 0]]))
+            ref = _L_evaluator(L)(wg[0][k])
+            if np.any(np.abs(wg[1][k] - ref) > PARTS_RTOL * np.maximum(1.0, np.abs(ref))):
+                gm, pm, wpc, wgc, peak, wpk = _margins_on(L, _grid_memo(_L_evaluator(L)))
+                route = "loop"
+        if not math.isfinite(peak) or peak <= 0:
+            a, dgm, dpm = 0.0, 0.0, 0.0
+        else:
+            a = 1.0 / peak
+            dgm = math.inf if a >= 2 * (1 - 1e-9) else 20 * math.log10((2 + a) / (2 - a))
+            dpm = math.degrees(2 * math.atan(a / 2))
+        fac = 1.0 / (2 * math.pi)
         gm = float(gm) if gm is not None else math.inf
         out.append(
             Margins(
@@ -256,6 +326,7 @@ def loop_margins(G, K, names=None) -> list[Margins]:
                 disk_alpha=a,
                 disk_gain_margin_db=dgm,
                 disk_phase_margin_deg=dpm,
+                extra={"route": route},
             )
         )
     return out

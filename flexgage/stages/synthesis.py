@@ -31,7 +31,6 @@ from typing import Any
 
 import numpy as np
 
-from ..figures import freq_response
 from ..serialize import json_text
 from .base import DesignView, Stage
 from .synthesis_loop import LTR_NOISE_V, OBSERVABLE_FLOOR
@@ -196,9 +195,11 @@ def _compute_lti(spec: dict, modal, gages, prog, placement=None) -> "SynthesisVa
             figures["perturbed_resonances"] = [
                 _perturbed(spec, modal, gages, K, b, windage) for b in spec["resonance_scales"]]
     # frequency data for the figures (computed here so the figure stage needs no control)
+    from synthesis.freqresp import Response
+
     w = 2 * np.pi * f_hz
-    Gf = freq_response(G.A, G.B, G.C, G.D, w, dt or None)  # (F, ny, nu)
-    Kf = freq_response(K.A, K.B, K.C, K.D, w, dt or None)  # (F, nu, ny)
+    Gf = Response.of(G).at(w)  # (F, ny, nu)
+    Kf = Response.of(K).at(w)  # (F, nu, ny)
     ny = Gf.shape[1]
     I = np.eye(ny)[None]
     So = np.linalg.inv(I - Gf @ Kf)  # output sensitivity of u = K y
@@ -206,10 +207,11 @@ def _compute_lti(spec: dict, modal, gages, prog, placement=None) -> "SynthesisVa
     iu = 0  # u_vcm
     S_pes = So[:, iy, iy]
     L_in = -(Kf @ Gf)  # loop at the plant input (negative-feedback form)
-    Tf = freq_response(Tw.A, Tw.B, Tw.C, Tw.D, w, dt or None)
     ipes = list(CL.output_labels).index("pes")
+    Tf = Response(Tw.A, Tw.B, np.asarray(Tw.C)[ipes:ipes + 1], np.asarray(Tw.D)[ipes:ipes + 1],
+                  dt).at(w)  # (F, 1, nw): w -> pes
     scale = 2 * dt if dt else 2.0  # one-sided PSD of unit-intensity / unit-variance inputs
-    psd = scale * np.sum(np.abs(Tf[:, ipes, :]) ** 2, axis=1)  # m^2/Hz
+    psd = scale * np.sum(np.abs(Tf[:, 0, :]) ** 2, axis=1)  # m^2/Hz
     figures["max_sensitivity_db"] = float(20 * np.log10(np.max(np.abs(S_pes))))
     # the stochastic PES σ again, from the integrated spectrum (check of the covariance)
     figures["pes_sigma_psd_nm"] = float(np.sqrt(np.trapezoid(psd, f_hz)) * 1e9)

@@ -26,7 +26,6 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..figures import freq_response
 from .synthesis_value import CASES, SUMMARY_KEYS
 
 __all__ = ["plant", "drive_windage", "design", "design_figures", "frequency_grid", "targets",
@@ -320,6 +319,7 @@ def evaluate(P, info, K, f_hz: np.ndarray, margin_targets=None) -> dict[str, Any
     """
     from synthesis import loop_margins
     from synthesis.errors import SynthesisError
+    from synthesis.freqresp import Response
     from synthesis.margin_h2 import MarginTargets
 
     out: dict[str, Any] = pes_figures(P, info, K)
@@ -339,10 +339,9 @@ def evaluate(P, info, K, f_hz: np.ndarray, margin_targets=None) -> dict[str, Any
                  for k in ("gain_margin_db", "phase_margin_deg", "disk_alpha")}
     except SynthesisError as exc:  # margins the library cannot define: reported as such
         out["margins_error"] = str(exc).splitlines()[0]
-    dt = float(P.dt or 0.0)
     w = 2 * np.pi * np.asarray(f_hz, float)
-    Gf = freq_response(G.A, G.B, G.C, G.D, w, dt or None)
-    Kf = freq_response(K.A, K.B, K.C, K.D, w, dt or None)
+    Gf = Response.of(G).at(w)
+    Kf = Response.of(K).at(w)
     iy = list(info.outputs["measurement"]).index("pes_meas")
     So = np.linalg.inv(np.eye(Gf.shape[1])[None] - Gf @ Kf)
     out["max_sensitivity_db"] = float(20 * np.log10(np.max(np.abs(So[:, iy, iy]))))

@@ -62,29 +62,55 @@ def test_margins_vs_stability_margins():
 
 def test_loop_margins_one_grid_for_both_margins(monkeypatch):
     """loop_margins evaluates a sampled loop once on one 4000-point grid (the design run's
-    synthesis stage spent half its time on the two margins' grids) and gives the margins of
-    classical_margins and disk_margin called on their own: the disk margin's grid then ends
-    1e-4 below the Nyquist frequency, where the sampled response is flat."""
+    synthesis stage spent half its time on the two margins' grids), from the responses of G
+    and K, and gives the margins of classical_margins and disk_margin called on the loop
+    itself (LU route): the disk margin's grid then ends 1e-4 below the Nyquist frequency,
+    where the sampled response is flat."""
     import synthesis.margins as an
 
     Lc = ct.ss(ct.tf([4e7, 4e10], [1.0, 600.0, 4e6, 0.0]))  # an integrator, a resonance
     L = ct.c2d(Lc, 4e-5, "zoh")
     ref_c, ref_d = classical_margins(L), disk_margin(L)
     grids = []
-    real = an._L_evaluator
+    real = an._parts_evaluator
 
-    def counting(sys):
-        ev = real(sys)
+    def counting(*a):
+        ev = real(*a)
         return lambda w: (grids.append(np.size(w)) if np.size(w) > 1 else None) or ev(w)
 
-    monkeypatch.setattr(an, "_L_evaluator", counting)
+    monkeypatch.setattr(an, "_parts_evaluator", counting)
     m = loop_margins(L, ct.ss([], [], [], [[-1.0]], 4e-5))[0]
-    assert grids == [4000]
+    assert grids == [4000] and m.extra["route"] == "parts"
     assert np.isfinite(ref_c[0]) and np.isfinite(ref_c[1]) and 0 < ref_d[0] < 2
     assert m.gain_margin == pytest.approx(ref_c[0], rel=1e-9)
     assert m.phase_margin_deg == pytest.approx(ref_c[1], rel=1e-9)
     assert m.disk_alpha == pytest.approx(ref_d[0], rel=1e-9)
     assert m.disk_phase_margin_deg == pytest.approx(ref_d[2], rel=1e-9)
+
+
+def test_loop_margins_parts_route_checked_against_the_loop(monkeypatch):
+    """A two-input loop (as a dual stage: the other loop closed) gives the same margins
+    from the parts' responses as from the broken loop's state space; and when the check
+    against that state space fails (tolerance 0: no agreement is good enough) every figure
+    is recomputed on it (route "loop"), with the same result."""
+    import synthesis.margins as an
+
+    dt = 4e-5
+    Gc = ct.ss(ct.tf([[[4e7], [1e3]], [[2e6], [5e8]]],
+                     [[[1.0, 600.0, 4e6], [1.0, 50.0]], [[1.0, 20.0, 0.0], [1.0, 3e3, 4e7]]]))
+    G = ct.c2d(Gc, dt, "zoh")
+    K = ct.c2d(ct.ss(ct.tf([[[-0.8, -400.0], [0.0]], [[0.0], [-0.02]]],
+                           [[[1.0, 2e3], [1.0]], [[1.0], [1.0, 1e4]]])), dt, "tustin")
+    parts = loop_margins(G, K)
+    assert np.isfinite(parts[0].phase_margin_deg) and all(0 < m.disk_alpha for m in parts)
+    monkeypatch.setattr(an, "PARTS_RTOL", 0.0)
+    loop = loop_margins(G, K)
+    assert [m.extra["route"] for m in parts] == ["parts", "parts"]
+    assert [m.extra["route"] for m in loop] == ["loop", "loop"]
+    for p, q in zip(parts, loop):
+        for k in ("gain_margin", "phase_margin_deg", "disk_alpha", "gain_crossover_hz"):
+            a, b = getattr(p, k), getattr(q, k)
+            assert a == pytest.approx(b, rel=1e-9, nan_ok=True), k
 
 
 def test_disk_margin_integrator():
