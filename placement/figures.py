@@ -273,28 +273,24 @@ def figure_job(fd: dict[str, np.ndarray], summary: dict[str, Any]) -> list[tuple
 
 
 def warm_figures() -> list:
-    """Draw one small figure of the placement figures' kind (log axes, plain-text labels,
-    title glyphs, a Gouraud ``tripcolor`` with a log colour bar, a region outline, tight
-    layout, PNG), so that the first-use costs (font loading, ``matplotlib.figure``'s and
-    ``matplotlib.tri``'s imports: ~0.5 s CPU) are paid before the real figures. Returns ``[]`` (a drawing job
-    without pictures, submitted to the drawing worker while the map runs)."""
-    import matplotlib.tri as mtri
+    """Prepare this process for :func:`figure_pngs` without drawing: import the matplotlib
+    modules the figures use and load the font with the glyphs of their labels (the extent of
+    one title on an Agg canvas), the first-use costs that would otherwise fall on the first
+    figures. Measured 2026-12-25 (load 6-7, CPU): 0.15 s, after which the figures take the
+    same 1.02-1.07 s as after drawing a whole warm-up figure (0.33-0.41 s; the session-5
+    version). Returns ``[]`` (a drawing job without pictures, submitted to ``flexgage
+    place``'s drawing worker while the map runs)."""
+    import matplotlib.collections  # noqa: F401
+    import matplotlib.colorbar  # noqa: F401
+    import matplotlib.colors  # noqa: F401
+    import matplotlib.ticker  # noqa: F401
+    import matplotlib.tri  # noqa: F401
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.colors import LogNorm
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(2, 2))
     FigureCanvasAgg(fig)
-    ax1, ax2 = fig.subplots(2, 1)
-    ax1.semilogy([0.0, 1.0], [1.0, 10.0])
-    ax1.set_title("θ ★ ☆ nε")
-    ax1.set_xlabel("x (mm)")
-    xy = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
-    pc = ax2.tripcolor(mtri.Triangulation(xy[:, 0], xy[:, 1]), [1.0, 2.0, 3.0, 4.0], norm=LogNorm(1.0, 4.0),
-                       shading="gouraud")
-    _outline(ax2, xy, "r")
-    fig.colorbar(pc, ax=ax2)
-    plain_log_ticks(fig)
-    fig.tight_layout()
-    _png(fig)
+    ax = fig.subplots()
+    ax.set_yscale("log")
+    ax.set_title("θ ★ ☆ nε 2×10⁻¹⁸ (m²)").get_window_extent(fig.canvas.get_renderer())
     return []
