@@ -52,8 +52,11 @@ DENSE_BELOW = 600
 #: right-hand sides per solve from :data:`LANCZOS_LARGE_FROM` modes on, else
 #: :data:`LANCZOS_BLOCK`.  Measured 2026-12-25 (CPU of solve_modes, CHOLMOD on OpenBLAS, load
 #: 6-8): folded 99k-DOF channel, 21 modes: block 4 5.2-5.6 s (92 solves), 8 4.4-4.8 s (120),
-#: 10-16 8-9 s (CHOLMOD's solve slows down past 8 columns); 50k DOF: 4 and 8 equal (2.2-2.3 s);
-#: the bundled suspension (20k DOF, 9 modes): 4 0.44-0.51 s (68 solves), 8 0.46-0.53 s (104).
+#: 10-16 8-9 s; 50k DOF: 4 and 8 equal (2.2-2.3 s); the bundled suspension (20k DOF, 9 modes):
+#: 4 0.44-0.51 s (68 solves), 8 0.46-0.53 s (104).  Blocks of 12 and 16 on the 99k channel
+#: (session 6, zero-free K and M, boosted, load 8): not converged within ``max(4k + 4b, 120)``
+#: vectors (144 / 160 solves), so ARPACK takes over: Lanczos 4.7-6.2 s against 1.9-2.0 s with
+#: 8 - not CHOLMOD's solve, which costs 49-56 / 57 / 80 / 87 ms for 4 / 8 / 12 / 16 columns.
 LANCZOS_BLOCK = 4
 LANCZOS_BLOCK_LARGE = 8
 LANCZOS_LARGE_FROM = 16
