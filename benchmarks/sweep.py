@@ -1,8 +1,8 @@
 """Benchmark of design studies (``flexgage sweep``): a 32-variant geometry sweep of the
 bundled suspension on the serial, process and dask executors, in interleaved rounds.
 
-    python benchmarks/sweep.py [DESIGN.toml] [--repeat N] [--workers 2]
-                               [--executors serial,process,dask] [--through synthesis] [--quick]
+    python benchmarks/sweep.py [DESIGN.toml] [--repeat 2] [--workers 2]
+                               [--executors serial,process[,dask]] [--through synthesis] [--quick]
 
 The study: hinge thickness (4 values) x rail height (4 values) x VCM effort weight
 (2 values) = 32 variants, 16 geometries. Each pass (one executor on an empty cache of its
@@ -25,8 +25,9 @@ time, the executor
 overhead per variant ``(engine - task seconds / workers) / variants``, the CPU time of the
 driver and of the tasks, the task CPU by worker process and stage, the workers' idle time
 (from the task timeline), the CPU other processes used on the machine during the pass
-(``/proc/stat``: the total minus the pass's own -- a busy machine shows here) and, from a
-second run on the full cache, the cost per variant of a resumed study. Per round: the wall
+(``/proc/stat``: the total minus the pass's own -- a busy machine shows here), the core time
+the pass left unused (workers x wall - the pass's whole CPU, its imports and fork server
+included) and, from a second run on the full cache, the cost per variant of a resumed study. Per round: the wall
 speedup over that round's serial pass and the estimate from CPU times, serial CPU /
 (busiest worker's task CPU + driver CPU), what the executor would give on free cores. At
 the end: each executor's speedups of all rounds and their median, and whether all tables
@@ -277,6 +278,10 @@ def one_pass(args) -> int:
     print(f"  CPU time (driver + tasks) {cpu:.1f} s = {cpu / n:.2f} s per variant; "
           f"CPU / wall = {cpu / wall:.2f} cores; driver {driver_cpu:.1f} s; other processes on "
           f"the machine {other:.1f} s ({other / wall:.2f} cores)")
+    pass_cpu = c1[0] + c1[1] + (f0 + pool_cpu if name == "process" else 0.0)  # since the start
+    print(f"  cores the pass did not use: {w * wall - pass_cpu:.1f} core-seconds of {w} x "
+          f"{wall:.1f} s ({1 - pass_cpu / (w * wall):.1%}; the pass's whole CPU {pass_cpu:.1f} s"
+          f"): on an idle machine, what a better executor could still win at the same CPU")
     print(f"  task CPU {task_cpu:.1f} s, by worker process "
           f"{', '.join(f'{c:.1f}' for c in per_worker)} s; by stage "
           + ", ".join(f"{k} {c['cpu_seconds']:.1f}" for k, c in res.counts["stages"].items())
@@ -317,8 +322,10 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--through", default="synthesis", choices=("modes", "placement", "synthesis"))
     ap.add_argument("--quick", action="store_true", help="coarse mesh, 8 variants")
-    ap.add_argument("--executors", default="serial,process,dask")
-    ap.add_argument("--repeat", type=int, default=1, help="rounds (interleaved; median printed)")
+    ap.add_argument("--executors", default="serial,process",
+                    help="comma-separated, of serial, process, dask (default: serial,process)")
+    ap.add_argument("--repeat", type=int, default=2,
+                    help="rounds, interleaved; the median is printed (default: 2)")
     ap.add_argument("--no-warmup", action="store_true", help="skip the untimed warm-up study")
     ap.add_argument("--one-pass", default=None, help=argparse.SUPPRESS)  # internal: one pass
     ap.add_argument("--out", default=None, help=argparse.SUPPRESS)
