@@ -163,7 +163,7 @@ def _main(argv: list[str]) -> int:
     except Exception as exc:
         from .errors import user_errors
 
-        if args.debug or not isinstance(exc, user_errors()):
+        if args.debug or not isinstance(exc, user_errors(loaded_only=True)):  # raised: its module is loaded
             raise
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"flexgage: error: {msg}", file=sys.stderr)

@@ -15,16 +15,27 @@ class DesignError(ValueError):
     """Invalid design file or command-line input; the message names the key and what is allowed."""
 
 
-def user_errors() -> tuple[type[BaseException], ...]:
+#: The libraries' error classes: (module, class name).
+_LIBRARY_ERRORS = (("meshes.errors", "MeshError"), ("fem.errors", "FemError"),
+                   ("placement.errors", "PlacementError"), ("synthesis.errors", "SynthesisError"))
+
+
+def user_errors(loaded_only: bool = False) -> tuple[type[BaseException], ...]:
     """Errors that end a command with a one-line message and exit status 2: bad input the
     libraries refuse (their error classes) and operating-system errors. Anything else is a
-    bug and ends with a traceback."""
-    from fem.errors import FemError
-    from meshes.errors import MeshError
-    from placement.errors import PlacementError
-    from synthesis.errors import SynthesisError
+    bug and ends with a traceback.
 
-    return (DesignError, MeshError, FemError, PlacementError, SynthesisError, OSError)
+    ``loaded_only``: only the classes of the error modules already imported -- enough to
+    classify an exception that *has been raised* (its class's module is loaded then), and it
+    spares a refused input of ``flexgage place`` importing ``synthesis`` (python-control,
+    ~2 s CPU) just to print its one line. Not for an ``except`` clause evaluated before the
+    work that may raise."""
+    import importlib
+    import sys
+
+    mods = [m for m, _ in _LIBRARY_ERRORS if not loaded_only or m in sys.modules]
+    found = {m: importlib.import_module(m) for m in mods}
+    return (DesignError, *(getattr(found[m], n) for m, n in _LIBRARY_ERRORS if m in found), OSError)
 
 
 def __getattr__(name: str) -> Any:
