@@ -96,8 +96,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     Called as the program (``argv`` None: the ``flexgage`` script, ``python -m flexgage``),
     the objects alive when the command ends are frozen (``gc.freeze``): the interpreter's
-    shutdown then does not scan them again (~0.15-0.2 s with numba's compiler objects loaded,
-    measured on ``flexgage place``); the atexit handlers run as usual.
+    shutdown then does not scan them again (numba's compiler objects alone: 0.15-0.2 s;
+    ``flexgage place`` 1 deg, interleaved A/B, load 5.7: 4.28 -> 3.81 s wall, 6.50 -> 5.80 s
+    CPU, 2026-12-25); the atexit handlers run as usual.
     """
     if argv is None:
         try:
