@@ -1,8 +1,7 @@
 """The preload of a study's Dask workers: the stage code imported when the worker starts,
 not in its first task of each stage.
 
-The study's own ``LocalCluster`` starts its workers with it; on a cluster of your own, start
-each worker with it too::
+For the workers of a cluster of your own, which serve many studies::
 
     dask worker tcp://host:8786 --nthreads 1 --preload flexgage.study.dask_preload
 

@@ -14,8 +14,8 @@ here only, when a Dask executor is made. Without ``scheduler`` a ``LocalCluster`
 ``workers`` single-threaded worker processes is started; with it (``tcp://host:8786``) the
 study runs on that cluster, whose workers must import the same flexgage (the task checks
 the code fingerprint) and see the same cache folder (a shared file system on a cluster);
-started with ``--preload flexgage.study.dask_preload`` they import the stage code before
-their first task, as the ``LocalCluster``'s do.
+started with ``--preload flexgage.study.dask_preload`` they import the stage code when they
+start, once for all the studies they serve.
 """
 
 from __future__ import annotations
@@ -337,9 +337,11 @@ def _local_cluster(distributed: Any, workers: int) -> Any:
     environment is restored once the workers run, so that what the driver starts later (a
     process pool, ``ccx``) does not inherit ``OMP_NUM_THREADS=1`` and the rest.
     No dashboard; the scheduler's HTTP server (health routes) on a free port, not on 8787,
-    which another cluster on the machine may hold (a warning otherwise). Each worker imports
-    the stage code when it starts (:mod:`flexgage.study.dask_preload`), as the pool's fork
-    server does, instead of in its first task of each stage.
+    which another cluster on the machine may hold (a warning otherwise). Its workers do not
+    preload the stage code (:mod:`flexgage.study.dask_preload`): they import it in their first
+    tasks, in parallel, as they would while starting -- the same wall time for a cluster that
+    lives for one study, and the start of every test's cluster would wait for it (measured:
+    two LocalCluster tests 19-37 s each with the preload against 2.5-8 s without, load 8-10).
     """
     import dask
 
@@ -348,8 +350,7 @@ def _local_cluster(distributed: Any, workers: int) -> Any:
         with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
             return distributed.LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR,
-                preload=["flexgage.study.dask_preload"])
+                scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR)
     finally:
         for k in set(os.environ) - set(saved):
             del os.environ[k]

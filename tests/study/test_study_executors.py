@@ -150,11 +150,9 @@ linspace = [0.08e-3, 0.12e-3, 6]
     assert (out / "study.csv").read_bytes() == (tmp_path / "fresh" / "study.csv").read_bytes()
 
 
-def test_local_cluster_workers_are_bound_to_one_cpu_each_and_preloaded():
+def test_local_cluster_workers_are_bound_to_one_cpu_each():
     """Like the pool's workers, a LocalCluster's: the placement stage sizes its thread pool
-    by the CPUs the task's thread may use (two threads per worker on two cores otherwise);
-    and they have imported the stage code before their first task
-    (flexgage.study.dask_preload: the mesh generator, the placement kernel)."""
+    by the CPUs the task's thread may use (two threads per worker on two cores otherwise)."""
     if not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2:
         pytest.skip("needs 2 CPUs")
     from placement.run import default_workers
@@ -162,11 +160,21 @@ def test_local_cluster_workers_are_bound_to_one_cpu_each_and_preloaded():
     from flexgage.study.executors import make_executor
 
     with make_executor("dask", 2) as ex:
-        loaded = [ex.client.run(eval, f"{m!r} in __import__('sys').modules")  # before any task
-                  for m in ("meshes.suspension_gmsh", "placement._lqg_kernel")]
         futs = [ex.submit(os.sched_getaffinity, 0, key=f"cpus-{i}") for i in range(4)]
         cpus = [ex.result(f) for f in futs]
         threads = ex.result(ex.submit(default_workers, key="threads"))
     assert all(len(c) == 1 for c in cpus), cpus
     assert threads == 1
-    assert all(len(w) == 2 and all(w.values()) for w in loaded), loaded
+
+
+def test_every_preloaded_module_exists():
+    """The fork server and ``dask_preload`` skip a module that cannot be imported, silently:
+    a renamed or removed stage module would drop out of the preload and its import would
+    come back into every worker's first task. Only an optional package absent from this
+    installation may be missing."""
+    import importlib.util
+
+    from flexgage.study.dask_preload import import_stage_code
+
+    missing = import_stage_code()
+    assert missing == [m for m in missing if importlib.util.find_spec(m.split(".")[0]) is None]
