@@ -1,19 +1,20 @@
 """``flexgage place`` end to end on the bundled suspension's modal data (issue 13).
 
-    python -m benchmarks.place_suspension [--modal MODAL.npz] [--step 1.0] [--json OUT]
+    python -m benchmarks.place_suspension [--modal MODAL.npz] [--step 1.0] [--repeat 3] [--json OUT]
 
 Without ``--modal`` the modal data come from ``flexgage run --stage modes`` of the bundled
 default design (not timed).  Then, each in its own process:
 
-- ``flexgage -q place MODAL.npz --config (theta_step_deg = STEP) --out DIR``: wall, CPU
-  (user + sys) and peak RSS of the whole command - interpreter start-up, reading, the map,
-  the Parquet table, CSV, JSON, VTU and figures - per candidate, the size of what it wrote,
-  and the exact LQG map's iteration counts from ``placement.json`` (``lqg_solver``: max
-  sweeps, fallbacks and their share);
+- ``flexgage -q place MODAL.npz --config (theta_step_deg = STEP) --out DIR``, ``--repeat``
+  times (a shared machine's wall times scatter; the median is quoted, every run printed):
+  wall, CPU (user + sys) and peak RSS of the whole command - interpreter start-up, reading,
+  the map, the Parquet table, CSV, JSON, VTU and figures - per candidate, the size of what it
+  wrote, and the exact LQG map's iteration counts from ``placement.json`` (``lqg_solver``:
+  max sweeps, fallbacks and their share);
 - the map alone (:func:`placement.run.run_placement` with the default criteria and threads),
   wall and CPU per candidate, and the CPU of each criterion on one thread.
 
-Target (issue 13): <= 3 us per candidate end to end at 1 deg on both surfaces (about 4 s for
+Target (issue 13): <= 3 us per candidate end to end at 1 deg on both surfaces (3.67 s for
 the 1,224,720 candidates), the map at or below ``benchmarks/placement_map.py``'s rate.  The
 machine is shared: the load is printed; CPU seconds are the steadier figure.
 """
@@ -23,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -74,6 +76,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--modal", default=None, help="modal data (default: the bundled design's modes stage)")
     ap.add_argument("--step", type=float, default=1.0, help="gage-angle step, degrees")
+    ap.add_argument("--repeat", type=int, default=3, help="end-to-end runs (the median is quoted)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     root = str(Path(_HERE).parent)
@@ -86,8 +89,14 @@ def main(argv=None) -> int:
             modal = str(tmp / "run" / "modal.npz")
         (tmp / "p.toml").write_text(f"theta_step_deg = {args.step}\n")
         load0 = os.getloadavg()[0]
-        e2e = measured([sys.executable, "-m", "flexgage", "-q", "place", modal, "--config", str(tmp / "p.toml"),
-                        "--out", str(tmp / "place")], cwd=root)
+        runs = []
+        for _ in range(max(1, args.repeat)):
+            shutil.rmtree(tmp / "place", ignore_errors=True)
+            runs.append(measured([sys.executable, "-m", "flexgage", "-q", "place", modal, "--config",
+                                  str(tmp / "p.toml"), "--out", str(tmp / "place")], cwd=root))
+        e2e = dict(sorted(runs, key=lambda r: r["wall_s"])[len(runs) // 2])  # the median run
+        e2e["runs_wall_s"] = [r["wall_s"] for r in runs]
+        e2e["runs_cpu_s"] = [r["cpu_s"] for r in runs]
         summary = json.loads((tmp / "place" / "placement.json").read_text())
         n = int(summary["parameters"]["n_candidates"])
         e2e.update(candidates=n, us_per_candidate_wall=e2e["wall_s"] / n * 1e6,
@@ -99,9 +108,11 @@ def main(argv=None) -> int:
         load1 = os.getloadavg()[0]
     m = inner["map"]
     print(f"load {load0:.1f} -> {load1:.1f} (2 cores); {n:,} candidates ({args.step:g} deg, both surfaces)")
-    print(f"flexgage place end to end: {e2e['wall_s']:.2f} s wall, {e2e['cpu_s']:.2f} s CPU, "
-          f"{e2e['peak_rss_mb']:.0f} MB peak; {e2e['us_per_candidate_wall']:.2f} us/candidate wall, "
-          f"{e2e['us_per_candidate_cpu']:.2f} us/candidate CPU; wrote {e2e['written_mb']:.1f} MB")
+    print(f"flexgage place end to end (median of {len(e2e['runs_wall_s'])}): {e2e['wall_s']:.2f} s wall, "
+          f"{e2e['cpu_s']:.2f} s CPU, {e2e['peak_rss_mb']:.0f} MB peak; {e2e['us_per_candidate_wall']:.2f} "
+          f"us/candidate wall, {e2e['us_per_candidate_cpu']:.2f} us/candidate CPU; wrote {e2e['written_mb']:.1f} MB")
+    print("  every run: " + ", ".join(f"{w:.2f} s wall / {c:.2f} s CPU"
+                                       for w, c in zip(e2e["runs_wall_s"], e2e["runs_cpu_s"])))
     print(f"the map ({m['threads']} threads): {m['wall_s']:.2f} s wall, {m['cpu_s']:.2f} s CPU, "
           f"{m['wall_s'] / n * 1e6:.2f} us/candidate wall, {m['cpu_s'] / n * 1e6:.2f} us/candidate CPU")
     for k, v in inner.items():
