@@ -57,8 +57,8 @@ import scipy.sparse.linalg as spla
 
 from .errors import FemError
 
-__all__ = ["BACKENDS", "Backend", "Factor", "available_backends", "factor_inertia", "factor_pd",
-           "resolve_backend", "supervariable_order"]
+__all__ = ["BACKENDS", "Backend", "Factor", "PardisoPencil", "available_backends", "factor_inertia",
+           "factor_pd", "resolve_backend", "supervariable_order"]
 
 #: Known backends.
 BACKENDS = ("superlu", "cholmod", "pardiso")
@@ -327,6 +327,81 @@ class _Pardiso(Factor):
         n_pos, n_neg, n_perturbed = int(iparm[21]), int(iparm[22]), int(iparm[13])
         if n_perturbed == 0 and n_pos + n_neg == n:  # no zero or perturbed pivot
             self.negative_pivots = n_neg
+
+
+class PardisoPencil:
+    """PARDISO's inertia of ``K - s M`` for any ``s`` after one symbolic analysis.
+
+    The analysis (phase 11: PARDISO's scaling and matching from the values of ``K``, the
+    symbolic factorization in ``perm``) depends only on the pattern, which is that of
+    ``triu(K) + triu(M)`` for every ``s``: it is done once, ahead of the count (the modal
+    solver runs it on its second thread while the shift-invert factorization is used), and
+    :meth:`negative_pivots` then factors ``K - s M`` on that pattern (phase 22) - 0.16 s of
+    the 99k-DOF channel's count moved off its critical path, and the ``K - s M`` / ``triu``
+    conversions with it.  Scaling and matching are congruences, so the inertia stays exact
+    whatever values they were computed from; a count with a perturbed pivot is refused as in
+    :class:`_Pardiso`.
+
+    Parameters
+    ----------
+    K, M : (n, n) sparse, symmetric
+    perm : (n,) int, optional
+        Fill-reducing ordering (e.g. CHOLMOD's of ``K - sigma M``: same pattern).
+    """
+
+    backend = "pardiso"
+
+    def __init__(self, K, M, perm: np.ndarray | None = None):
+        pypardiso = _pardiso()
+        n = K.shape[0]
+        Ku, Mu = sp.triu(K, format="csr"), sp.triu(M, format="csr")
+        Ku.sum_duplicates()
+        Mu.sum_duplicates()
+        U = (abs(Ku) + abs(Mu)).tocsr()  # the union pattern (no cancellation: |k| + |m|)
+        U.sort_indices()
+        key = np.repeat(np.arange(n, dtype=np.int64), np.diff(U.indptr)) * n + U.indices
+        self.k, self.m = (self._on(key, A, n) for A in (Ku, Mu))
+        self.A = U
+        self.n = n
+        self.solver = solver = pypardiso.PyPardisoSolver(mtype=-2)
+        if perm is not None:  # as _Pardiso: MKL's defaults, then the user ordering
+            mtype = ctypes.c_int32(-2)
+            solver.libmkl.pardisoinit(solver.pt.ctypes.data_as(ctypes.c_void_p), ctypes.byref(mtype),
+                                      solver.iparm.ctypes.data_as(ctypes.c_void_p))
+            solver.perm = np.asarray(perm, dtype=np.int32) + 1
+            solver.iparm[4] = 1
+        self._b = np.zeros((n, 1))
+        U.data = self.k.copy()
+        self._phase(11)
+
+    @staticmethod
+    def _on(key: np.ndarray, A: sp.csr_matrix, n: int) -> np.ndarray:
+        """The values of canonical CSR ``A`` on the sorted pattern ``key`` (row * n + col)."""
+        out = np.zeros(key.size)
+        akey = np.repeat(np.arange(n, dtype=np.int64), np.diff(A.indptr)) * n + A.indices
+        out[np.searchsorted(key, akey)] = A.data
+        return out
+
+    def _phase(self, phase: int) -> None:
+        self.solver.set_phase(phase)
+        try:
+            self.solver._call_pardiso(self.A, self._b)
+        except Exception as exc:  # pypardiso's PyPardisoError (not exported at top level)
+            self.free()
+            raise FemError(f"solve_modes: PARDISO could not factor K - s M ({exc})") from None
+
+    def negative_pivots(self, s: float) -> int | None:
+        """Number of eigenvalues below ``s`` (negative pivots of ``K - s M``), or None when
+        PARDISO perturbed or met a zero pivot."""
+        self.A.data = self.k - s * self.m
+        self._phase(22)
+        iparm = self.solver.iparm
+        n_pos, n_neg, n_perturbed = int(iparm[21]), int(iparm[22]), int(iparm[13])
+        return n_neg if n_perturbed == 0 and n_pos + n_neg == self.n else None
+
+    def free(self) -> None:
+        """Release PARDISO's memory."""
+        self.solver.free_memory(everything=True)
 
 
 def factor_pd(A, order: np.ndarray | None, backend: str | Backend) -> Factor:

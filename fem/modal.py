@@ -63,6 +63,9 @@ LANCZOS_LARGE_FROM = 16
 
 #: Start the Sturm count on a second thread while the Lanczos vectors converge.
 OVERLAP_STURM = True
+#: With PARDISO counting: its symbolic analysis on that thread as soon as the shift-invert
+#: factor exists (:meth:`fem.sturm.EarlyCount.prepare`), so that the count itself only factors.
+PREPARE_STURM = True
 SUPERLU = Backend("superlu", "superlu")
 
 
@@ -381,9 +384,12 @@ def _solve_modes(
         if ncv is None:
             # block shift-invert Lanczos (fem.lanczos): block solves; ARPACK below if it stalls
             b = LANCZOS_BLOCK_LARGE if k >= LANCZOS_LARGE_FROM else LANCZOS_BLOCK
+            overlap = (OVERLAP_STURM and check and ndof > DENSE_STURM_BELOW
+                       and not (band_count is not None and n is None))
+            if overlap and PREPARE_STURM:
+                early.prepare()
             blk = block_lanczos(fac.solve, Mr, k, sigma, block=b, tol=max(tol, 1e-12),
-                                on_values=early.start if OVERLAP_STURM and check and ndof > DENSE_STURM_BELOW
-                                and not (band_count is not None and n is None) else None)
+                                on_values=early.start if overlap else None)
             timings["eigen"] = timings.get("eigen", 0.0) + time.perf_counter() - t
             timings["solves"] = timings.get("solves", 0) + blk.n_solves
             if blk.converged:

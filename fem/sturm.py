@@ -151,12 +151,15 @@ def check_sturm(K, M, eigenvalues: np.ndarray, next_eigenvalue: float | None = N
 class EarlyCount:
     """The Sturm count on a second thread while the Lanczos vectors converge.
 
-    :func:`fem.modal.solve_modes` passes :meth:`start` to :func:`fem.lanczos.block_lanczos`
-    (``on_values``): with Ritz values accurate to ~1e-10 the count point (midway in the gap
-    after the requested modes) is known before the vectors have converged, and the count's
-    factorization (which releases the GIL) runs beside the last Lanczos steps.  :meth:`take`
-    then uses the count only if the point lies in the final eigenvalues' gap (with the
-    ``gap_tol`` margin) at the same cut index; otherwise the caller counts again.
+    :func:`fem.modal.solve_modes` calls :meth:`prepare` after the shift-invert factorization
+    (with PARDISO: its symbolic analysis of ``K - s M``, :class:`fem.factor.PardisoPencil`,
+    on the second thread, which is idle then) and passes :meth:`start` to
+    :func:`fem.lanczos.block_lanczos` (``on_values``): with Ritz values accurate to ~1e-10 the
+    count point (midway in the gap after the requested modes) is known before the vectors have
+    converged, and the count's factorization (which releases the GIL) runs beside the last
+    Lanczos steps.  :meth:`take` then uses the count only if the point lies in the final
+    eigenvalues' gap (with the ``gap_tol`` margin) at the same cut index; otherwise the caller
+    counts again.
 
     Parameters
     ----------
@@ -169,7 +172,8 @@ class EarlyCount:
     gap_tol : float
         Relative margin of the point to the final eigenvalues.
     timings : dict
-        ``timings["sturm_thread"]`` receives the count's own time (s).
+        ``timings["sturm_thread"]`` receives the count's own time (s), ``timings["sturm_prepare"]``
+        the analysis' (s).
     """
 
     def __init__(self, K, M, order: np.ndarray | None, backend: Backend, cut, gap_tol: float,
@@ -177,30 +181,98 @@ class EarlyCount:
         self.K, self.M, self.order, self.backend = K, M, order, backend
         self.cut, self.gap_tol, self.timings = cut, gap_tol, timings
         self._spec: dict = {}
+        self._pool = None
+        self._pencil = None  # future of the PardisoPencil
+        self._prepared = False
         self.like: Factor | None = None  # the shift-invert factor whose ordering is reused
+
+    def _perm(self) -> np.ndarray | None:
+        like = self.like
+        if self.backend.pd == "cholmod" and like is not None:
+            return like.order()  # read here, not on the thread while the solves use the factor
+        return None
+
+    def _executor(self):
+        from concurrent.futures import ThreadPoolExecutor
+
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1)
+        return self._pool
+
+    def prepare(self) -> None:
+        """Start PARDISO's symbolic analysis of ``K - s M`` on the second thread (once; other
+        inertia backends: nothing)."""
+        if self._prepared or self.backend.inertia != "pardiso":
+            return
+        import time
+
+        from .factor import PardisoPencil
+
+        self._prepared = True
+        perm = self._perm()
+
+        def analyse():
+            t = time.perf_counter()
+            out = PardisoPencil(self.K, self.M, perm)
+            self.timings["sturm_prepare"] = time.perf_counter() - t
+            return out
+
+        self._pencil = self._executor().submit(analyse)
+
+    def _take_pencil(self):
+        """The prepared pencil (waits for its analysis), or None; it is handed out once."""
+        fut, self._pencil = self._pencil, None
+        if fut is None:
+            return None
+        try:
+            return fut.result()
+        except FemError:
+            return None
 
     def start(self, lam_est: np.ndarray) -> None:
         """Start the count at the gap of the Ritz values ``lam_est`` (k,), rad^2/s^2."""
         import time
-        from concurrent.futures import ThreadPoolExecutor
 
         j = self.cut(lam_est)
         if j is None:
             return
         s = float(0.5 * (lam_est[j - 1] + lam_est[j]))
         like = self.like
-        if self.backend.pd == "cholmod" and like is not None:
-            like.order()  # read here, not on the thread while the solves use the factor
+        self._perm()  # CHOLMOD's ordering read in this thread
 
         def count():
             t = time.perf_counter()
-            out = sturm_count(self.K, self.M, s, self.order, self.backend, like)
+            out = None
+            pencil = self._take_pencil()
+            if pencil is not None:
+                try:  # as sturm_count: a perturbed pivot nudges s by 1e-9 (relative)
+                    for attempt in range(4):
+                        neg = pencil.negative_pivots(s * (1.0 + 1e-9 * attempt))
+                        if neg is not None:
+                            out = (neg, "pardiso")
+                            break
+                except FemError:
+                    pass
+                finally:
+                    pencil.free()
+            if out is None:
+                out = sturm_count(self.K, self.M, s, self.order, self.backend, like)
             self.timings["sturm_thread"] = time.perf_counter() - t
             return out
 
-        pool = ThreadPoolExecutor(max_workers=1)
+        pool = self._executor()
         self._spec.update(point=s, j=j, future=pool.submit(count))
         pool.shutdown(wait=False)
+        self._pool = None
+
+    def _release(self) -> None:
+        """Free a prepared pencil that no count used."""
+        pencil = self._take_pencil()
+        if pencil is not None:
+            pencil.free()
+        if self._pool is not None:
+            self._pool.shutdown(wait=False)
+            self._pool = None
 
     def take(self, lam: np.ndarray | None, j: int | None) -> SturmCheck | None:
         """The started count as a :class:`SturmCheck` for the final eigenvalues ``lam``
@@ -209,6 +281,7 @@ class EarlyCount:
         spec = self._spec
         fut, s = spec.pop("future", None), spec.get("point")
         if fut is None:
+            self._release()
             return None
         try:
             count, method = fut.result()

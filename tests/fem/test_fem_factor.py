@@ -58,6 +58,42 @@ def test_pardiso_count_in_a_given_ordering():
         assert _Pardiso(A, perm).negative_pivots == _dense_negative(A.toarray()) == g + 1
 
 
+@pytest.mark.skipif("pardiso" not in AVAILABLE, reason="PARDISO (pypardiso) not installed")
+def test_pardiso_pencil_counts_at_many_points_after_one_analysis():
+    # PardisoPencil: one symbolic analysis (from K's values), then K - s M factored for each s
+    # on the union pattern: the dense count at points in gaps across the spectrum (rigid modes
+    # and repeated eigenvalues included), in a random ordering and PARDISO's own
+    from fem.factor import PardisoPencil
+
+    K, M = lattice(6, 6, 5)
+    lam = sla.eigh(K.toarray(), M.toarray(), eigvals_only=True)
+    gaps = np.flatnonzero(np.diff(lam) > 1e-6 * lam[-1])[[3, 8, 20, 40, 90]]
+    for perm in (np.random.default_rng(5).permutation(K.shape[0]), None):
+        pencil = PardisoPencil(K, M, perm)
+        try:
+            for g in gaps:
+                s = 0.5 * (lam[g] + lam[g + 1])
+                assert pencil.negative_pivots(s) == g + 1  # the dense eigenvalues below s
+        finally:
+            pencil.free()
+
+
+@pytest.mark.skipif("pardiso" not in AVAILABLE, reason="PARDISO (pypardiso) not installed")
+def test_the_overlapped_count_uses_the_prepared_analysis(monkeypatch):
+    # solve_modes prepares PARDISO's analysis on the second thread after the shift-invert
+    # factorization; the early count then only factors - same modes and count as serially
+    import fem.modal
+
+    K, M = lattice(6, 6, 5)
+    on = solve_modes(K, M, n=12, dense_below=0)
+    assert "sturm_prepare" in on.timings and "sturm_thread" in on.timings
+    assert on.sturm.method == "pardiso" and on.sturm.passed
+    monkeypatch.setattr(fem.modal, "OVERLAP_STURM", False)
+    off = solve_modes(K, M, n=12, dense_below=0)
+    assert "sturm_prepare" not in off.timings and off.sturm.count == on.sturm.count
+    np.testing.assert_array_equal(on.eigenvalues, off.eigenvalues)
+
+
 @pytest.mark.parametrize("backend", PD)
 def test_pd_factor_solves(backend):
     K, M = chain(2000)
