@@ -12,8 +12,8 @@ is one triangular back-substitution,
 ``O(n^2)`` per point and right-hand side (Laub 1981, "Efficient multivariable frequency
 response computations", IEEE TAC 26(2), which uses the Hessenberg form; the triangular form
 needs no per-point elimination, so the only per-point storage is ``y``). The points are
-processed in chunks whose ``y`` (``n x chunk x m`` complex) stays within :data:`CHUNK_BYTES`
-(the 1 MiB L2 cache of the reference machine holds it with room to spare).
+processed in chunks whose ``y`` and reciprocal shifts (each ``n x chunk x m`` complex) stay
+within :data:`CHUNK_BYTES` each (the 1 MiB L2 cache of the reference machine holds both).
 
 Accuracy. The Schur form is backward stable for the balanced ``A`` (error ``~ eps ||A_b||``);
 on a plant or a controller of the default design (23-25 states, SI units) this route agrees
@@ -43,9 +43,9 @@ __all__ = ["Response", "freqresp", "CHUNK_BYTES", "FEW_POINTS"]
 #: Fewer points than this are solved by LU (:meth:`Response.exact`).
 FEW_POINTS = 8
 
-#: Bytes of the per-chunk solution ``y`` (complex ``n x chunk x m``): the points are
-#: processed in chunks this size, which stay in the L2 cache through the ``n`` steps of the
-#: back-substitution.
+#: Bytes of the per-chunk solution ``y`` (complex ``n x chunk x m``; the reciprocal shifts
+#: ``1 / (s - t_kk)`` take as much again): the points are processed in chunks this size,
+#: which stay in the L2 cache through the ``n`` steps of the back-substitution.
 CHUNK_BYTES = 256 * 1024
 
 
@@ -105,13 +105,14 @@ class Response:
         for a in range(0, F, chunk):
             sb = s[a:a + chunk]
             f = sb.size
-            y = np.empty((n, f * m), complex)  # y[k] holds state k at every point and column
-            for k in range(n - 1, -1, -1):
-                r = np.tile(Bt[k], f)
-                if k < n - 1:
-                    r += T[k, k + 1:] @ y[k + 1:]
-                r /= np.repeat(sb - d[k], m)
-                y[k] = r
+            # y[k] holds state k at every point and column (point-major, column-minor); it
+            # starts as Z* B and is overwritten in place by the back-substitution
+            y = np.tile(Bt, (1, f))  # (n, f m)
+            inv = np.repeat(1.0 / (sb[None, :] - d[:, None]), m, axis=1)  # (n, f m)
+            y[n - 1] *= inv[n - 1]
+            for k in range(n - 2, -1, -1):
+                y[k] += T[k, k + 1:] @ y[k + 1:]
+                y[k] *= inv[k]
             out[a:a + f] += (Ct @ y).reshape(p, f, m).transpose(1, 0, 2)
         return out
 

@@ -63,7 +63,7 @@ from .result import SynthesisInfo, SynthesisResult
 from .threads import small_dense_kernel
 from .riccati import solve_care, solve_dare
 
-__all__ = ["h2syn"]
+__all__ = ["h2syn", "h2_controller"]
 
 _D12_HINT = (
     "every control input must be penalized in the performance outputs (add a control-effort "
@@ -120,6 +120,21 @@ def h2syn(P, nmeas: int, ncon: int, method: str = "riccati", regularize: bool = 
     CL = closed_loop(P, K, nmeas, ncon)
     gamma = h2norm(CL)
     return SynthesisResult(K, CL, gamma, SynthesisInfo("riccati", "h2", gamma))
+
+
+@small_dense_kernel(lambda P, *a, **k: 2 * P.nstates)
+def h2_controller(P, nmeas: int, ncon: int):
+    """The controller of :func:`h2syn` (Riccati method, regularized when singular) without
+    its closed loop and norm: for callers that judge the controller on another plant (the
+    margin search scores every design on the plant with its runout input), the regular
+    problem costs the two Riccati equations only. A singular problem goes through
+    :func:`h2syn` (its ε continuation compares closed-loop norms)."""
+    part = partition(P, nmeas, ncon)
+    A, B, C, D = ssdata(P)
+    if any(rank_deficient(*part.split(B, C, D)[5:7])):
+        return h2syn(P, nmeas, ncon).K
+    return _named_controller(P, nmeas, ncon, *_h2_matrices(A, B, C, D, part, timebase(P)),
+                             "K_h2")
 
 
 def _regularized(P, nmeas, ncon, bad12: bool, bad21: bool) -> SynthesisResult:

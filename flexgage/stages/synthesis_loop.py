@@ -153,8 +153,8 @@ def design(method: str, P, info, spec: Mapping[str, Any] | None = None,
     without it); ``gamma`` is the closed-loop H2 norm of the returned controller on the real
     plant.
     """
-    from synthesis import h2norm, h2syn, hinfsyn
-    from synthesis.h2 import closed_loop
+    from synthesis import h2norm, hinfsyn
+    from synthesis.h2 import closed_loop, h2_controller
 
     Ps = info.synthesis_plant(P)
     record = None
@@ -167,7 +167,7 @@ def design(method: str, P, info, spec: Mapping[str, Any] | None = None,
         meas = list(info.outputs["measurement"])
 
         def solve(Pd):
-            return h2syn(Pd, info.nmeas, info.ncon)[0] if method == "h2" else _lqg(Pd, info)
+            return h2_controller(Pd, info.nmeas, info.ncon) if method == "h2" else _lqg(Pd, info)
 
         dt = float(P.dt or 0.0)
         pes_rate = 1.0 / dt if dt else 5e4
@@ -178,7 +178,7 @@ def design(method: str, P, info, spec: Mapping[str, Any] | None = None,
             shaped=[i for i, n in enumerate(meas) if n.startswith("gage_")],
             shape_gain=GAGE_SHAPE_GAIN, extra=_shift_check(shifted, info) if shifted else None)
     elif method == "h2":
-        K = h2syn(Ps, info.nmeas, info.ncon)[0]
+        K = h2_controller(Ps, info.nmeas, info.ncon)
     else:
         K = _lqg(Ps, info)
     CL = closed_loop(Ps, K, info.nmeas, info.ncon)

@@ -220,3 +220,23 @@ def test_core_namespace_is_the_lti_core():
     assert {"PTOS", "MSC", "notch", "fit_frf", "DualStage"} <= set(synthesis.hdd.__all__)
     assert {"balreal", "modal_ss", "hinf_central"} <= set(synthesis.textbook.__all__)
     assert {"h2syn", "hinfsyn", "lqg", "hdd_plant", "save_mat", "solve_care"} <= set(synthesis.__all__)
+
+
+def test_h2_controller_is_h2syns_controller():
+    """h2_controller (the margin search's solver: no closed loop, no norm) returns h2syn's K,
+    discrete and continuous, and for a singular problem (D12 = 0) the regularized one."""
+    from synthesis._lti import closed_loop
+    from synthesis.h2 import h2_controller
+
+    for P in (random_plant(2, dt=0.1), random_plant(3, d11=False)):
+        K, Kr = h2syn(P, 2, 2).K, h2_controller(P, 2, 2)
+        for a, b in zip((K.A, K.B, K.C, K.D), (Kr.A, Kr.B, Kr.C, Kr.D)):
+            np.testing.assert_array_equal(a, b)
+        assert list(Kr.input_labels) == list(K.input_labels)
+    P = random_plant(5, dt=0.1)
+    D = np.array(P.D)
+    D[:3, 3:] = 0.0  # no control penalty: singular
+    Ps = ct.ss(P.A, P.B, P.C, D, 0.1)
+    res, Kr = h2syn(Ps, 2, 2), h2_controller(Ps, 2, 2)
+    assert res.info.epsilon is not None
+    assert h2norm(closed_loop(Ps, Kr, 2, 2)) == pytest.approx(res.gamma, rel=1e-9)
