@@ -13,7 +13,9 @@ the one progress bar of the study.
 here only, when a Dask executor is made. Without ``scheduler`` a ``LocalCluster`` of
 ``workers`` single-threaded worker processes is started; with it (``tcp://host:8786``) the
 study runs on that cluster, whose workers must import the same flexgage (the task checks
-the code fingerprint) and see the same cache folder (a shared file system on a cluster).
+the code fingerprint) and see the same cache folder (a shared file system on a cluster);
+started with ``--preload flexgage.study.dask_preload`` they import the stage code when they
+start, once for all the studies they serve.
 """
 
 from __future__ import annotations
@@ -335,7 +337,11 @@ def _local_cluster(distributed: Any, workers: int) -> Any:
     environment is restored once the workers run, so that what the driver starts later (a
     process pool, ``ccx``) does not inherit ``OMP_NUM_THREADS=1`` and the rest.
     No dashboard; the scheduler's HTTP server (health routes) on a free port, not on 8787,
-    which another cluster on the machine may hold (a warning otherwise).
+    which another cluster on the machine may hold (a warning otherwise). Its workers do not
+    preload the stage code (:mod:`flexgage.study.dask_preload`): they import it in their first
+    tasks, in parallel, as they would while starting -- the same wall time for a cluster that
+    lives for one study, and the start of every test's cluster would wait for it (measured:
+    two LocalCluster tests 19-37 s each with the preload against 2.5-8 s without, load 8-10).
     """
     import dask
 

@@ -165,3 +165,16 @@ def test_local_cluster_workers_are_bound_to_one_cpu_each():
         threads = ex.result(ex.submit(default_workers, key="threads"))
     assert all(len(c) == 1 for c in cpus), cpus
     assert threads == 1
+
+
+def test_every_preloaded_module_exists():
+    """The fork server and ``dask_preload`` skip a module that cannot be imported, silently:
+    a renamed or removed stage module would drop out of the preload and its import would
+    come back into every worker's first task. Only an optional package absent from this
+    installation may be missing."""
+    import importlib.util
+
+    from flexgage.study.dask_preload import import_stage_code
+
+    missing = import_stage_code()
+    assert missing == [m for m in missing if importlib.util.find_spec(m.split(".")[0]) is None]
