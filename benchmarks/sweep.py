@@ -31,8 +31,10 @@ included) and, from a second run on the full cache, the cost per variant of a re
 speedup over that round's serial pass and the estimate from CPU times, serial CPU /
 (busiest worker's task CPU + driver CPU), what the executor would give on free cores. At
 the end: each executor's speedups of all rounds and their median, and whether all tables
-are byte-identical. One round proves little on a shared virtual machine: two idle runs of
-the same code gave 1.60x and 2.10x (2026-12-25).
+are byte-identical; a round in which other processes used more than ``BUSY_CORES`` (0.1
+cores) is flagged busy, and the median of the quiet rounds is printed apart. One round
+proves little on a shared virtual machine: two idle runs of the same code gave 1.60x and
+2.10x (2026-12-25).
 
 ``--quick`` runs the coarse SMALL design of the application tests with 8 variants (a smoke
 test). Targets (issue 12): speedup >= 1.8 on 2 cores, overhead < 0.2 s per variant.
@@ -75,6 +77,9 @@ values = {effort}
 FULL_GRID = ([45e-6, 49e-6, 53e-6, 57e-6], [0.20e-3, 0.25e-3, 0.30e-3, 0.35e-3], [1e-6, 2e-6])
 QUICK_GRID = ([45e-6, 57e-6], [0.25e-3, 0.35e-3], [1e-6, 2e-6])
 WARMUP_GRID = ([49e-6], [0.25e-3], [1e-6])
+#: Other processes using more than this many cores (on average over a pass) make the machine
+#: busy: that round's wall ratio measures the load as much as the executor
+BUSY_CORES = 0.1
 
 
 def _uptime() -> str:
@@ -365,12 +370,17 @@ def main(argv=None) -> int:
                         f["speedup"] = s["wall"] / f["wall"]
                         f["run_speedup"] = s["run_wall"] / f["run_wall"]
                         f["estimate"] = s["cpu"] / (busiest + f["driver_cpu"])
+                        others = max(x["other_cpu"] / x["wall"] for x in (s, f))
+                        f["quiet"] = others < BUSY_CORES
                         print(f"round {r + 1}: {name} {f['speedup']:.2f}x wall over serial "
                               f"({s['wall']:.1f} / {f['wall']:.1f} s; run_study alone "
                               f"{f['run_speedup']:.2f}x), {f['estimate']:.2f}x "
                               f"estimated from CPU; task CPU {f['task_cpu'] / s['task_cpu']:.3f} "
                               f"of serial's; other processes {s['other_cpu']:.1f} / "
-                              f"{f['other_cpu']:.1f} s of CPU", flush=True)
+                              f"{f['other_cpu']:.1f} s of CPU: "
+                              + ("quiet machine" if f["quiet"] else
+                                 f"BUSY machine (others up to {others:.2f} cores): this wall "
+                                 f"ratio measures the load"), flush=True)
     print()
     for name in names:
         if name == "serial" or not all("speedup" in rd.get(name, {}) for rd in rounds):
@@ -382,6 +392,10 @@ def main(argv=None) -> int:
               f"{statistics.median(sp):.2f}x (run_study alone {', '.join(f'{x:.2f}' for x in run)}x: "
               f"median {statistics.median(run):.2f}x); from CPU times "
               f"{', '.join(f'{x:.2f}' for x in est)}x: median {statistics.median(est):.2f}x")
+        quiet = [rd[name]["speedup"] for rd in rounds if rd[name]["quiet"]]
+        print(f"  quiet rounds (other processes < {BUSY_CORES} cores): {len(quiet)} of "
+              f"{len(rounds)}" + (f", wall median {statistics.median(quiet):.2f}x" if quiet else
+                                  ": the wall speedup is not measured"))
     tables = [f["tables"] for rd in rounds for f in rd.values()]
     same = len(set(tables)) == 1
     print(f"tables byte-identical across {len(tables)} passes ({', '.join(names)}): {same}")
