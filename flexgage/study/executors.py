@@ -339,9 +339,10 @@ def _local_cluster(distributed: Any, workers: int) -> Any:
     No dashboard; the scheduler's HTTP server (health routes) on a free port, not on 8787,
     which another cluster on the machine may hold (a warning otherwise). Its workers do not
     preload the stage code (:mod:`flexgage.study.dask_preload`): they import it in their first
-    tasks, in parallel, as they would while starting -- the same wall time for a cluster that
-    lives for one study, and the start of every test's cluster would wait for it (measured:
-    two LocalCluster tests 19-37 s each with the preload against 2.5-8 s without, load 8-10).
+    tasks, in parallel, as they would while starting -- no wall time to win for a cluster that
+    lives for one study (by this reasoning; not measured on an idle machine), while the start
+    of every test's cluster would wait for it (measured: two LocalCluster tests 19-37 s each
+    with the preload against 2.5-8 s without, load 8-10).
     """
     import dask
 
