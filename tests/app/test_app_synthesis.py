@@ -111,12 +111,35 @@ def test_app_shifted_resonances(small_run):
     assert np.isclose(nominal["pes_sigma_nm"], sv.figures["pes_sigma_nm"], rtol=1e-9)
 
 
+def _freq_response_schur(A, B, C, D, theta) -> np.ndarray:
+    """Frequency response (len(theta), p, m) of the discrete system (A, B, C, D) at
+    ``z = e^{jθ}``: ``C (zI − A)⁻¹ B + D`` by one complex Schur form ``A = Z T Zᴴ`` of the
+    diagonally balanced A and a back substitution in ``(zI − T) X = Zᴴ B`` vectorized over
+    every z (O(n²) per point instead of a dense O(n³) solve per point). Shares nothing with
+    the stage's Gramians or flexgage's frequency responses. Without the balancing the Schur
+    route was 3e-5 off in σ² on the small design's loops (|A| spans 1e9); balanced it agrees
+    with the dense solve per point within 5e-8 in σ² (2^12 points, all three loops)."""
+    import scipy.linalg as sla
+
+    _, (sc, _) = sla.matrix_balance(A, permute=False, separate=True)  # SI states span decades:
+    A, B, C = A / sc[:, None] * sc[None, :], B / sc[:, None], C * sc[None, :]  # balanced first
+    T, Z = sla.schur(A, output="complex")
+    Bt, Ct = Z.conj().T @ B, C @ Z
+    z = np.exp(1j * np.asarray(theta, float))
+    n, nz, m = A.shape[0], z.size, B.shape[1]
+    X = np.empty((n, nz, m), complex)
+    for i in range(n - 1, -1, -1):  # row i: (z − T_ii) X_i = (Zᴴ B)_i + Σ_{j>i} T_ij X_j
+        r = Bt[i][None, :] + (T[i, i + 1:] @ X[i + 1:].reshape(n - i - 1, nz * m)).reshape(nz, m)
+        X[i] = r / (z - T[i, i])[:, None]
+    return np.einsum("pn,nzm->zpm", Ct, X) + D[None]
+
+
 def _pes_3sigma_by_spectrum(P, info, K) -> float:
     """PES 3σ of the loop (P, K) evaluated independently of the stage's H2 Gramians and
     harmonic routine: the stochastic variance as the integral of the PES spectrum over
     [0, π] on a uniform grid of 2^16 points (σ² = (1/π) ∫ Σ_j |T_j(e^{jθ})|² dθ for unit
-    variance inputs), the RRO as Σ_k |T_runout(e^{jω_k dt})|² a_k² / 2."""
-    from flexgage.figures import freq_response
+    variance inputs), the RRO as Σ_k |T_runout(e^{jω_k dt})|² a_k² / 2; the responses by
+    :func:`_freq_response_schur` (a dense solve per point took 19 of the test's 21 s)."""
     from synthesis.h2 import closed_loop
     from synthesis.hdd.drive import rro
 
@@ -125,11 +148,12 @@ def _pes_3sigma_by_spectrum(P, info, K) -> float:
     stoch = [ins.index(n) for n in info.inputs["disturbance"] + info.inputs["noise"]]
     A, B, C, D = (np.asarray(x, float) for x in (CL.A, CL.B, CL.C, CL.D))
     theta = np.linspace(0.0, np.pi, 2**16 + 1)
-    T = freq_response(A, B[:, stoch], C[io:io + 1], D[io:io + 1][:, stoch], theta / CL.dt, CL.dt)
+    T = _freq_response_schur(A, B[:, stoch], C[io:io + 1], D[io:io + 1][:, stoch], theta)
     s2 = np.trapezoid(np.sum(np.abs(T[:, 0, :]) ** 2, axis=1), theta) / np.pi
     f, a = rro()
     j = ins.index("runout")
-    R = freq_response(A, B[:, j:j + 1], C[io:io + 1], D[io:io + 1, j:j + 1], 2 * np.pi * f, CL.dt)
+    R = _freq_response_schur(A, B[:, j:j + 1], C[io:io + 1], D[io:io + 1, j:j + 1],
+                             2 * np.pi * f * CL.dt)
     return 3.0 * float(np.sqrt(s2 + np.sum(np.abs(R[:, 0, 0]) ** 2 * a**2) / 2.0)) * 1e9
 
 
