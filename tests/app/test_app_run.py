@@ -94,15 +94,28 @@ def test_app_interrupt_leaves_previous_results(first, monkeypatch, exc):
     assert not [p for p in d.iterdir() if p.name.startswith(".res.")]
 
 
-def test_app_fresh_failure_writes_nothing(tmp_path, monkeypatch, capsys):
+def test_app_fresh_failure_writes_nothing(small_run, tmp_path, monkeypatch, capsys):
+    """Ctrl-C in the last stage of a run into a new results folder: exit status 130, no
+    results file, no temporary folder. The stages before the report come from a copy of the
+    small run's cache (``--cache``, without its report entry), so the run reaches the report
+    stage with every earlier value in hand and the figure worker drawing, without computing
+    the small design again (10 of the test's 10.5 s at load 5)."""
+    import shutil
+
+    d, _ = small_run
+    shutil.copytree(d / "res" / ".flexgage-cache", tmp_path / "cache",
+                    ignore=lambda folder, names: [n for n in names if n.startswith("report-")])
     (tmp_path / "small.toml").write_text(SMALL)
 
     def explode(*a, **k):
         raise KeyboardInterrupt
 
     monkeypatch.setitem(REGISTRY, "report", dataclasses.replace(REGISTRY["report"], compute=explode))
-    code = main(["run", str(tmp_path / "small.toml"), "--out", str(tmp_path / "res")])
-    assert code == 130 and "interrupted" in capsys.readouterr().err
+    code = main(["run", str(tmp_path / "small.toml"), "--out", str(tmp_path / "res"),
+                 "--cache", str(tmp_path / "cache")])
+    err = capsys.readouterr().err
+    assert code == 130 and "interrupted" in err
+    assert all(f"{s}: cached" in err for s in ("mesh", "modes", "placement", "synthesis")), err
     assert not (tmp_path / "res").exists() or _files(tmp_path / "res") == {}
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".res")] == []
 
