@@ -16,6 +16,12 @@ stable, otherwise :class:`~synthesis.errors.SynthesisError` names the equation.
 :func:`ric` returns the stabilizing solution ``X = Ric(H)`` of a Hamiltonian matrix from an
 ordered real Schur form (the fast path used inside the H-infinity gamma iteration).
 
+:func:`solve_care` and :func:`solve_dare` keep their last :data:`MEMO_SIZE` checked solutions,
+keyed by the exact bytes of ``A, B, Q, R, S`` (after conversion to float), ``rtol`` and the
+equation's name: a design search that asks the same equation again (the margin search's
+filter Riccati equation does not depend on the effort weight it varies: 13 of the default
+run's 34 equations are repeats) gets a copy of the same solution without solving it again.
+
 Examples
 --------
 >>> import numpy as np
@@ -26,12 +32,51 @@ True
 
 from __future__ import annotations
 
+import hashlib
+import threading
+from collections import OrderedDict
+
 import numpy as np
 import scipy.linalg as sla
 
 from .errors import SynthesisError
 
-__all__ = ["solve_care", "solve_dare", "care_residual", "dare_residual", "ric", "ric_basis"]
+__all__ = ["solve_care", "solve_dare", "care_residual", "dare_residual", "ric", "ric_basis",
+           "MEMO_SIZE"]
+
+#: Checked Riccati solutions kept by :func:`solve_care` / :func:`solve_dare` (0: none).
+MEMO_SIZE = 16
+_memo: OrderedDict = OrderedDict()
+_memo_lock = threading.Lock()
+
+
+def _memo_key(kind: str, name: str, rtol: float, mats) -> bytes:
+    """Digest of everything a solve reads: the kind, the name (it is in the messages),
+    ``rtol`` and the arrays' shapes and bytes."""
+    h = hashlib.blake2b(f"{kind}|{name}|{rtol!r}".encode(), digest_size=20)
+    for M in mats:
+        h.update(repr(M.shape).encode())
+        h.update(np.ascontiguousarray(M).tobytes())
+    return h.digest()
+
+
+def _memoized(kind: str, name: str, rtol: float, mats, solve):
+    """``solve()`` or a copy of its stored result for the same ``mats`` (see the module
+    docstring); only checked solutions are stored."""
+    if MEMO_SIZE <= 0:
+        return solve()
+    key = _memo_key(kind, name, rtol, mats)
+    with _memo_lock:
+        hit = _memo.get(key)
+        if hit is not None:
+            _memo.move_to_end(key)
+            return hit.copy()
+    X = solve()
+    with _memo_lock:
+        _memo[key] = X.copy()
+        while len(_memo) > MEMO_SIZE:
+            _memo.popitem(last=False)
+    return X
 
 
 def _mats(A, B, Q, R, S):
@@ -150,9 +195,14 @@ def solve_care(A, B, Q, R, S=None, *, rtol: float = 1e-7, name: str = "CARE") ->
     X : (n, n) symmetric array
     """
     A, B, Q, R, S = _mats(A, B, Q, R, S)
-    X = _solve_scaled(sla.solve_continuous_are, A, B, Q, R, S, name)
-    _check(name, X, A - B @ np.linalg.solve(R, B.T @ X + S.T), 0.0, care_residual(X, A, B, Q, R, S), rtol)
-    return X
+
+    def solve():
+        X = _solve_scaled(sla.solve_continuous_are, A, B, Q, R, S, name)
+        _check(name, X, A - B @ np.linalg.solve(R, B.T @ X + S.T), 0.0,
+               care_residual(X, A, B, Q, R, S), rtol)
+        return X
+
+    return _memoized("care", name, rtol, (A, B, Q, R, S), solve)
 
 
 def solve_dare(A, B, Q, R, S=None, *, rtol: float = 1e-7, name: str = "DARE") -> np.ndarray:
@@ -164,10 +214,14 @@ def solve_dare(A, B, Q, R, S=None, *, rtol: float = 1e-7, name: str = "DARE") ->
     1.618034
     """
     A, B, Q, R, S = _mats(A, B, Q, R, S)
-    X = _solve_scaled(sla.solve_discrete_are, A, B, Q, R, S, name)
-    Acl = A - B @ np.linalg.solve(R + B.T @ X @ B, B.T @ X @ A + S.T)
-    _check(name, X, Acl, 1.0, dare_residual(X, A, B, Q, R, S), rtol)
-    return X
+
+    def solve():
+        X = _solve_scaled(sla.solve_discrete_are, A, B, Q, R, S, name)
+        Acl = A - B @ np.linalg.solve(R + B.T @ X @ B, B.T @ X @ A + S.T)
+        _check(name, X, Acl, 1.0, dare_residual(X, A, B, Q, R, S), rtol)
+        return X
+
+    return _memoized("dare", name, rtol, (A, B, Q, R, S), solve)
 
 
 def _channel_scale(B, R, S):

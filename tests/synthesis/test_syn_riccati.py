@@ -71,3 +71,32 @@ def test_errors_name_the_equation():
         solve_care(A, B, np.array([[1.0, 2.0], [0.0, 1.0]]), np.eye(1))
     with pytest.raises(SynthesisError, match="NaN"):
         solve_dare(A, B, np.eye(2) * np.nan, np.eye(1))
+
+
+def test_repeated_equation_is_solved_once(monkeypatch):
+    """The same DARE / CARE asked again is answered from the memo (scipy not called), as a
+    copy the caller may modify; one changed entry, another rtol, or another name is a new
+    equation."""
+    import synthesis.riccati as ric_mod
+
+    calls = []
+    for fn in ("solve_discrete_are", "solve_continuous_are"):
+        real = getattr(sla, fn)
+        monkeypatch.setattr(ric_mod.sla, fn, lambda *a, _r=real, _n=fn, **k: calls.append(_n) or _r(*a, **k))
+    A, B, Q, R, S = _random(6, 2, 7)
+    Ad = A / np.max(np.abs(np.linalg.eigvals(A))) * 0.9
+    X1 = solve_dare(Ad, B, Q, R, S, name="eq")
+    X1[0, 0] += 1.0  # the caller's copy
+    X2 = solve_dare(Ad, B, Q, R, S, name="eq")
+    assert calls == ["solve_discrete_are"]
+    assert X2[0, 0] == pytest.approx(X1[0, 0] - 1.0, rel=1e-15)
+    assert dare_residual(X2, Ad, B, Q, R, S) < 1e-10
+    A2 = Ad.copy()
+    A2[1, 2] += 1e-12
+    solve_dare(A2, B, Q, R, S, name="eq")
+    solve_dare(Ad, B, Q, R, S, name="eq", rtol=1e-8)
+    solve_dare(Ad, B, Q, R, S, name="another")
+    assert calls == ["solve_discrete_are"] * 4
+    solve_care(A, B, Q, R, S)
+    solve_care(A, B, Q, R, S)
+    assert calls[4:] == ["solve_continuous_are"]
