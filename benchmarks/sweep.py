@@ -28,8 +28,11 @@ driver and of the tasks, the task CPU by worker process and stage, the workers' 
 (``/proc/stat``: the total minus the pass's own -- a busy machine shows here), the core time
 the pass left unused (workers x wall - the pass's whole CPU, its imports and fork server
 included) and, from a second run on the full cache, the cost per variant of a resumed study. Per round: the wall
-speedup over that round's serial pass and the estimate from CPU times, serial CPU /
-(busiest worker's task CPU + driver CPU), what the executor would give on free cores. At
+speedup over that round's serial pass and the estimate from CPU times of what the executor
+would give on free cores: the serial pass's whole CPU over the larger of the executor pass's
+whole CPU / workers (its imports and fork server included: perfect balance) and its busiest
+worker's task CPU + driver CPU (the critical path); the old estimate, without the whole-CPU
+bound, overstated the speedup by what the pool's fork server does outside the tasks. At
 the end: each executor's speedups of all rounds and their median, and whether all tables
 are byte-identical; a round in which other processes used more than ``BUSY_CORES`` (0.1
 cores) is flagged busy, and the median of the quiet rounds is printed apart. One round
@@ -282,7 +285,7 @@ def one_pass(args) -> int:
         print("\n".join(idle_accounting(res, args.workers)))
     print(f"  CPU time (driver + tasks) {cpu:.1f} s = {cpu / n:.2f} s per variant; "
           f"CPU / wall = {cpu / wall:.2f} cores; driver {driver_cpu:.1f} s; other processes on "
-          f"the machine {other:.1f} s ({other / wall:.2f} cores)")
+          f"the machine {other:.1f} s ({other / (t1 - t0):.2f} cores)")
     pass_cpu = c1[0] + c1[1] + (f0 + pool_cpu if name == "process" else 0.0)  # since the start
     print(f"  cores the pass did not use: {w * wall - pass_cpu:.1f} core-seconds of {w} x "
           f"{wall:.1f} s ({1 - pass_cpu / (w * wall):.1%}; the pass's whole CPU {pass_cpu:.1f} s"
@@ -298,8 +301,10 @@ def one_pass(args) -> int:
           f"{again.engine_seconds / n:.3f} s per variant ({again.counts['reused']} tasks "
           f"reused, {again.counts['computed']} computed)", flush=True)
     Path(args.json).write_text(json.dumps({
-        "wall": wall, "run_wall": t1 - t0, "cpu": cpu, "driver_cpu": driver_cpu, "task_cpu": task_cpu,
-        "per_worker": per_worker, "other_cpu": other, "load": [load0, load1], "variants": n,
+        "wall": wall, "run_wall": t1 - t0, "cpu": cpu, "driver_cpu": driver_cpu,
+        "task_cpu": task_cpu,
+        "per_worker": per_worker, "pass_cpu": pass_cpu, "other_cpu": other,
+        "other_cores": other / (t1 - t0), "load": [load0, load1], "variants": n,
         "stages": {k: c["cpu_seconds"] for k, c in res.counts["stages"].items()}}))
     return 0
 
@@ -349,8 +354,9 @@ def main(argv=None) -> int:
           f"each pass in a fresh process", flush=True)
     rounds: list[dict[str, dict]] = []
     with tempfile.TemporaryDirectory() as tmp:
-        if not args.no_warmup:
-            _run_pass(args, "serial", Path(tmp), "warmup", warmup=True)
+        if not args.no_warmup and _run_pass(args, "serial", Path(tmp), "warmup", warmup=True) is None:
+            print("warm-up: the study failed")
+            return 1
         for r in range(args.repeat):
             order = names if r % 2 == 0 else names[::-1]
             print(f"\n=== round {r + 1}: {', '.join(order)} ({_uptime()})", flush=True)
@@ -369,8 +375,9 @@ def main(argv=None) -> int:
                         busiest = f["per_worker"][0] if f["per_worker"] else 0.0
                         f["speedup"] = s["wall"] / f["wall"]
                         f["run_speedup"] = s["run_wall"] / f["run_wall"]
-                        f["estimate"] = s["cpu"] / (busiest + f["driver_cpu"])
-                        others = max(x["other_cpu"] / x["wall"] for x in (s, f))
+                        f["estimate"] = s["pass_cpu"] / max(f["pass_cpu"] / args.workers,
+                                                            busiest + f["driver_cpu"])
+                        others = max(x["other_cores"] for x in (s, f))
                         f["quiet"] = others < BUSY_CORES
                         print(f"round {r + 1}: {name} {f['speedup']:.2f}x wall over serial "
                               f"({s['wall']:.1f} / {f['wall']:.1f} s; run_study alone "
