@@ -30,6 +30,7 @@ import scipy.linalg as sla
 
 from .errors import SynthesisError
 from .freqresp import FEW_POINTS, Response
+from .threads import small_dense_kernel
 from .lti_norms import h2norm
 
 __all__ = ["resonance", "first_order", "discretize_noise", "sampled_white_variance", "rro_harmonics",
@@ -101,6 +102,7 @@ def rro_harmonics(rro: np.ndarray, rev_hz: float, n_max: int | None = None):
     return k[keep] * rev_hz, a, np.angle(X[keep])
 
 
+@small_dense_kernel(lambda H, *a, **k: H.nstates)
 def harmonic_sigma(H: ct.StateSpace, f_hz, amplitude) -> float:
     """RMS of the steady-state response of a SISO system ``H`` to ``Σ a_k cos(2π f_k t + φ)``:
     ``sqrt(Σ |H(j2πf_k)|² a_k² / 2)`` (continuous or discrete ``H``).

@@ -15,6 +15,11 @@ needs no per-point elimination, so the only per-point storage is ``y``). The poi
 processed in chunks whose ``y`` and reciprocal shifts (each ``n x chunk x m`` complex) stay
 within :data:`CHUNK_BYTES` each (the 1 MiB L2 cache of the reference machine holds both).
 
+Threads: :meth:`Response.at` and :meth:`Response.exact` run under one BLAS thread
+(:func:`synthesis.threads.small_dense_kernel`): their matrix-vector products are small, and
+with two OpenBLAS threads on a loaded machine the default run's synthesis stage took 1.8 s
+of CPU instead of 0.5 s (measured 2026-12-25, load ~8).
+
 Accuracy. The Schur form is backward stable for the balanced ``A`` (error ``~ eps ||A_b||``);
 on a plant or a controller of the default design (23-25 states, SI units) this route agrees
 with per-point LU solves and with 40-digit arithmetic (mpmath) to ``<= 1e-11`` relative at
@@ -37,6 +42,8 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg
+
+from .threads import small_dense_kernel
 
 __all__ = ["Response", "freqresp", "CHUNK_BYTES", "FEW_POINTS"]
 
@@ -83,6 +90,7 @@ class Response:
         w = np.asarray(w, float).reshape(-1)
         return np.exp(1j * w * self.dt) if self.dt else 1j * w
 
+    @small_dense_kernel(lambda self, *a, **k: self.n)
     def at(self, w) -> np.ndarray:
         """(F, p, m) complex: ``H`` at the frequencies ``w`` (rad/s, (F,)); fewer than
         :data:`FEW_POINTS` points by :meth:`exact` (a Python step per state costs more than an
@@ -116,6 +124,7 @@ class Response:
             out[a:a + f] += (Ct @ y).reshape(p, f, m).transpose(1, 0, 2)
         return out
 
+    @small_dense_kernel(lambda self, *a, **k: self.n)
     def exact(self, w) -> np.ndarray:
         """(F, p, m) complex: ``H`` at ``w`` (rad/s) by an LU solve of ``(sI - A) x = B`` per
         point on the system as given (``O(n^3)`` a point: for confirming a few points)."""

@@ -102,7 +102,12 @@ def synthesize(spec: Mapping[str, Any], modal, gages: list[Mapping[str, Any]], p
     if spec["method"] == "periodic":
         value = _compute_periodic(spec, modal, gages, prog)
     else:
-        value = _compute_lti(spec, modal, gages, prog, placement)
+        from synthesis.threads import dense_threads
+
+        # every matrix of an LTI design is small (plants of tens of states): one BLAS
+        # thread throughout, as the library's entry points have (synthesis.threads)
+        with dense_threads(0):
+            value = _compute_lti(spec, modal, gages, prog, placement)
     value.info["inputs"] = spec
     return value
 
