@@ -252,11 +252,12 @@ class System:
         return self.T.T @ F
 
 
-#: elements per batch in the element-matrix computation: bounds the temporaries (at 2048 the
-#: largest is ~10 MB, reused from the heap instead of fresh pages: 4096 spent 0.4-0.8 s of
-#: kernel time in page faults on the 99k-DOF channel) and keeps the batched small matrix
-#: products cache-friendly
-CHUNK = 2048
+#: elements per batch in the element-matrix computation: bounds the temporaries (reused from
+#: the heap instead of fresh pages: 4096 spent 0.4-0.8 s of kernel time in page faults on the
+#: 99k-DOF channel) and keeps the batched small matrix products cache-friendly.  First
+#: assembly of the 99k channel in a fresh process (boosted, load 5, four interleaved triples):
+#: 2048 0.92-1.13 s wall, 1024 0.71-1.03, 512 0.81-1.18
+CHUNK = 1024
 
 
 def full_matrices(model: Model) -> tuple[sp.csr_matrix, sp.csr_matrix, dict[str, Any]]:
