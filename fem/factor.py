@@ -254,6 +254,15 @@ def _analyze_pd(cholmod, A: sp.csc_matrix):
     return cholmod.analyze(A, mode="supernodal", ordering_method="amd")
 
 
+def _lower(A: sp.csc_matrix) -> sp.csc_matrix:
+    """The lower triangle (diagonal included) of canonical CSC ``A`` (n, n), by one mask."""
+    n = A.shape[0]
+    col = np.repeat(np.arange(n, dtype=A.indices.dtype), np.diff(A.indptr))
+    keep = A.indices >= col
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(col[keep], minlength=n))]).astype(A.indptr.dtype)
+    return sp.csc_matrix((A.data[keep], A.indices[keep], indptr), shape=A.shape)
+
+
 class _Cholmod(Factor):
     backend = "cholmod"
 
@@ -263,7 +272,11 @@ class _Cholmod(Factor):
         A.sort_indices()
         try:
             if definite:
-                self.f = _analyze_pd(cholmod, A).cholesky(A)
+                # CHOLMOD reads only the lower triangle: handing it just that saves it the
+                # copy (99k-DOF channel, boosted, load 9, 4 pairs: factor_pd 1.01-1.16 -> 0.93-1.00 s;
+                # the same factor: solves bit-identical)
+                Al = _lower(A)
+                self.f = _analyze_pd(cholmod, Al).cholesky(Al)
                 self.negative_pivots = 0
             else:
                 # L D L^T without pivoting (simplicial: CHOLMOD's supernodal code is L L^T)
