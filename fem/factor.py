@@ -396,8 +396,11 @@ class PardisoPencil:
         return out
 
     def _phase(self, phase: int) -> None:
-        self.solver.set_phase(phase)
+        # pypardiso's phase-wise call (set_phase, _call_pardiso) is not its documented API: any
+        # failure, a changed pypardiso included, is a FemError, and the modal solver's count
+        # falls back to the whole factorization (fem.sturm.sturm_count)
         try:
+            self.solver.set_phase(phase)
             self.solver._call_pardiso(self.A, self._b)
         except Exception as exc:  # pypardiso's PyPardisoError (not exported at top level)
             self.free()
@@ -413,8 +416,10 @@ class PardisoPencil:
         return n_neg if n_perturbed == 0 and n_pos + n_neg == self.n else None
 
     def free(self) -> None:
-        """Release PARDISO's memory."""
-        self.solver.free_memory(everything=True)
+        """Release PARDISO's memory (once)."""
+        solver, self.solver = getattr(self, "solver", None), None
+        if solver is not None:
+            solver.free_memory(everything=True)
 
 
 def factor_pd(A, order: np.ndarray | None, backend: str | Backend) -> Factor:

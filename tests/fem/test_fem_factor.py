@@ -94,6 +94,27 @@ def test_the_overlapped_count_uses_the_prepared_analysis(monkeypatch):
     np.testing.assert_array_equal(on.eigenvalues, off.eigenvalues)
 
 
+@pytest.mark.skipif("pardiso" not in AVAILABLE, reason="PARDISO (pypardiso) not installed")
+def test_a_failing_prepared_count_falls_back_to_the_whole_factorization(monkeypatch):
+    # PardisoPencil uses pypardiso's phase-wise call, not its documented API: if it fails (a
+    # changed pypardiso, a PARDISO error), the overlapped count factors K - s M as before
+    from fem.factor import PardisoPencil
+
+    K, M = lattice(6, 6, 5)
+    ref = solve_modes(K, M, n=12, dense_below=0)
+    calls = []
+
+    def broken(self, phase):
+        calls.append(phase)
+        self.free()
+        raise FemError("solve_modes: PARDISO could not factor K - s M (test)")
+
+    monkeypatch.setattr(PardisoPencil, "_phase", broken)
+    r = solve_modes(K, M, n=12, dense_below=0)
+    assert calls == [11] and r.sturm.passed and r.sturm.count == ref.sturm.count
+    np.testing.assert_array_equal(r.eigenvalues, ref.eigenvalues)
+
+
 @pytest.mark.parametrize("backend", PD)
 def test_pd_factor_solves(backend):
     K, M = chain(2000)
