@@ -9,7 +9,9 @@ process per code tree (this one, and ``--peer``: e.g. ``git worktree add --detac
 REV``), each pinned to CPU 0, runs the stage's compute with the upstream values in memory,
 the runs of the trees alternated (so that the machine's load falls on both alike); the
 Riccati memo (:mod:`synthesis.riccati`) is cleared before every run, as for a new variant.
-Printed: median / min / max CPU (user + sys of the process) per tree and ``uptime``.
+Printed: median / min / max CPU (user + sys of the process) per tree and ``uptime``. BLAS
+threads are the environment's (OpenBLAS's default, as a plain ``flexgage run``; set
+``OPENBLAS_NUM_THREADS=1`` for a study worker's setting).
 
 ``--pair``: each tree also runs two copies at once, pinned to CPU 0 and CPU 1, against one
 alone, with a pure-Python loop measured the same way as the host's calibration (on a shared
@@ -75,7 +77,7 @@ def _child(cache: str, cpu: int, mode: str) -> None:
 
 
 def _start(tree: str, cache: str, cpu: int, mode: str = "stage") -> subprocess.Popen:
-    env = dict(os.environ, PYTHONPATH=tree, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    env = dict(os.environ, PYTHONPATH=tree)  # BLAS threads as the caller's environment says
     p = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--child", cache, str(cpu),
                           mode], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
                          env=env, cwd=tree)
