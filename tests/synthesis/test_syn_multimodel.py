@@ -68,10 +68,18 @@ def test_multimodel_refuses_an_initial_controller_that_does_not_stabilize():
 def test_multimodel_falls_back_when_the_cone_solver_fails():
     """A cone solver that cannot take the problem (HiGHS: no second-order cones) leaves every
     step to the fallbacks (trust regions, then SCS); each accepted step is still judged on the
-    exact grid figures and by the closed-loop eigenvalues, so the bounds hold plant by plant."""
+    exact grid figures and by the closed-loop eigenvalues, so the bounds hold plant by plant.
+
+    The grid has the other tests' 30 Hz steps where the |S| bound is active (up to 4 kHz: the
+    peak is at 2.56 kHz, 0.998 of the bound after the two steps) and is coarser elsewhere (40
+    log points below 1 kHz, 120 Hz steps above 4 kHz): 190 instead of 379 points, which makes
+    SCS's two solves ~4x cheaper (the test: 75 -> 18 s at load 3-4); on the other tests'
+    379-point grid the result is alike (|S| 0.9987 of the bound, cost 0.740 of the initial;
+    here 0.9981 and 0.739)."""
     plants = [_plant(f) for f in (2700.0, 3300.0)]
     K0 = _initial_controller()
-    om = 2 * math.pi * np.concatenate([np.logspace(0, 3, 80)[:-1], np.linspace(1000.0, 10000.0, 300)])
+    om = 2 * math.pi * np.concatenate([np.logspace(0, 3, 40)[:-1], np.linspace(1000.0, 4000.0, 101),
+                                       np.linspace(4000.0, 10000.0, 51)[1:]])
     W = ct.ss(ct.c2d(ct.tf([1.0], [1 / (2 * math.pi * 200), 1.0]), T, "zoh"))
     phi = np.abs(frequency_response(W, om)[:, 0, 0]) ** 2 * np.gradient(om * T) / math.pi
     s_max = 10 ** (6 / 20)
