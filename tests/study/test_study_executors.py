@@ -40,11 +40,6 @@ def _env() -> dict[str, str]:
     return env
 
 
-def _sweep(design: Path, study: Path, out: Path, *extra: str, check: bool = True):
-    cmd = [sys.executable, "-m", "flexgage", "sweep", str(design), str(study), "--out", str(out), *extra]
-    return subprocess.run(cmd, env=_env(), capture_output=True, text=True, timeout=600, check=check)
-
-
 @pytest.fixture(scope="module")
 def grid(tmp_path_factory):
     d = tmp_path_factory.mktemp("exec")
@@ -116,7 +111,11 @@ def test_tables_are_byte_identical_across_executors(grid, dask_cluster, tmp_path
     assert len(imgs["serial"]) >= 3 and imgs["process"] == imgs["serial"] == imgs["dask"]
 
 
-def test_resume_after_sigkill_recomputes_only_the_missing_tasks(grid, tmp_path):
+def test_resume_after_sigkill_recomputes_only_the_missing_tasks(grid, tmp_path, capsys, monkeypatch):
+    """Killed in a process of its own; resumed, and computed afresh for the reference, in
+    this one (``flexgage.cli.main``: the same command without an interpreter start each)."""
+    from flexgage.cli import main
+
     design, _ = grid
     study = tmp_path / "thick.toml"
     study.write_text("""
@@ -142,29 +141,64 @@ linspace = [0.08e-3, 0.12e-3, 6]
     assert proc.returncode == -signal.SIGKILL, "the study finished before it was killed"
     done = len(list(cache.glob("modes-*")))
     assert 2 <= done < 6 and not (out / "study.csv").exists()
-    r = _sweep(design, study, out, "--executor", "serial")
+    monkeypatch.delenv("FLEXGAGE_CACHE", raising=False)
+    capsys.readouterr()
+    assert main(["sweep", str(design), str(study), "--out", str(out), "--executor", "serial"]) == 0
     reused = 1 + done  # the mesh and the finished modes
-    assert f"stage tasks: 7 distinct, {7 - reused} computed, {reused} reused from the cache" in r.stdout
-    fresh = _sweep(design, study, tmp_path / "fresh", "--executor", "serial")
-    assert "7 computed, 0 reused" in fresh.stdout
+    r = capsys.readouterr().out
+    assert f"stage tasks: 7 distinct, {7 - reused} computed, {reused} reused from the cache" in r
+    assert main(["sweep", str(design), str(study), "--out", str(tmp_path / "fresh"),
+                 "--executor", "serial"]) == 0
+    assert "7 computed, 0 reused" in capsys.readouterr().out
     assert (out / "study.csv").read_bytes() == (tmp_path / "fresh" / "study.csv").read_bytes()
 
 
-def test_local_cluster_workers_are_bound_to_one_cpu_each():
+#: the variables Dask's nanny sets in the environment of the process starting the workers
+NANNY_ENV = ("MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS", "MKL_NUM_THREADS",
+             "OPENBLAS_NUM_THREADS", "PYTHONHASHSEED")
+
+
+@pytest.fixture(scope="module")
+def local_cluster():
+    """The study's own two-worker LocalCluster (``make_executor("dask", 2)``), started once
+    for the tests of its workers, in a driver without the nanny's variables: (executor,
+    driver environment before, driver environment while the cluster runs)."""
+    from flexgage.study.executors import make_executor
+
+    with pytest.MonkeyPatch.context() as mp:
+        for k in NANNY_ENV:
+            mp.delenv(k, raising=False)
+        before = dict(os.environ)
+        with make_executor("dask", 2) as ex:
+            yield ex, before, dict(os.environ)
+
+
+def test_local_cluster_workers_are_bound_to_one_cpu_each(local_cluster):
     """Like the pool's workers, a LocalCluster's: the placement stage sizes its thread pool
     by the CPUs the task's thread may use (two threads per worker on two cores otherwise)."""
     if not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2:
         pytest.skip("needs 2 CPUs")
     from placement.run import default_workers
 
-    from flexgage.study.executors import make_executor
-
-    with make_executor("dask", 2) as ex:
-        futs = [ex.submit(os.sched_getaffinity, 0, key=f"cpus-{i}") for i in range(4)]
-        cpus = [ex.result(f) for f in futs]
-        threads = ex.result(ex.submit(default_workers, key="threads"))
+    ex = local_cluster[0]
+    futs = [ex.submit(os.sched_getaffinity, 0, key=f"cpus-{i}") for i in range(4)]
+    cpus = [ex.result(f) for f in futs]
+    threads = ex.result(ex.submit(default_workers, key="threads"))
     assert all(len(c) == 1 for c in cpus), cpus
     assert threads == 1
+
+
+def test_local_cluster_workers_start_without_dasks_trim_threshold(local_cluster):
+    """The study's LocalCluster (:mod:`flexgage.study.heap`): its workers have no
+    ``MALLOC_TRIM_THRESHOLD_`` and the nanny's variables (``OMP_NUM_THREADS=1``, the trim
+    threshold, ``PYTHONHASHSEED``) do not stay in the driver's environment."""
+    ex, before, during = local_cluster
+    envs = [ex.result(ex.submit(os.getenv, "MALLOC_TRIM_THRESHOLD_", key=f"trim-{i}"))
+            for i in range(2)]
+    omp = ex.result(ex.submit(os.getenv, "OMP_NUM_THREADS", key="omp"))
+    assert envs == [None, None]
+    assert omp == "1"  # Dask's one-thread setting of its workers is kept
+    assert during == before
 
 
 def test_every_preloaded_module_exists():

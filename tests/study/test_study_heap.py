@@ -1,7 +1,9 @@
 """Dask workers' ``MALLOC_TRIM_THRESHOLD_`` does not cost the stage tasks their CPU: the
 study's LocalCluster starts its workers without it (and leaves the driver's environment as
 it was), and in a worker started with it (a user's ``dask worker``) a task's numpy
-temporaries reuse the heap instead of being fresh mappings (minor page faults counted)."""
+temporaries reuse the heap instead of being fresh mappings (minor page faults counted).
+The LocalCluster's workers are checked in tests/study/test_study_executors.py, which starts
+one cluster for all the tests of its workers."""
 
 from __future__ import annotations
 
@@ -77,24 +79,3 @@ def test_array_heap_ignores_a_variable_set_after_start():
     out = json.loads(r.stdout.strip().splitlines()[-1])
     assert out["changed"] is False
     assert out["after"] < 100 * 256 / 10, out
-
-
-def test_local_cluster_workers_start_without_dasks_trim_threshold(monkeypatch):
-    """The study's LocalCluster: its workers have no ``MALLOC_TRIM_THRESHOLD_`` and the
-    nanny's variables (``OMP_NUM_THREADS=1``, the trim threshold, ``PYTHONHASHSEED``) do
-    not stay in the driver's environment."""
-    pytest.importorskip("distributed")
-    from flexgage.study.executors import make_executor
-
-    for k in ("MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS", "MKL_NUM_THREADS",
-              "OPENBLAS_NUM_THREADS", "PYTHONHASHSEED"):
-        monkeypatch.delenv(k, raising=False)
-    before = dict(os.environ)
-    with make_executor("dask", 2) as ex:
-        during = dict(os.environ)
-        envs = [ex.result(ex.submit(os.getenv, "MALLOC_TRIM_THRESHOLD_", key=f"trim-{i}"))
-                for i in range(2)]
-        omp = ex.result(ex.submit(os.getenv, "OMP_NUM_THREADS", key="omp"))
-    assert envs == [None, None]
-    assert omp == "1"  # Dask's one-thread setting of its workers is kept
-    assert during == before
