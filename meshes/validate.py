@@ -54,6 +54,66 @@ def _plural(n: int, word: str) -> str:
     return f"{word}{'s' if n != 1 else ''}"
 
 
+# the cell itself and the 13 neighbours "after" it (each adjacent pair of cells is visited once)
+_NEIGHBOURS = np.array([(0, 0, 0)] + [(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1)
+                                      for c in (-1, 0, 1) if (a, b, c) > (0, 0, 0)], dtype=np.int64)
+
+
+def _close_pairs(x: np.ndarray, tol: float) -> np.ndarray:
+    """Index pairs ``i < j`` of the rows of ``x`` (n x 3) with ``|x_i - x_j| <= tol``, sorted.
+
+    The same pairs as ``scipy.spatial.cKDTree(x).query_pairs(tol)`` (tested against it), without
+    importing scipy.spatial (0.14 s, on every read). Nodes are hashed to cubic cells of side
+    ``h`` slightly above ``tol`` (so that round-off in the cell index cannot separate two nodes
+    within ``tol`` by more than one cell; at least span / 2**20, so that the cell key fits an
+    int64); candidate pairs are those in the same or adjacent cells, kept if their distance is
+    within ``tol``.
+    """
+    n = len(x)
+    lo = x.min(axis=0)
+    span = float((x.max(axis=0) - lo).max())
+    h = max(tol * (1.0 + 1e-6), span / 2.0 ** 20)
+    ic = np.floor((x - lo) / h).astype(np.int64) + 1  # >= 1: room for the -1 neighbours
+    m = ic.max(axis=0) + 2
+    stride = np.array([m[1] * m[2], m[2], 1], dtype=np.int64)
+    key = ic @ stride
+    order = np.argsort(key, kind="stable")
+    ks = key[order]
+    head = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1]])  # first sorted node of each cell
+    cells = ks[head]
+    cnt = np.diff(np.r_[head, n])
+    ii, jj = [], []
+    for off in _NEIGHBOURS:
+        d = int(off @ stride)
+        if d == 0:
+            a = b = np.flatnonzero(cnt > 1)
+        else:
+            t = cells + d
+            pos = np.searchsorted(cells, t)
+            pos[pos == len(cells)] = 0
+            a = np.flatnonzero(cells[pos] == t)
+            b = pos[a]
+        if not len(a):
+            continue
+        ca, cb = cnt[a], cnt[b]
+        tot = ca * cb
+        r = np.repeat(np.arange(len(a)), tot)  # every member of cell a with every one of b
+        k = np.arange(int(tot.sum())) - np.repeat(np.cumsum(tot) - tot, tot)
+        p = head[a][r] + k // cb[r]
+        q = head[b][r] + k % cb[r]
+        if d == 0:
+            p, q = p[p < q], q[p < q]
+        ii.append(order[p])
+        jj.append(order[q])
+    if not ii:
+        return np.empty((0, 2), dtype=np.intp)
+    i, j = np.concatenate(ii), np.concatenate(jj)
+    dx = x[i] - x[j]
+    near = dx[:, 0] * dx[:, 0] + dx[:, 1] * dx[:, 1] + dx[:, 2] * dx[:, 2] <= tol * tol
+    pairs = np.stack([np.minimum(i[near], j[near]), np.maximum(i[near], j[near])], axis=1)
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))].astype(np.intp)
+
+
 def validate(
     mesh: Mesh,
     *,
@@ -89,7 +149,6 @@ def validate(
     """
     import scipy.sparse as sp
     from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
 
     src = mesh.source or "mesh"
     x = mesh.nodes
@@ -125,7 +184,7 @@ def validate(
     tol = 1e-6 * diag if merge_tolerance is None else float(merge_tolerance)
     merged_note = ""
     if tol > 0 and n > 1:
-        pairs = cKDTree(x).query_pairs(tol, output_type="ndarray")
+        pairs = _close_pairs(x, tol)
         if len(pairs):
             g = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
             ncomp, lab = connected_components(g, directed=False)

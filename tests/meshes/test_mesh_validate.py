@@ -155,3 +155,41 @@ def test_mesh_mobius_strip_not_orientable():
     m = Mesh(nodes, {"tri3": tris}, source="moebius.obj")
     with pytest.raises(MeshError, match=r"moebius\.obj: .*not orientable"):
         validate(m)
+
+
+def test_mesh_close_pairs_match_the_kd_tree():
+    """The duplicate-node search (cell hash) finds exactly cKDTree.query_pairs' pairs: random,
+    grid-aligned (cell boundaries) and planar clouds, copies just inside and just outside the
+    tolerance, exact copies, tolerances from 1e-6 to 1e-1 of the diagonal."""
+    from scipy.spatial import cKDTree
+
+    from meshes.validate import _close_pairs
+
+    rng = np.random.default_rng(1)
+    for trial in range(48):
+        n = int(rng.integers(2, 400))
+        scale = 10.0 ** rng.uniform(-4, 4)
+        kind = trial % 3
+        if kind == 0:
+            x = rng.random((n, 3)) * scale
+        elif kind == 1:
+            g = int(round(n ** (1 / 3))) + 1
+            x = np.stack(np.meshgrid(*[np.arange(g)] * 3, indexing="ij"), -1).reshape(-1, 3)[:n]
+            x = x * scale
+        else:
+            x = np.c_[rng.random((n, 2)) * scale, np.zeros(n)]
+        x = x + rng.uniform(-1e3, 1e3) * scale * (trial % 2)
+        diag = float(np.linalg.norm(np.ptp(x, axis=0)))
+        tol = 1e-6 * diag if trial % 4 else diag * 10 ** rng.uniform(-5, -1)
+        k = max(1, n // 5)
+        src = rng.integers(0, len(x), k)
+        if kind == 1:
+            u = np.eye(3)[rng.integers(0, 3, k)] * rng.choice([-1, 1], (k, 1))
+        else:
+            u = rng.normal(size=(k, 3))
+            u /= np.linalg.norm(u, axis=1)[:, None]
+        f = rng.choice([1 - 1e-9, 1 + 1e-9, 1 - 1e-12, 1 + 1e-12, 0.0, 0.5, 1.0], k)
+        x = np.vstack([x, x[src] + u * (tol * f)[:, None], x[src[: k // 3]]])
+        ref = cKDTree(x).query_pairs(tol, output_type="ndarray").reshape(-1, 2)
+        ref = ref[np.lexsort((ref[:, 1], ref[:, 0]))]
+        np.testing.assert_array_equal(_close_pairs(x, tol), ref)
