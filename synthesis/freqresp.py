@@ -13,7 +13,10 @@ is one triangular back-substitution,
 response computations", IEEE TAC 26(2), which uses the Hessenberg form; the triangular form
 needs no per-point elimination, so the only per-point storage is ``y``). The points are
 processed in chunks whose ``y`` and reciprocal shifts (each ``n x chunk x m`` complex) stay
-within :data:`CHUNK_BYTES` each (the 1 MiB L2 cache of the reference machine holds both).
+within :data:`CHUNK_BYTES` each: together the 512 KiB L2 cache of one core of the reference
+machine (measured 2026-12-25, 48-state loop, 4000 points, one thread, load ~4: 5.4–5.8 ms a
+grid at 256 KiB, 7.7 ms at 128 KiB, 12 ms at 64 KiB, 6.9 ms at 512 KiB, 9.0 ms at 1 MiB; two
+pinned copies at once 6–11 ms at 256 KiB, 7–7.5 ms at 192 KiB).
 
 Threads: :meth:`Response.at` and :meth:`Response.exact` run under one BLAS thread
 (:func:`synthesis.threads.small_dense_kernel`): their matrix-vector products are small, and
