@@ -104,7 +104,9 @@ class Response:
         return self.at_points(self.points(w))
 
     def at_points(self, s) -> np.ndarray:
-        """(F, p, m) complex: ``H(s)`` at the complex points ``s`` ((F,))."""
+        """(F, p, m) complex: ``H(s)`` at the complex points ``s`` ((F,)); a point equal to
+        an eigenvalue of the Schur form raises ``numpy.linalg.LinAlgError`` (as a singular
+        LU solve does)."""
         s = np.asarray(s, complex).reshape(-1)
         F, n, m, p = s.size, self.n, self.m, self.p
         out = np.empty((F, p, m), complex)
@@ -119,7 +121,10 @@ class Response:
             # y[k] holds state k at every point and column (point-major, column-minor); it
             # starts as Z* B and is overwritten in place by the back-substitution
             y = np.tile(Bt, (1, f))  # (n, f m)
-            inv = np.repeat(1.0 / (sb[None, :] - d[:, None]), m, axis=1)  # (n, f m)
+            den = sb[None, :] - d[:, None]
+            if not np.all(den):  # a point on an eigenvalue of A: singular, as LU would say
+                raise np.linalg.LinAlgError("frequency response at an eigenvalue of A")
+            inv = np.repeat(1.0 / den, m, axis=1)  # (n, f m)
             y[n - 1] *= inv[n - 1]
             for k in range(n - 2, -1, -1):
                 y[k] += T[k, k + 1:] @ y[k + 1:]

@@ -55,6 +55,11 @@ def test_static_and_empty():
     r = Response(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[1.0, 2.0]])
     assert r.at(np.ones(20)).shape == (20, 1, 2) and np.all(r.at(np.ones(20)) == [[1.0, 2.0]])
     assert Response([[-1.0]], [[1.0]], [[1.0]], [[0.0]]).at(np.zeros(0)).shape == (0, 1, 1)
+    integrator = Response([[0.0]], [[1.0]], [[1.0]], [[0.0]])
+    with pytest.raises(np.linalg.LinAlgError):  # on the pole, like a singular LU solve
+        integrator.at(np.zeros(10))
+    with pytest.raises(np.linalg.LinAlgError):
+        integrator.at(np.zeros(2))
 
 
 def test_harmonic_sigma_falls_back_to_lu_when_the_check_fails(monkeypatch):
