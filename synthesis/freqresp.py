@@ -13,7 +13,10 @@ is one triangular back-substitution,
 response computations", IEEE TAC 26(2), which uses the Hessenberg form; the triangular form
 needs no per-point elimination, so the only per-point storage is ``y``). The points are
 processed in chunks whose ``y`` and reciprocal shifts (each ``n x chunk x m`` complex) stay
-within :data:`CHUNK_BYTES` each (the 1 MiB L2 cache of the reference machine holds both).
+within :data:`CHUNK_BYTES` each: together the 512 KiB L2 cache of one core of the reference
+machine (measured 2026-12-25, 48-state loop, 4000 points, one thread, load ~4: 5.4–5.8 ms a
+grid at 256 KiB, 7.7 ms at 128 KiB, 12 ms at 64 KiB, 6.9 ms at 512 KiB, 9.0 ms at 1 MiB; two
+pinned copies at once 6–11 ms at 256 KiB, 7–7.5 ms at 192 KiB).
 
 Threads: :meth:`Response.at` and :meth:`Response.exact` run under one BLAS thread
 (:func:`synthesis.threads.small_dense_kernel`): their matrix-vector products are small, and
@@ -101,7 +104,9 @@ class Response:
         return self.at_points(self.points(w))
 
     def at_points(self, s) -> np.ndarray:
-        """(F, p, m) complex: ``H(s)`` at the complex points ``s`` ((F,))."""
+        """(F, p, m) complex: ``H(s)`` at the complex points ``s`` ((F,)); a point equal to
+        an eigenvalue of the Schur form raises ``numpy.linalg.LinAlgError`` (as a singular
+        LU solve does)."""
         s = np.asarray(s, complex).reshape(-1)
         F, n, m, p = s.size, self.n, self.m, self.p
         out = np.empty((F, p, m), complex)
@@ -116,7 +121,10 @@ class Response:
             # y[k] holds state k at every point and column (point-major, column-minor); it
             # starts as Z* B and is overwritten in place by the back-substitution
             y = np.tile(Bt, (1, f))  # (n, f m)
-            inv = np.repeat(1.0 / (sb[None, :] - d[:, None]), m, axis=1)  # (n, f m)
+            den = sb[None, :] - d[:, None]
+            if not np.all(den):  # a point on an eigenvalue of A: singular, as LU would say
+                raise np.linalg.LinAlgError("frequency response at an eigenvalue of A")
+            inv = np.repeat(1.0 / den, m, axis=1)  # (n, f m)
             y[n - 1] *= inv[n - 1]
             for k in range(n - 2, -1, -1):
                 y[k] += T[k, k + 1:] @ y[k + 1:]
