@@ -70,7 +70,9 @@ def test_app_change_redoes_only_downstream(first, tmp_path):
                   "synthesis": "cached", "report": "ran"}
     text = SMALL.replace("count = 4", "count = 3")
     (d / "three.toml").write_text(text)
-    res = run_design(load_design(d / "three.toml"), d / "res", quiet=True)
+    # the modes stage's own change: the run up to it is enough (the stages after it would
+    # be computed too, for 15 of the test's 24 s at load 5, and nothing here reads them)
+    res = run_design(load_design(d / "three.toml"), d / "res", quiet=True, stop_after="modes")
     st = {r.name: r.status for r in res.records}
     assert st["mesh"] == "cached" and st["modes"] == "ran"
 
