@@ -203,7 +203,7 @@ def test_app_gage_worth(small_run):
     assert frag["pes_3sigma_poor_gage_nm"] == f["pes_3sigma_poor_gage_nm"]
 
 
-def test_app_gage_worth_poor_gage_that_cannot_be_designed(tmp_path, monkeypatch):
+def test_app_gage_worth_poor_gage_that_cannot_be_designed(small_run, tmp_path, monkeypatch):
     """A comparison loop the library cannot design does not fail the run: that row says why
     ("not designed: ..." in the report), its summary keys are None, and the run's own design
     (the best gage's) completes. The refusal is injected for the poor gage's plant: the real
@@ -221,8 +221,17 @@ def test_app_gage_worth_poor_gage_that_cannot_be_designed(tmp_path, monkeypatch)
         return real_plant(spec, modal, gages, **kw)
 
     monkeypatch.setattr(loop, "plant", plant)
+    # mesh, modes and placement from a copy of the small run's cache; the synthesis stage (and
+    # the report) computed here, with the injected refusal
+    import shutil
+
+    shutil.copytree(small_run[0] / "res" / ".flexgage-cache", tmp_path / "cache", ignore=lambda _, names: [
+        n for n in names if n.startswith(("synthesis-", "report-"))])
     (tmp_path / "d.toml").write_text(SMALL)
-    res = run_design(load_design(tmp_path / "d.toml"), tmp_path / "res", quiet=True)
+    res = run_design(load_design(tmp_path / "d.toml"), tmp_path / "res", quiet=True,
+                     cache_dir=tmp_path / "cache")
+    st = {r.name: r.status for r in res.records}
+    assert st["placement"] == "cached" and st["synthesis"] == "ran", st
     f = res.values["synthesis"].figures
     rows = {r["case"]: r for r in f["gage_comparison"]}
     assert "Riccati" in rows["poor_gage"]["error"] and "pes_3sigma_nm" not in rows["poor_gage"]
