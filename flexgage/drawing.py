@@ -47,7 +47,7 @@ log = logging.getLogger("flexgage")
 
 #: Modules the worker imports before its first job (while the run meshes and solves).
 WARM = ("matplotlib.backends.backend_agg", "mpl_toolkits.mplot3d", "flexgage.figures",
-        "placement.report")
+        "placement.figures")
 
 
 @dataclass(frozen=True)

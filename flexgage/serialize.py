@@ -92,11 +92,11 @@ def figure(width: float = 6.4, height: float = 4.0,
 
 def png_bytes(fig, dpi: int = 100) -> bytes:
     """Render ``fig`` to PNG bytes deterministically (no Software/date metadata), its
-    log-axis labels in plain text (:func:`placement.report.plain_log_ticks`: mathtext
+    log-axis labels in plain text (:func:`placement.figures.plain_log_ticks`: mathtext
     labels were most of the drawing time of the Bode, sensitivity and PES figures)."""
     import matplotlib
 
-    from placement.report import plain_log_ticks
+    from placement.figures import plain_log_ticks
 
     plain_log_ticks(fig)
 

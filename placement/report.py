@@ -20,12 +20,11 @@ import numpy as np
 from fem.files import atomic_write
 
 from .config import CRITERIA
-from .figures import (FIGURE_NAMES, convex_hull, figure_job, figure_pngs, figure_summary, plain_log_label,
-                      plain_log_ticks, warm_figures)
+from .figures import FIGURE_NAMES, figure_pngs, figure_summary, plain_log_label, plain_log_ticks
 from .run import PlacementResult
 
 __all__ = ["write_json", "write_figures", "figure_data", "figure_summary", "figure_pngs", "FIGURE_NAMES", "write_vtu",
-           "write_all", "plain_log_label", "plain_log_ticks", "figure_job", "warm_figures", "convex_hull"]
+           "write_all", "plain_log_label", "plain_log_ticks"]
 
 
 def _jsonable(obj: Any) -> Any:

@@ -98,9 +98,9 @@ def draw_mode(k: int, nodes: np.ndarray, conn: np.ndarray, shape: np.ndarray, f:
 
 
 def draw_placement(fd: dict[str, np.ndarray], summary: dict) -> list:
-    """The placement figures (:func:`placement.report.figure_pngs`, as ``flexgage place``
+    """The placement figures (:func:`placement.figures.figure_pngs`, as ``flexgage place``
     draws them) of the figure data ``fd`` and the placement summary."""
-    from placement.report import figure_pngs
+    from placement.figures import figure_pngs
 
     pngs = figure_pngs(fd, summary)
     return [(name, pngs[name], caption) for name, caption in placement_stage.FIGURES.items()]
@@ -154,7 +154,7 @@ def _publish(value: FiguresValue, upstream: Mapping[str, Any], rf, options: Mapp
 STAGE = Stage(
     name="report", needs=("mesh",), uses=("modes", "placement", "synthesis"), reads=READS,
     inputs=_inputs, compute=_compute, save=_save, load=_load,
-    code=("flexgage.figures", "flexgage.serialize", "flexgage.drawing", "flexgage.stages.placement", "placement.report",
+    code=("flexgage.figures", "flexgage.serialize", "flexgage.drawing", "flexgage.stages.placement", "placement.figures",
           "flexgage.stages.synthesis", "flexgage.stages.synthesis_value"),
     publish=_publish, module=__name__,
 )
