@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     with drawing(warm=WARM) as drawer:
         cfg = load_config(args.config)
         if drawer is not None and not cfg.figures:
-            drawer.close()
+            drawer.close(terminate=True)  # not waiting for its imports
             drawer = None
         if drawer is not None:
             drawer.submit(Job("warm", "placement.figures:warm_figures", ()))
