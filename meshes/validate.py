@@ -67,12 +67,19 @@ def _close_pairs(x: np.ndarray, tol: float) -> np.ndarray:
     ``h`` slightly above ``tol`` (so that round-off in the cell index cannot separate two nodes
     within ``tol`` by more than one cell; at least span / 2**20, so that the cell key fits an
     int64); candidate pairs are those in the same or adjacent cells, kept if their distance is
-    within ``tol``.
+    within ``tol``. When ``tol`` is below span / 2**20 the KD-tree answers instead.
     """
     n = len(x)
     lo = x.min(axis=0)
     span = float((x.max(axis=0) - lo).max())
     h = max(tol * (1.0 + 1e-6), span / 2.0 ** 20)
+    if h > tol * (1.0 + 1e-6):
+        # tol below span / 2**20: cells coarser than tol would make a dense cluster's
+        # candidates grow as n^2 (a far node beside a fine mesh); the KD-tree has no such case
+        from scipy.spatial import cKDTree
+
+        pairs = cKDTree(x).query_pairs(tol, output_type="ndarray").reshape(-1, 2)
+        return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))].astype(np.intp)
     ic = np.floor((x - lo) / h).astype(np.int64) + 1  # >= 1: room for the -1 neighbours
     m = ic.max(axis=0) + 2
     stride = np.array([m[1] * m[2], m[2], 1], dtype=np.int64)

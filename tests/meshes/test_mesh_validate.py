@@ -193,3 +193,20 @@ def test_mesh_close_pairs_match_the_kd_tree():
         ref = cKDTree(x).query_pairs(tol, output_type="ndarray").reshape(-1, 2)
         ref = ref[np.lexsort((ref[:, 1], ref[:, 0]))]
         np.testing.assert_array_equal(_close_pairs(x, tol), ref)
+
+
+def test_mesh_close_pairs_tolerance_below_the_cell_floor():
+    """A tolerance below span / 2**20 (a fine cluster beside a far node) is answered without
+    the n^2 candidates of cells coarser than the tolerance, with cKDTree's pairs."""
+    from scipy.spatial import cKDTree
+
+    from meshes.validate import _close_pairs
+
+    rng = np.random.default_rng(7)
+    x = np.vstack([rng.random((3000, 3)) * 1e-3, [[1e7, 0.0, 0.0]]])
+    x = np.vstack([x, x[:40] + 5e-10])
+    tol = 1e-9
+    ref = cKDTree(x).query_pairs(tol, output_type="ndarray").reshape(-1, 2)
+    ref = ref[np.lexsort((ref[:, 1], ref[:, 0]))]
+    assert len(ref) >= 40
+    np.testing.assert_array_equal(_close_pairs(x, tol), ref)
