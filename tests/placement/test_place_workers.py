@@ -56,20 +56,20 @@ def test_ranked_is_called_with_the_figure_criteria_before_the_others(monkeypatch
 
         monkeypatch.setattr(run_mod, "obs_min_eig", obs)
 
-        def ranked(r):
+        def ranked(r):  # what the figures are drawn from, copied at the call (the maps are live)
             order.append("ranked")
-            seen.append(r)
+            seen.append((r, {c: m.copy() for c, m in r.maps.items()}, figure_data(r, md)))
 
         res = run_placement(md, cfg, workers=w, ranked=ranked)
         monkeypatch.setattr(run_mod, "obs_min_eig", evaluate)
         assert len(seen) == 1 and order.count("ranked") == 1
-        part = seen[0]
-        assert sorted(part.maps) == ["lqg_approx", "lqg_exact"]
-        for c in part.maps:
-            assert np.array_equal(part.maps[c], ref.maps[c])
+        part, maps_at_call, fa = seen[0]
+        assert sorted(maps_at_call) == ["lqg_approx", "lqg_exact"]
+        for c in maps_at_call:
+            assert np.array_equal(maps_at_call[c], ref.maps[c])
         assert np.isnan(part.validity).all()
         assert figure_summary(part.summary) == figure_summary(ref.summary)
-        fa, fb = figure_data(part, md), figure_data(ref, md)
+        fb = figure_data(ref, md)
         assert all(np.array_equal(fa[k], fb[k]) for k in fb)
         if w == 1:  # one thread: every LQG task before the first other one
             assert order.index("ranked") < order.index("obs")
