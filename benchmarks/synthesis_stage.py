@@ -66,7 +66,7 @@ def _child(cache: str, cpu: int, mode: str) -> None:
         stage, inputs, ups = _upstream(cache)
 
         def run():
-            getattr(ric, "_memo", {}).clear()
+            ric._memo.clear()
             stage.compute(inputs, ups, Progress("synthesis", quiet=True))
     run()  # warm: imports, first calls
     print("ready", flush=True)
@@ -129,7 +129,7 @@ def _parts(cache: str) -> None:
     synthesis.loop_margins = mg.loop_margins
     stage.compute(inputs, ups, Progress("s", quiet=True))
     T.clear()
-    getattr(ric, "_memo", {}).clear()
+    ric._memo.clear()
     c0 = time.process_time()
     stage.compute(inputs, ups, Progress("s", quiet=True))
     print(f"stage {time.process_time() - c0:.3f} s CPU; parts (nested, calls):")

@@ -48,7 +48,7 @@ import numpy as np
 
 from ._lti import closed_loop
 from .errors import SynthesisError
-from .freqresp import Response
+from .freqresp import freqresp as _fr
 from .margins import broken_loop
 from .threads import small_dense_kernel
 
@@ -90,12 +90,6 @@ class MarginTargets:
 
 def _fmt(v) -> str:
     return "n/a" if v is None else f"{v:.3g}"
-
-
-def _fr(sys, w: np.ndarray) -> np.ndarray:
-    """(F, p, m) frequency response at ``w`` rad/s (``z = e^{jωT}`` for a discrete ``sys``),
-    one Schur form per system (:class:`synthesis.freqresp.Response`)."""
-    return Response.of(sys).at(w)
 
 
 def loop_response(Gf: np.ndarray, Kf: np.ndarray, y_index: int) -> tuple[list[np.ndarray], np.ndarray]:
