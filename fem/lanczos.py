@@ -167,8 +167,8 @@ def block_lanczos(
     on_values : callable, optional
         Called once, ``on_values(lam)`` with the ``k`` Ritz values (ascending, rad^2/s^2), at
         the first check where every residual is ``<= values_tol`` (the Ritz values are then
-        accurate to ``~ values_tol^2`` relative while the vectors still converge): the modal
-        solver starts its Sturm count there, on another thread.
+        close to their final values but not exact: the modal solver starts its Sturm count
+        there, on another thread, and checks the count's point against the final values).
 
     Returns
     -------

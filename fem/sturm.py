@@ -154,9 +154,9 @@ class EarlyCount:
     :func:`fem.modal.solve_modes` calls :meth:`prepare` after the shift-invert factorization
     (with PARDISO: its symbolic analysis of ``K - s M``, :class:`fem.factor.PardisoPencil`,
     on the second thread, which is idle then) and passes :meth:`start` to
-    :func:`fem.lanczos.block_lanczos` (``on_values``): with Ritz values accurate to ~1e-10 the
-    count point (midway in the gap after the requested modes) is known before the vectors have
-    converged, and the count's factorization (which releases the GIL) runs beside the last
+    :func:`fem.lanczos.block_lanczos` (``on_values``): once every Ritz residual is below
+    ``values_tol`` the count point (midway in the gap after the requested modes) is taken from
+    the Ritz values before the vectors have converged, and the count's factorization (which releases the GIL) runs beside the last
     Lanczos steps.  :meth:`take` then uses the count only if the point lies in the final
     eigenvalues' gap (with the ``gap_tol`` margin) at the same cut index; otherwise the caller
     counts again.

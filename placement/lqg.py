@@ -27,7 +27,7 @@ map's threads run it in parallel; ``FLEXGAGE_LQG_SWEEPS=numpy`` forces the batch
 sweeps.  On the design run's 612,360 candidates (w scaled to the off-track target: the batch
 needs 26-40 sweeps, the median candidate ~6) 4.8 -> 2.3-2.5 us per candidate, one thread
 (2026-12-25, load 6-9); the costs agree with the numpy path to 4.3e-10.  The whole batch
-step (``pc``, sweeps, cost, checks) then runs as one kernel on groups of 16 (now 32) candidates with
+step (``pc``, sweeps, cost, checks) then runs as one kernel on groups of ``_lqg_kernel.LANES`` (32) candidates with
 the candidate index innermost (``_lqg_kernel.solve_lanes``, SIMD): bundled suspension, 1 deg,
 default w, one thread, load 10-12: 1.30-1.35 -> 0.77-0.91 us per candidate, same costs. Its
 lanes are refilled: a lane whose candidate has finished takes the next one, so a slow

@@ -407,7 +407,8 @@ def _section(value: SynthesisValue) -> dict[str, Any]:
                      "NOT met: " + "; ".join(mt["violations"])])
     md = f.get("margin_design")
     if md:
-        rows.append(["design", "the H2 optimum (it meets the margin targets)"
+        rows.append(["design", ("the H2 optimum (it meets the margin targets)" if not mt or mt["met"] else
+                                "the H2 optimum (it met the targets on the search's grid, not in the check above)")
                      if md["recipe"] == "optimum" else
                      f"loop-transfer recovery at the VCM input, effort weight "
                      f"{md['effort_weight']:.3g} m/V ({len(md['steps'])} designs searched)"])

@@ -5,8 +5,8 @@ For the workers of a cluster of your own, which serve many studies::
 
     dask worker tcp://host:8786 --nthreads 1 --preload flexgage.study.dask_preload
 
-A worker without it imports what a task needs on its first task of each stage (about 2.5 s
-of CPU per worker, counted in the task's time). Imports only, the modules the process
+A worker without it imports what a task needs on its first task of each stage, once per
+worker process (about 2.5 s of CPU per worker, counted in those tasks' time). Imports only, the modules the process
 pool's fork server imports (:data:`flexgage.study.executors._PRELOAD`); a missing optional
 module is skipped. This module does not import dask.
 """
@@ -34,5 +34,11 @@ def import_stage_code() -> list[str]:
 
 
 def dask_setup(worker: Any = None) -> None:
-    """Dask's preload hook (called once in each worker process before its first task)."""
-    import_stage_code()
+    """Dask's preload hook (called once in each worker process before its first task); the
+    modules it could not import are named in the worker's log (they are imported, or fail,
+    in the first task that needs them)."""
+    missing = import_stage_code()
+    if missing:
+        import logging
+
+        logging.getLogger("flexgage").info("flexgage.study.dask_preload: not imported: %s", ", ".join(missing))
