@@ -13,6 +13,8 @@ from pathlib import Path
 import control as ct
 import numpy as np
 
+from synthesis.hdd.ieej_data import CASES
+
 from . import value
 
 STORED = "data/ieej_periodic_controller.json"
@@ -107,15 +109,17 @@ def values_and_section(rows, lti_rows, KL, note, targets) -> tuple[list, dict, d
             "(T/2 instants 0 and 1) of the VCM and the PZT freely — it replaces the benchmark's "
             "controller and its fixed multi-rate filters (synthesis.hdd.ieej_periodic). Lifted to T "
             "it is one LTI system with 1 input and 4 outputs; the design is the same multi-model "
-            "design as above over the nine cases as δ = 0 vertices (working set LT/HT with PZT "
-            "+5 %, violators join), started from the provided controller and filters lifted "
+            "design as above over the nine cases as δ = 0 vertices (working set "
+            + "; ".join(CASES[c][0] for c in DESIGN["cases"]) + ", violators join), started from "
+            "the provided controller and filters lifted "
             f"exactly (48 states) and reduced by balanced truncation of its stable part to {ORDER} "
             f"states plus the integrator (the design's basis: {5 * (ORDER + 1) + 4} parameters); "
             + note + ".",
             "Stability is checked twice per case: the spectral radius of the lifted closed loop at "
             "T and that of the monodromy matrix of the 20-periodic loop on the fast grid T/20 "
             "(they agree); |S| and the disk margin are those of the loop broken at the PES sampler "
-            "(hinfnorm of the state space). Targets (issue 14) on every case: "
+            "(the worse of hinfnorm of the state space and a refined frequency sweep). Targets "
+            "(issue 14) on every case: "
             + ", ".join(f"{k} {'met' if v else 'NOT met'}" for k, v in met.items()) + "."],
         "table": {"header": ["case", "LTI design 3σ %", "periodic 3σ %", "|S| dB", "disk α",
                              "ρ lifted loop", "ρ monodromy", "stable"], "rows": table}}
